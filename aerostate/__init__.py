@@ -19,3 +19,8 @@ __all__ += ["statespace", "modal_basis"]
 from .aero import rfa
 
 __all__ += ["rfa"]
+from . import schedule  # noqa: F401  (aerostate.schedule.ramp, ...)
+from .maneuver import Simulation, aero_family
+from .maneuver import simulate_family as simulate
+
+__all__ += ["simulate", "Simulation", "aero_family", "schedule"]

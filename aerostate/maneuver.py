@@ -13,7 +13,7 @@ generalised velocities of fixed shapes), and the gust lag states.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import Callable
 
@@ -221,7 +221,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         if gust is not None or torque is not None:
             raise InvalidParameterError("method", method, "magnus4 integrates free responses; use DOP853 with "
                                         "gust or torque inputs", "simulate")
-        from .simulate import _magnus4
+        from .invacuo import _magnus4
 
         def A_only(t: float) -> NDArray:
             calls[0] += 1
@@ -276,9 +276,29 @@ def _rate_polynomial_splines(fam: AeroFamily, speed: float, density: float, tf) 
 _FAMILY_CACHE: dict = {}
 
 
-def simulate_family(family: Callable[[float], Wing], speed: float, schedule: Schedule, modes: int = DEFAULT_MODES,
-                    points: int = 13, **kwargs) -> Simulation:
-    """:func:`simulate` for a wing family ``span -> Wing``, building (and caching) its :class:`AeroFamily`.
+def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule: Schedule,
+                    modes: int = DEFAULT_MODES, points: int = 13, outputs: tuple[str, ...] | None = None,
+                    **kwargs) -> Simulation:
+    """Simulate a maneuver of a wing family (exported as ``aerostate.simulate``).
+
+    Parameters
+    ----------
+    family : callable or AeroFamily
+        ``span -> Wing`` (e.g. ``functools.partial(aerostate.asapp, outboard_ea=0.13)``);
+        its :class:`AeroFamily` over the schedule's span range is built and cached. An
+        :class:`AeroFamily` is used as given.
+    speed : float
+        Airspeed (m/s).
+    schedule : Schedule
+        Span history, e.g. ``aerostate.schedule.ramp(6.096, 7.62, 10.0, smoothing=0.02)``.
+    modes, points : int
+        Basis size and number of grid spans of the family (when built here).
+    outputs : tuple of str, optional
+        Keep only these named outputs (default all: tip_plunge, tip_twist, joint_twist,
+        root_bending_moment, root_shear, root_torque); an unknown name is an error.
+    **kwargs
+        Passed to :func:`simulate` (``initial``, ``t_end``, ``gust``, ``torque``, ``method``,
+        ``step``, ``rtol``, ...).
 
     Examples
     --------
@@ -290,14 +310,25 @@ def simulate_family(family: Callable[[float], Wing], speed: float, schedule: Sch
     >>> res.success
     True
     """
-    lo, hi = schedule.bounds
-    if hi - lo < 1e-6:
-        lo, hi = lo - 0.05, hi + 0.05
-    key = (id(family), round(lo, 9), round(hi, 9), modes, points)
-    fam = _FAMILY_CACHE.get(key)
-    if fam is None:
-        fam = aero_family(family, (lo, hi), modes=modes, points=points)
-        if len(_FAMILY_CACHE) > 16:
-            _FAMILY_CACHE.clear()
-        _FAMILY_CACHE[key] = fam
-    return simulate(fam, speed, schedule, **kwargs)
+    if isinstance(family, AeroFamily):
+        fam = family
+    else:
+        lo, hi = schedule.bounds
+        if hi - lo < 1e-6:
+            lo, hi = lo - 0.05, hi + 0.05
+        key = (id(family), round(lo, 9), round(hi, 9), modes, points)
+        fam = _FAMILY_CACHE.get(key)
+        if fam is None:
+            fam = aero_family(family, (lo, hi), modes=modes, points=points)
+            if len(_FAMILY_CACHE) > 16:
+                _FAMILY_CACHE.clear()
+            _FAMILY_CACHE[key] = fam
+    if outputs is not None:
+        unknown = [k for k in outputs if k not in fam.output_names]
+        if unknown:
+            raise InvalidParameterError("outputs", unknown, f"known outputs are {', '.join(fam.output_names)}",
+                                        "simulate")
+    res = simulate(fam, speed, schedule, **kwargs)
+    if outputs is not None:
+        res = replace(res, outputs={k: res.outputs[k] for k in outputs})
+    return res

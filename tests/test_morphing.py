@@ -18,7 +18,7 @@ from aerostate.errors import InvalidParameterError
 from aerostate.model import build_model
 from aerostate.morphing import rate_matrices
 from aerostate.schedule import ramp
-from aerostate.simulate import matrix_family, simulate_structure
+from aerostate.invacuo import matrix_family, simulate_structure
 from aerostate.stability.pk import pk_flutter
 
 

@@ -46,7 +46,7 @@ import aerostate
 from aerostate.model import build_model
 from aerostate.morphing import rate_matrices
 from aerostate.schedule import ramp
-from aerostate.simulate import matrix_family, simulate_structure
+from aerostate.invacuo import matrix_family, simulate_structure
 
 
 def _load_ritz():
