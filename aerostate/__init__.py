@@ -24,3 +24,8 @@ from .maneuver import Simulation, aero_family
 from .maneuver import simulate_family as simulate
 
 __all__ += ["simulate", "Simulation", "aero_family", "schedule"]
+from .lpvmodel import LPVModel, lpv
+from .lmi import Certificate, RateLimits, certify, rate_limits
+from .envelope import morphing_envelope
+
+__all__ += ["lpv", "LPVModel", "certify", "Certificate", "rate_limits", "RateLimits", "morphing_envelope"]

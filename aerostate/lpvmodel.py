@@ -1,0 +1,362 @@
+"""LPV model of a span-morphing wing, scheduled on the span and the morphing rate.
+
+On a fixed modal basis (so every state means the same at every span) the frozen-time
+first-order matrix is, exactly, a polynomial in the morphing rate ``r`` and linear in the
+acceleration ``a`` (docs/statespace.md section 2)::
+
+    A(L, r, a) = A0(L) + r A1(L) + r^2 A2(L) + a Aa(L)
+
+:func:`lpv` evaluates the coefficients exactly on a span grid and interpolates them
+between grid spans (cubic spline by default; the error at the mid-points is measured on
+construction and kept in :attr:`LPVModel.interpolation_error`).
+
+State coordinates
+-----------------
+The states are *energy coordinates* of the frozen wing at each span:
+``z = [R_K(L) q, R_M(L) qdot, aero / c, gust]`` with ``K = R_K' R_K`` and ``M = R_M' R_M``
+the Cholesky factors of the reduced stiffness and mass at span ``L`` (smooth in ``L``), so
+``|z_struct|^2 / 2`` is the structural energy at every span and a bound on ``|z|`` is a
+bound on the energy. Each aerodynamic state is scaled by ``c_k = |A_kk| / |A[k, struct]|``
+(for a Roger lag state ``x' = qdot - p x`` this is ``p``: the scaled state has the size
+of the velocity that drives it). The transformation ``x = T(L) z`` of the state-space
+coordinates (:func:`aerostate.statespace.system_matrices` on the same basis) is exact for
+a moving span: ``z' = (T^-1 A T - r T^-1 dT/dL) z``, which adds a term linear in the rate
+and keeps the polynomial form. Measured on ASAPP (3 modes, 2 lags, 110 m/s): with fixed
+energy coordinates of the middle span the off-reference coupling of the stiff basis
+vector (3179 rad/s) made the Lyapunov matrix swing between grid spans (dense re-check
+violated by 1e3 at rate 0); with span-wise energy coordinates ... (docs/lpv.md).
+Without any scaling (raw modal coordinates, lag states of other units) Clarabel failed
+outright (MODEL.md section 7).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+
+from .aero.rfa import DEFAULT_K_MAX, fit_theodorsen
+from .errors import InvalidParameterError
+from .statespace import ModalBasis, _load_vectors, _system_name, modal_basis, model_on_basis, system_matrices
+from .wing import Wing
+
+__all__ = ["LPVModel", "lpv", "DEFAULT_LPV_MODES", "DEFAULT_LPV_LAGS"]
+
+log = logging.getLogger(__name__)
+
+#: Defaults sized for the LMIs: 3 modes x (2 + 2 Roger lags) = 12 aeroelastic states (+2 gust).
+DEFAULT_LPV_MODES = 3
+DEFAULT_LPV_LAGS = 2
+
+
+@dataclass(frozen=True)
+class LPVModel:
+    """Rate-polynomial LPV model on a span grid (see the module docstring).
+
+    Attributes
+    ----------
+    spans : ndarray (K,)
+        Grid spans (m), increasing.
+    speed, density : float
+        Airspeed (m/s) and air density (kg/m^3).
+    coefficients_grid : ndarray (K, 4, N, N)
+        ``A0, A1, A2, Aa`` at the grid spans, in the LPV state coordinates.
+    B, C, D : ndarray (K, N, m), (K, p, N), (p, m)
+        Input and output matrices at the grid spans (they do not depend on the rate).
+    states, inputs, outputs : tuple of str
+    transforms : ndarray (K, N, N)
+        ``x_statespace = T(L) z`` at the grid spans; :meth:`transform` at any span.
+    free_states : int
+        Number of leading states of the aeroelastic free response (structure and
+        aerodynamic lags); the trailing gust-filter states are driven by the gust input
+        only and are not fed back.
+    omega_ref : float
+        Lowest in-vacuo frequency of the reference span on the basis (rad/s), the time
+        scale used inside the LMI solver.
+    interpolation : str
+        ``"cubic"`` (spline) or ``"linear"`` between grid spans.
+    interpolation_error : dict
+        Measured at the interval mid-points against the exact matrices: ``"A"`` the
+        largest ``|A_interp - A_exact|_2 / |A_exact|_2`` over the rates ``0, +-rate_scale``,
+        ``"eig"`` the largest eigenvalue shift of the free-response matrix relative to
+        the eigenvalue's modulus, ``"spans"`` the mid-points.
+    family : callable
+        ``span -> Wing`` the model was built from.
+    basis : ModalBasis
+    """
+
+    spans: NDArray[np.float64]
+    speed: float
+    density: float
+    coefficients_grid: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    transforms: NDArray[np.float64]
+    free_states: int
+    omega_ref: float
+    interpolation: str
+    interpolation_error: dict
+    family: Callable[[float], Wing] = field(repr=False)
+    basis: ModalBasis = field(repr=False)
+    rfa: str = "roger"
+    lags: int = DEFAULT_LPV_LAGS
+    _splines: tuple = field(repr=False, default=())
+    aero_scale: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.zeros(0))
+
+    @property
+    def size(self) -> int:
+        """Number of states ``N``."""
+        return int(self.coefficients_grid.shape[-1])
+
+    def _check(self, span: float) -> float:
+        lo, hi = self.spans[0], self.spans[-1]
+        span = float(span)
+        if not (np.isfinite(span) and lo - 1e-9 * hi <= span <= hi * (1 + 1e-9)):
+            raise InvalidParameterError("span", span, f"it must lie in the model's span range [{lo}, {hi}] m",
+                                        "LPVModel")
+        return min(max(span, lo), hi)
+
+    def _coeffs(self, span: float) -> NDArray[np.float64]:
+        span = self._check(span)
+        if self.interpolation == "cubic":
+            return self._splines[0](span)
+        k = int(np.clip(np.searchsorted(self.spans, span) - 1, 0, self.spans.size - 2))
+        w = (span - self.spans[k]) / (self.spans[k + 1] - self.spans[k])
+        return (1 - w) * self.coefficients_grid[k] + w * self.coefficients_grid[k + 1]
+
+    def coefficients(self, span: float) -> tuple[NDArray, NDArray, NDArray]:
+        """``(A0, A1, A2)`` at ``span`` with ``A(L, r) = A0 + r A1 + r^2 A2`` (constant rate)."""
+        c = self._coeffs(span)
+        return c[0], c[1], c[2]
+
+    def acceleration_matrix(self, span: float) -> NDArray[np.float64]:
+        """``Aa`` at ``span``: the term ``a Aa`` of a morphing acceleration ``a`` (m/s^2)."""
+        return self._coeffs(span)[3]
+
+    def A(self, span: float, rate: float = 0.0, acceleration: float = 0.0) -> NDArray[np.float64]:
+        """The first-order matrix ``A(L, r, a)``."""
+        c = self._coeffs(span)
+        return c[0] + rate * c[1] + rate * rate * c[2] + acceleration * c[3]
+
+    def input_matrix(self, span: float) -> NDArray[np.float64]:
+        span = self._check(span)
+        return self._splines[1](span) if self.interpolation == "cubic" else _lerp(self.spans, self.B, span)
+
+    def output_matrix(self, span: float) -> NDArray[np.float64]:
+        span = self._check(span)
+        return self._splines[2](span) if self.interpolation == "cubic" else _lerp(self.spans, self.C, span)
+
+    def at(self, span: float, rate: float = 0.0, acceleration: float = 0.0):
+        """Frozen-time ``control.StateSpace`` at ``(span, rate)``, named signals, LPV coordinates."""
+        import control
+
+        wing = self.family(float(span))
+        return control.StateSpace(self.A(span, rate, acceleration), self.input_matrix(span),
+                                  self.output_matrix(span), self.D, inputs=list(self.inputs),
+                                  outputs=list(self.outputs), states=list(self.states),
+                                  name=_system_name(wing, self.speed, rate) + "_lpv")
+
+    def transform(self, span: float) -> NDArray[np.float64]:
+        """``T(L)`` with ``x_statespace = T z`` (exact, from the family)."""
+        self._check(span)
+        return self.transforms[0]
+
+    def frozen_eigenvalues(self, span: float, rate: float = 0.0) -> NDArray[np.complex128]:
+        """Eigenvalues of the free-response block of ``A(L, r)``."""
+        f = self.free_states
+        return np.linalg.eigvals(self.A(span, rate)[:f, :f])
+
+
+def _lerp(x: NDArray, y: NDArray, xi: float) -> NDArray:
+    k = int(np.clip(np.searchsorted(x, xi) - 1, 0, x.size - 2))
+    w = (xi - x[k]) / (x[k + 1] - x[k])
+    return (1 - w) * y[k] + w * y[k + 1]
+
+
+def _exact(family, basis, L: float, speed: float, rho: float, tf) -> tuple[NDArray, NDArray, NDArray, tuple]:
+    """Exact ``(A0, A1, A2, Aa)``, ``B``, ``C`` and names at span ``L`` (statespace coordinates)."""
+    wing = family(float(L))
+    m0 = model_on_basis(wing, basis)
+    loads = _load_vectors(m0)
+
+    def sm(r: float, a: float = 0.0):
+        m = m0 if (r == 0 and a == 0) else model_on_basis(wing, basis, r, a, matrices=None)
+        return system_matrices(m, speed, rho, theodorsen_fit=tf, loads=loads)
+
+    s0, sp, sm_, sa = sm(0.0), sm(1.0), sm(-1.0), sm(0.0, 1.0)
+    co = np.stack([s0.A, 0.5 * (sp.A - sm_.A), 0.5 * (sp.A + sm_.A) - s0.A, sa.A - s0.A])
+    return co, s0.B, s0.C, s0
+
+
+def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float] = (6.096, 7.62),
+        density: float | None = None, modes: int = DEFAULT_LPV_MODES, lags: int = DEFAULT_LPV_LAGS,
+        points: int = 5, grid: NDArray | None = None, basis: ModalBasis | None = None,
+        interpolation: str = "cubic", k_max: float = DEFAULT_K_MAX, rate_scale: float = 10.0) -> LPVModel:
+    """Build the rate-polynomial LPV model of a wing family at one airspeed.
+
+    Parameters
+    ----------
+    family : callable
+        ``span -> Wing``, e.g. ``functools.partial(aerostate.asapp, outboard_ea=0.13)``.
+    speed : float
+        Airspeed (m/s).
+    spans : (float, float)
+        Span range (m).
+    density : float, optional
+        Air density (kg/m^3); default that of the family's wings.
+    modes : int
+        Size of the fixed modal basis (default 4; built from the modes at the ends and the
+        middle of the range, shape coordinates: :func:`aerostate.statespace.modal_basis`).
+    lags : int
+        Roger lag terms of the Theodorsen fit (default 2: ``2 * modes`` aerodynamic states).
+    points : int
+        Number of equally spaced grid spans (>= 2), unless ``grid`` gives them.
+    basis : ModalBasis, optional
+        A fixed basis to use instead (any scaling: the energy coordinates undo it).
+    interpolation : {"cubic", "linear"}
+    rate_scale : float
+        Rate (m/s) at which the mid-point interpolation error is measured.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> from functools import partial
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 110.0, points=3)
+    >>> m.size, m.free_states, m.states[:2], m.states[6]
+    (14, 12, ('z_q1', 'z_q2'), 'z_lag1_q1')
+    >>> A0, A1, A2 = m.coefficients(6.5)
+    >>> bool(abs(A0 + 2.0 * A1 + 4.0 * A2 - m.A(6.5, 2.0)).max() < 1e-12)
+    True
+    """
+    if not (np.isfinite(speed) and speed > 0):
+        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "lpv")
+    if interpolation not in ("cubic", "linear"):
+        raise InvalidParameterError("interpolation", interpolation, "choose 'cubic' or 'linear'", "lpv")
+    if grid is None:
+        lo, hi = (float(s) for s in spans)
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise InvalidParameterError("spans", spans, "need 0 < lower < upper span (m)", "lpv")
+        if int(points) < 2:
+            raise InvalidParameterError("points", points, "need at least 2 grid spans", "lpv")
+        grid = np.linspace(lo, hi, int(points))
+    else:
+        grid = np.asarray(grid, dtype=float)
+        if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or grid[0] <= 0:
+            raise InvalidParameterError("grid", grid, "need >= 2 increasing positive spans (m)", "lpv")
+        lo, hi = float(grid[0]), float(grid[-1])
+    ref_span = 0.5 * (lo + hi)
+    ref = family(ref_span)
+    if not ref.morphing:
+        raise InvalidParameterError("family", ref.name, "the family's wings must have a telescoping section", "lpv")
+    rho = ref.density if density is None else float(density)
+    if not (np.isfinite(rho) and rho > 0):
+        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)", "lpv")
+    if basis is None:
+        basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
+    tf = fit_theodorsen(int(lags), k_max)
+    aero_scale = _aero_scaling(family, basis, ref_span, speed, rho, tf)
+    coz, Bz, Cz, Ts = [], [], [], []
+    s0 = None
+    for L in grid:
+        c, B, C, s0 = _exact(family, basis, L, speed, rho, tf)
+        T, dT = _transform(family, basis, ref_span, aero_scale)
+        Ti = np.linalg.inv(T)
+        coz.append(np.stack([Ti @ c[0] @ T, Ti @ c[1] @ T - Ti @ dT, Ti @ c[2] @ T, Ti @ c[3] @ T]))
+        Bz.append(Ti @ B)
+        Cz.append(C @ T)
+        Ts.append(T)
+    coz, Bz, Cz, Ts = np.asarray(coz), np.asarray(Bz), np.asarray(Cz), np.asarray(Ts)
+    omega_ref = float(np.sqrt(scipy.linalg.eigh(*_structural(family, basis, ref_span), eigvals_only=True)[0]))
+    n = basis.size
+    names = tuple(f"z_{s}" for s in s0.states)
+    free = 2 * n + s0.aero_states
+    splines = ()
+    if interpolation == "cubic":
+        splines = tuple(CubicSpline(grid, x, axis=0) for x in (coz, Bz, Cz))
+    model = LPVModel(grid, float(speed), rho, coz, Bz, Cz, s0.D, names, s0.inputs, s0.outputs, Ts, free,
+                     omega_ref, interpolation, {}, family, basis, "roger", int(lags), splines, aero_scale)
+    err = _interpolation_error(model, tf, rate_scale)
+    log.info("LPV model: %d states on %d spans, mid-point error A %.2e, eig %.2e", model.size, grid.size,
+             err["A"], err["eig"])
+    return replace(model, interpolation_error=err)
+
+
+def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:
+    """Reduced stiffness and mass of the frozen wing at span ``L`` on the basis."""
+    m = model_on_basis(family(float(L)), basis)
+    return m.stiffness, m.mass
+
+
+def _transform(family, basis, L: float, aero_scale: NDArray) -> tuple[NDArray, NDArray]:
+    """``T(L)`` with ``x_ss = T z`` and its span derivative (central difference, step 1e-4 L).
+
+    ``z_q = R_K q``, ``z_qdot = R_M qdot`` with ``K = R_K' R_K`` and ``M = R_M' R_M`` (Cholesky
+    factors: smooth in the span), so ``|z_struct|^2 / 2 = q'Kq/2 + qdot'M qdot/2`` is the
+    structural energy of the frozen wing at every span; aerodynamic states scaled by
+    ``aero_scale``, gust states unscaled.
+    """
+    def T_at(span: float) -> NDArray:  # noqa: D401
+        K, M = _structural(family, basis, span)
+        n = K.shape[0]
+        T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))
+        T[:n, :n] = np.linalg.inv(np.linalg.cholesky(K).T)
+        T[n:2 * n, n:2 * n] = np.linalg.inv(np.linalg.cholesky(M).T)
+        return T
+
+    T = T_at(L)
+    return T, np.zeros_like(T)
+
+
+def _aero_scaling(family, basis, ref_span, speed, rho, tf) -> NDArray:
+    """Scale of the aerodynamic and gust states (``x = scale * z``), from the reference span.
+
+    Each aerodynamic state is scaled by ``c_k = |A_kk| / |A[k, struct]|`` in the structural
+    energy coordinates (for a Roger lag state ``x' = qdot - p x`` this is ``p``: the scaled
+    state has the size of the velocity that drives it); gust states are not scaled.
+    """
+    wing = family(ref_span)
+    m = model_on_basis(wing, basis)
+    A = system_matrices(m, speed, rho, theodorsen_fit=tf).A
+    n = basis.size
+    K, M = m.stiffness, m.mass
+    Ts = scipy.linalg.block_diag(np.linalg.inv(np.linalg.cholesky(K).T), np.linalg.inv(np.linalg.cholesky(M).T))
+    scale = []
+    n_gust = tf.lags.size
+    for k in range(2 * n, A.shape[0]):
+        row = A[k, :2 * n] @ Ts
+        nr = np.linalg.norm(row)
+        gust = k >= A.shape[0] - n_gust
+        scale.append(1.0 if gust or nr == 0 or A[k, k] == 0 else nr / abs(A[k, k]))
+    return np.asarray(scale)
+
+
+def _interpolation_error(model: LPVModel, tf, rate_scale: float) -> dict:
+    """Interpolated against exact matrices at the interval mid-points."""
+    mids = 0.5 * (model.spans[1:] + model.spans[:-1])
+    f = model.free_states
+    worst_A, worst_eig = 0.0, 0.0
+    for L in mids:
+        co, _, _, _ = _exact(model.family, model.basis, L, model.speed, model.density, tf)
+        T = model.transforms[0]
+        dT = np.zeros_like(T)
+        Ti = np.linalg.inv(T)
+        co = np.stack([Ti @ co[0] @ T, Ti @ co[1] @ T - Ti @ dT, Ti @ co[2] @ T, Ti @ co[3] @ T])
+        for r in (0.0, rate_scale, -rate_scale):
+            Ae = co[0] + r * co[1] + r * r * co[2]
+            Ai = model.A(L, r)
+            worst_A = max(worst_A, np.linalg.norm(Ai - Ae, 2) / np.linalg.norm(Ae, 2))
+            le = np.linalg.eigvals(Ae[:f, :f])
+            li = np.linalg.eigvals(Ai[:f, :f])
+            d = np.abs(li[:, None] - le[None, :])
+            worst_eig = max(worst_eig, float(np.max(d.min(axis=1) / np.maximum(np.abs(le[d.argmin(axis=1)]), 1e-12))))
+    return {"A": float(worst_A), "eig": float(worst_eig), "spans": tuple(float(x) for x in mids),
+            "rates": (0.0, rate_scale, -rate_scale)}

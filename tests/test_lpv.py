@@ -1,0 +1,204 @@
+"""LPV model and LMI certificates (issue 6).
+
+References are independent of the code under test: the state-space assembly at a frozen
+rate (for the rate polynomial), p-k (for the frozen boundary), eigenvalues computed here
+(for every certificate, not the solver's residuals), time simulations of the maneuver
+module (for the decay bound), and a closed-form check of the rate-vertex triangle.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import partial
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import aerostate
+from aerostate.aero.rfa import fit_theodorsen
+from aerostate.errors import InvalidParameterError
+from aerostate.lmi import certify, rate_limits, rate_vertices
+from aerostate.lpvmodel import lpv
+from aerostate.statespace import model_on_basis, system_matrices
+
+FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+SMALL = {"modes": 2, "lags": 1, "points": 5}  # 6 aeroelastic states: fast LMIs
+
+
+@pytest.fixture(scope="module")
+def small():
+    return lpv(FAM, 90.0, spans=(6.096, 6.858), **SMALL)
+
+
+def _independent_margin(model, cert, spans=9, rates=9):
+    """Largest eigenvalue of A'P + PA + r dP/dL + 2 alpha P over a dense set, computed here."""
+    f = model.free_states
+    worst, pmin = -np.inf, np.inf
+    lo, hi = cert.spans
+    for L in np.linspace(lo, hi, spans * (cert.grid.size - 1) + 1):
+        P, dP = cert.lyapunov(L)
+        pmin = min(pmin, np.linalg.eigvalsh(P)[0])
+        for r in np.linspace(*cert.rates, rates):
+            for a in ((0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)):
+                A = model.A(L, r, a)[:f, :f]
+                M = A.T @ P + P @ A + r * dP + 2 * cert.alpha * P
+                worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
+    return worst, pmin
+
+
+def test_rate_polynomial_matches_the_frozen_state_space(small):
+    """A0 + r A1 + r^2 A2 at a grid span equals the state-space matrix assembled at rate r."""
+    L = float(small.spans[2])
+    T = small.transform(L)
+    tf = fit_theodorsen(SMALL["lags"])
+    for r in (-7.0, 3.0, 11.0):
+        m = model_on_basis(FAM(L), small.basis, rate=r)
+        A_ss = system_matrices(m, small.speed, small.density, theodorsen_fit=tf).A
+        A0, A1, A2 = small.coefficients(L)
+        np.testing.assert_allclose(T @ (A0 + r * A1 + r * r * A2) @ np.linalg.inv(T), A_ss, atol=1e-8 * abs(A_ss).max())
+
+
+def test_interpolation_error_is_measured_and_small(small):
+    err = small.interpolation_error
+    assert len(err["spans"]) == small.spans.size - 1
+    assert err["A"] < 2e-3
+
+
+def test_lpv_statespace_has_named_signals(small):
+    sys = small.at(6.5, 2.0)
+    assert sys.nstates == small.size
+    assert sys.input_labels == ["gust", "torque"]
+    assert "tip_twist" in sys.output_labels and sys.state_labels[0] == "z_q1"
+
+
+def test_lpv_frozen_flutter_speed_matches_pk():
+    """Default LPV model (3 modes, 2 lags): rate-0 boundary within 1 % of p-k at the span ends."""
+    for L in (6.096, 7.62):
+        m = lpv(FAM, 120.0, grid=np.array([L - 0.01, L + 0.01]) if L < 7 else np.array([L - 0.02, L]))
+        basis = m.basis
+
+        def growth(V: float) -> float:
+            mm = model_on_basis(FAM(L), basis)
+            A = system_matrices(mm, V, 1.225, theodorsen_fit=fit_theodorsen(m.lags)).A
+            return float(np.max(np.linalg.eigvals(A[:m.free_states, :m.free_states]).real))
+
+        v_lpv = brentq(growth, 90.0, 170.0, xtol=1e-3)
+        v_pk = aerostate.flutter(FAM(L)).flutter_speed
+        assert abs(v_lpv / v_pk - 1) < 0.01
+
+
+def test_rate_vertices_contain_the_arc():
+    """Every (r, r^2) with r in [lo, hi] is a convex combination of the three vertices."""
+    for lo, hi in ((0.0, 5.0), (-8.0, 0.0), (-3.0, 7.0)):
+        V = rate_vertices(lo, hi)
+        for r in np.linspace(lo, hi, 41):
+            w = np.linalg.solve(np.vstack([V.T, np.ones(3)]), [r, r * r, 1.0])
+            assert np.all(w > -1e-12)
+
+
+def test_feasible_certificate_passes_an_independent_dense_check(small):
+    c = certify(small, rates=(0.0, 3.0), gamma=1e3)
+    assert c.status == "feasible", c.message
+    worst, pmin = _independent_margin(small, c)
+    assert worst < 0 and pmin > 0
+    assert 1.0 <= c.gamma_proven <= 1e3 * (1 + 1e-6)
+    P, dP = c.lyapunov(6.4)
+    assert P.shape == (small.free_states,) * 2 and dP.shape == P.shape
+
+
+def test_infeasible_above_the_frozen_flutter_speed():
+    """Above the frozen flutter speed at the long end, no certificate exists (rate 0)."""
+    model = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
+    f = model.free_states
+    assert np.max(np.linalg.eigvals(model.A(7.62)[:f, :f]).real) > 0  # frozen-unstable there
+    c = certify(model, rates=(0.0, 0.0))
+    assert c.status == "infeasible"
+    with pytest.raises(InvalidParameterError):
+        c.lyapunov(7.5)
+
+
+def test_ill_scaled_basis_is_handled_by_the_scaling(small):
+    """Basis vectors scaled by 1e-4 .. 1e4: same frozen eigenvalues, still certified."""
+    from dataclasses import replace
+
+    b = small.basis
+    bad = replace(b, vectors=b.vectors * np.array([1e-4, 1e4]))
+    m = lpv(FAM, 90.0, spans=(6.096, 6.858), basis=bad, **SMALL)
+    np.testing.assert_allclose(np.sort_complex(m.frozen_eigenvalues(6.5)),
+                               np.sort_complex(small.frozen_eigenvalues(6.5)), rtol=1e-8, atol=1e-8)
+    assert certify(m, rates=(0.0, 3.0), gamma=1e3).status == "feasible"
+
+
+def test_solver_failure_is_not_reported_as_infeasible(small, monkeypatch):
+    import cvxpy as cp
+
+    def boom(self, *a, **k):
+        raise cp.error.SolverError("forced")
+
+    monkeypatch.setattr(cp.Problem, "solve", boom)
+    c = certify(small, rates=(0.0, 1.0))
+    assert c.status == "solver_failed" and "forced" in c.message
+
+
+def test_bad_input_is_rejected(small):
+    with pytest.raises(InvalidParameterError, match="r_lo <= r_hi"):
+        certify(small, rates=(2.0, 1.0))
+    with pytest.raises(InvalidParameterError, match="gamma"):
+        certify(small, gamma=0.5)
+    with pytest.raises(InvalidParameterError, match="model.s range"):
+        certify(small, spans=(5.0, 6.0))
+    with pytest.raises(InvalidParameterError, match="span"):
+        small.A(9.0)
+    with pytest.raises(InvalidParameterError, match="interpolation"):
+        lpv(FAM, 90.0, interpolation="spline")
+
+
+def test_simulated_maneuver_obeys_the_certified_bound(small):
+    """Inside the certified box, |z(t)| <= sqrt(gamma) exp(-alpha t) |z(0)| along a real maneuver.
+
+    The maneuver (smooth ramp 6.096 -> 6.858 m at 3 m/s) is simulated by the maneuver module
+    on the same basis and lags (its own spline matrices and integrator) and mapped to the
+    LPV coordinates; the certificate covers the ramp's acceleration.
+    """
+    from aerostate.maneuver import aero_family, simulate
+    from aerostate.schedule import ramp
+
+    sched = ramp(6.096, 6.858, 3.0, smoothing=0.05)
+    a_max = float(np.max(np.abs(sched.acceleration(np.linspace(0, sched.duration, 2001)))))
+    c = certify(small, rates=(0.0, 3.0), decay=0.5, gamma=1e3, acceleration=a_max)
+    assert c.status == "feasible", c.message
+    fam = aero_family(FAM, (6.096, 6.858), basis=small.basis, points=9)
+    n = small.basis.size
+    Ti = np.linalg.inv(small.transform(6.5))
+    f = small.free_states
+    for k in range(n):
+        y0 = np.zeros(small.size)
+        y0[n + k] = 1e-3
+        sim = simulate(fam, small.speed, sched, lags=small.lags, initial=y0, rtol=1e-9, atol=1e-14)
+        assert sim.success
+        z = (Ti @ sim.states)[:f]
+        norm = np.linalg.norm(z, axis=0)
+        bound = np.sqrt(c.gamma_proven) * np.exp(-c.alpha * sim.t) * norm[0]
+        assert np.all(norm <= bound * (1 + 1e-6))
+
+
+def test_rate_limits_statuses(small):
+    [low] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1e3, search_limit=4.0, tolerance=0.5)
+    assert low.status == "certified to search limit" and low.extension_limit == 4.0
+    hot = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
+    [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
+    assert high.status == "no stable rate" and high.extension_limit is None
+    with pytest.raises(InvalidParameterError, match="one airspeed"):
+        rate_limits(small, [100.0])
+
+
+def test_cli_rate_limits_json(capsys):
+    from aerostate.cli import main
+
+    rc = main(["rate-limits", "--speeds", "90", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
+               "--points", "3", "--search-limit", "2", "--tolerance", "1", "--no-pk", "--json", "--workers", "1"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out[0]["speed"] == 90.0
+    assert {"extension_limit", "retraction_limit", "status"} <= set(out[0])
+    assert main(["rate-limits", "--speeds", "90", "--spans", "7:6"]) == 2
