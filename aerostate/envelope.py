@@ -18,19 +18,19 @@ beside the certificate so the user sees its conservatism.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InvalidParameterError
-from .lmi import DEFAULT_DECAY, DEFAULT_GAMMA, RateLimits, rate_limits
+from .lmi import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
 from .lpvmodel import LPVModel, lpv
 from .wing import Wing
 
-__all__ = ["frozen_limits", "pk_flutter_table", "pk_limits", "Envelope", "morphing_envelope"]
+__all__ = ["Envelope", "frozen_limits", "morphing_envelope", "pk_flutter_table", "pk_limits"]
 
 log = logging.getLogger(__name__)
 
@@ -116,10 +116,12 @@ class Envelope:
     frozen_ss: tuple[dict, ...]
     frozen_pk: tuple[dict, ...]
     spans: tuple[float, float]
-    decay: float
-    gamma: float
+    decay: float | None
+    gamma: float | None
     search_limit: float
     label: str = ""
+    gamma_factor: float = DEFAULT_GAMMA_FACTOR
+    decay_fraction: float = DEFAULT_DECAY_FRACTION
     pk_rates: NDArray | None = field(default=None, repr=False)
     pk_table: NDArray | None = field(default=None, repr=False)
 
@@ -135,16 +137,19 @@ class Envelope:
 
 
 def _one_speed(args) -> tuple[RateLimits, dict]:
-    family, V, spans, decay, gamma, acceleration, tolerance, search_limit, opts = args
+    family, V, spans, decay, fraction, gamma, factor, acceleration, tolerance, search_limit, opts = args
     model = lpv(family, V, spans=spans, **opts)
-    [res] = rate_limits(model, [V], spans=spans, decay=decay, gamma=gamma, acceleration=acceleration,
-                        tolerance=tolerance, search_limit=search_limit)
-    return res, frozen_limits(model, spans, decay, search_limit)
+    [res] = rate_limits(model, [V], spans=spans, decay=decay, decay_fraction=fraction, gamma=gamma,
+                        gamma_factor=factor, acceleration=acceleration, tolerance=tolerance,
+                        search_limit=search_limit)
+    return res, frozen_limits(model, spans, res.decay, search_limit)
 
 
 def morphing_envelope(family: Callable[[float], Wing], speeds, spans: tuple[float, float] = (6.096, 7.62),
-                      decay: float = DEFAULT_DECAY, gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0,
-                      tolerance: float = 0.25, search_limit: float = 20.0, pk: bool = True,
+                      decay: float | None = None, decay_fraction: float = DEFAULT_DECAY_FRACTION,
+                      gamma: float | None = None,
+                      gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
+                      tolerance: float = 0.25, search_limit: float = 10.0, pk: bool = True,
                       pk_spans: int = 5, pk_rates: int = 17, executor: Executor | None = None, label: str = "",
                       **lpv_options) -> Envelope:
     """Certified and frozen-time rate limits of a wing family at each airspeed.
@@ -157,7 +162,8 @@ def morphing_envelope(family: Callable[[float], Wing], speeds, spans: tuple[floa
     if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise InvalidParameterError("speeds", speeds, "need one or more finite airspeeds > 0 (m/s)",
                                     "morphing_envelope")
-    jobs = [(family, float(V), spans, decay, gamma, acceleration, tolerance, search_limit, lpv_options)
+    jobs = [(family, float(V), spans, decay, decay_fraction, gamma, gamma_factor, acceleration, tolerance,
+             search_limit, lpv_options)
             for V in speeds]
     results = list(executor.map(_one_speed, jobs)) if executor is not None else [_one_speed(j) for j in jobs]
     rts = pk_tab = None
@@ -167,5 +173,5 @@ def morphing_envelope(family: Callable[[float], Wing], speeds, spans: tuple[floa
         pk_tab = pk_flutter_table(family, np.linspace(spans[0], spans[1], int(pk_spans)), rts)
         frozen_pk = tuple(pk_limits(pk_tab, rts, float(V)) for V in speeds)
     return Envelope(speeds, tuple(r for r, _ in results), tuple(f for _, f in results), frozen_pk,
-                    (float(spans[0]), float(spans[1])), float(decay), float(gamma), float(search_limit), label,
-                    rts, pk_tab)
+                    (float(spans[0]), float(spans[1])), decay, gamma, float(search_limit), label,
+                    float(gamma_factor), float(decay_fraction), rts, pk_tab)

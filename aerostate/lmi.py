@@ -42,15 +42,30 @@ from numpy.typing import NDArray
 from .errors import InvalidParameterError
 from .lpvmodel import LPVModel
 
-__all__ = ["Certificate", "certify", "rate_vertices", "check_certificate", "decay_rate", "RateLimits",
-           "rate_limits", "DEFAULT_GAMMA", "DEFAULT_DECAY"]
+__all__ = [
+    "DEFAULT_DECAY",
+    "DEFAULT_DECAY_FRACTION",
+    "DEFAULT_GAMMA",
+    "DEFAULT_GAMMA_FACTOR",
+    "Certificate",
+    "RateLimits",
+    "certify",
+    "check_certificate",
+    "decay_rate",
+    "rate_limits",
+    "rate_vertices",
+]
 
 log = logging.getLogger(__name__)
 
-#: Default amplification bound (energy-norm amplitude at most sqrt(100) = 10 times its start).
-DEFAULT_GAMMA = 100.0
+#: Default amplification bound of :func:`certify` (|z| at most sqrt(1000) ~ 32 times its start).
+DEFAULT_GAMMA = 1000.0
 #: Default required decay rate (1/s).
 DEFAULT_DECAY = 0.0
+#: Default ratio of the certificate's amplification bound to the frozen wing's own (rate_limits).
+DEFAULT_GAMMA_FACTOR = 4.0
+#: Default fraction of the frozen wing's decay rate that a maneuver must keep (rate_limits).
+DEFAULT_DECAY_FRACTION = 0.5
 _STATUSES = ("feasible", "infeasible", "solver_failed")
 
 
@@ -154,8 +169,9 @@ def _validate(model: LPVModel, rates, spans, decay: float, gamma: float, acceler
                                     f"[{model.spans[0]}, {model.spans[-1]}] m", "certify")
     if not (np.isfinite(decay) and decay >= 0):
         raise InvalidParameterError("decay", decay, "it must be a finite decay rate >= 0 (1/s)", "certify")
-    if not (np.isfinite(gamma) and gamma >= 1):
-        raise InvalidParameterError("gamma", gamma, "it must be a finite amplification bound >= 1", "certify")
+    if gamma is not None and not (np.isfinite(gamma) and gamma >= 1):
+        raise InvalidParameterError("gamma", gamma, "it must be a finite amplification bound >= 1, or None "
+                                    "(find the smallest)", "certify")
     if not (np.isfinite(acceleration) and acceleration >= 0):
         raise InvalidParameterError("acceleration", acceleration, "it must be a finite bound >= 0 (m/s^2)",
                                     "certify")
@@ -168,7 +184,7 @@ def _initial_grid(model: LPVModel, spans: tuple[float, float]) -> NDArray:
 
 
 def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
-            decay: float = DEFAULT_DECAY, gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0,
+            decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11) -> Certificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
@@ -182,8 +198,10 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         Span range (default the model's).
     decay : float
         Required decay rate ``alpha`` (1/s) of ``|z|``.
-    gamma : float
+    gamma : float or None
         Bound on ``P`` (``I <= P <= gamma I``): the amplitude grows at most ``sqrt(gamma)``.
+        None: find the smallest bound for which a ``P`` exists on the grid (then reported
+        in ``gamma``).
     acceleration : float
         Bound on the morphing acceleration (m/s^2); 0 covers constant-rate segments only (a
         jump of the rate is an impulse of acceleration that moves the state: see docs/lpv.md).
@@ -260,22 +278,32 @@ def _lyap_map(A: NDArray, S: NDArray) -> NDArray:
     return (np.kron(A.T, I) + np.kron(I, A.T)) @ S
 
 
-def _solve(model: LPVModel, rates, g: NDArray, decay: float, gamma: float, acceleration: float,
-           margin: float, interior: int = 1, floor: float = 1.0, time_scale: float = 1.0,
-           minimise: bool = True) -> Certificate:
-    """One SDP: minimise ``s`` with every vertex condition ``<= s I`` (always feasible; certified iff ``s < 0``).
+def _solve(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | None, acceleration: float,
+           margin: float, interior: int = 1, floor: float = 1.0) -> Certificate:
+    """One SDP on the sample points (grid spans with each neighbouring slope, ``interior`` points per interval).
 
-    Posing the margin ``s`` as the objective, rather than a pure feasibility problem, keeps
-    Clarabel on a strictly feasible problem (no infeasibility detection needed, which failed
-    on ill-conditioned cases), and ``s`` measures how far from a certificate a case is.
-    The conditions are built as numpy linear maps of the vectorised ``P`` so that cvxpy
-    compiles one affine expression per LMI.
+    With a given ``gamma``: minimise the margin ``s`` with every condition ``<= s I`` and
+    ``s >= -floor`` (always feasible; certified iff ``s < -margin``). Posing the margin as the
+    objective, rather than a pure feasibility problem, keeps Clarabel on a strictly feasible
+    problem: the feasibility form ended in ``SolverError`` on most infeasible cases
+    (measured: 8 of 8 ASAPP boxes beyond the limit) instead of a certificate of
+    infeasibility. ``s`` also measures how far from a certificate a case is, which the
+    rate-limit search uses. The floor stops the solver pushing ``P`` to extremes once a
+    comfortable margin is reached (a smaller ``P`` swing between grid spans passes the
+    dense re-check more often).
+
+    With ``gamma=None``: minimise ``t`` with ``I <= P <= t I`` and the conditions
+    ``<= -margin I`` (the smallest amplification bound on this grid, e.g. of the frozen wing).
+
+    The conditions are numpy linear maps of the vectorised ``P`` so that cvxpy compiles one
+    affine expression per LMI.
     """
     import cvxpy as cp
 
     f = model.free_states
-    w = model.omega_ref * time_scale
+    w = model.omega_ref
     n_g = g.size
+    minimise = gamma is not None
     verts = rate_vertices(*rates)
     accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
     S = _sym_basis(f)
@@ -292,7 +320,7 @@ def _solve(model: LPVModel, rates, g: NDArray, decay: float, gamma: float, accel
     cons = []
     for k in range(n_g):
         Pk = mat(S @ p[k])
-        cons += [Pk >> I, Pk << gamma * I]
+        cons += [Pk >> I, Pk << (gamma * I if minimise else s * I)]
     count = 0
     # sample points: every grid span with each neighbouring slope, and `interior` points
     # inside each interval (P there is the affine combination of its two ends)
@@ -314,8 +342,7 @@ def _solve(model: LPVModel, rates, g: NDArray, decay: float, gamma: float, accel
                 for Sl in (slopes if v1 != 0 else slopes[:1]):
                     cons.append(mat(base + (v1 / w) * Sl) << (s * I if minimise else -margin * I))
                     count += 1
-    prob = (cp.Problem(cp.Minimize(s), cons + [s >= -floor]) if minimise
-            else cp.Problem(cp.Minimize(0), cons))
+    prob = cp.Problem(cp.Minimize(s), cons + ([s >= -floor] if minimise else []))
     info = {"solver": "CLARABEL", "states": f, "grid_spans": n_g, "lmis": count, "lmi_size": f,
             "variables": n_g * m + 1}
     t0 = time.perf_counter()
@@ -326,9 +353,12 @@ def _solve(model: LPVModel, rates, g: NDArray, decay: float, gamma: float, accel
         info.update(status="SolverError", solve_time=time.perf_counter() - t0, grid_margin=None)
         return Certificate("solver_failed", f"Clarabel raised: {exc}", rates, span, acceleration, decay,
                            gamma, g, np.nan, info)
-    sval = None if not minimise or s.value is None else float(s.value)
-    info.update(status=str(prob.status), solve_time=time.perf_counter() - t0, grid_margin=sval,
-                formulation="minimise margin" if minimise else "feasibility")
+    sval = None if s.value is None else float(s.value)
+    info.update(status=str(prob.status), solve_time=time.perf_counter() - t0,
+                grid_margin=sval if minimise else None, gamma_min=None if minimise else sval,
+                formulation="minimise margin" if minimise else "minimise gamma")
+    if not minimise and sval is not None:
+        gamma = sval
     st = prob.status
     if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) and not minimise:
         return Certificate("infeasible", f"no piecewise-affine P on {n_g} grid spans with I <= P <= {gamma:g} I "
@@ -431,10 +461,16 @@ class RateLimits:
         ``"limited"`` (bisected to ``tolerance``), ``"certified to search limit"``,
         ``"no stable rate"`` or ``"solver_failed"``.
     status : str
-        ``"no stable rate"`` when the frozen wing (rate 0) is not certified somewhere in the
-        span range, ``"certified to search limit"`` when both directions are, ``"limited"``
-        when at least one limit was found, ``"solver_failed"`` when a solve failed.
+        ``"no stable rate"`` when a frozen eigenvalue (rate 0, dense spans) has
+        ``Re >= -decay`` somewhere in the span range; ``"frozen not certified"`` when the frozen
+        wing is stable but no Lyapunov matrix within ``gamma`` proves it (raise ``gamma``);
+        ``"certified to search limit"`` when both directions are; ``"limited"`` when at least
+        one limit was found; ``"solver_failed"`` when a solve failed.
     decay, gamma, acceleration, tolerance, search_limit : float
+    gamma_frozen : float or None
+        Smallest amplification bound certifying the frozen wing (when ``gamma`` was derived).
+    frozen_growth : float
+        Largest frozen real part over the span range at rate 0 (1/s).
     certified_decay : float or None
         Certified decay rate (1/s) at the box ``decay_box`` when asked.
     certificates : dict
@@ -450,13 +486,16 @@ class RateLimits:
     retraction_status: str
     status: str
     decay: float
-    gamma: float
+    gamma: float | None
     acceleration: float
     tolerance: float
     search_limit: float
     spans: tuple[float, float]
     certified_decay: float | None = None
     decay_box: tuple[float, float] | None = None
+    gamma_frozen: float | None = None
+    frozen_growth: float = np.nan
+    message: str = ""
     certificates: dict = field(default_factory=dict, repr=False)
     solves: int = 0
     wall_time: float = 0.0
@@ -468,7 +507,9 @@ class RateLimits:
                 "extension_status": self.extension_status, "retraction_status": self.retraction_status,
                 "decay": self.decay, "gamma": self.gamma, "acceleration": self.acceleration,
                 "tolerance": self.tolerance, "search_limit": self.search_limit, "spans": list(self.spans),
-                "certified_decay": self.certified_decay, "solves": self.solves}
+                "certified_decay": self.certified_decay, "gamma_frozen": self.gamma_frozen,
+                "frozen_growth": self.frozen_growth, "message": self.message, "solves": self.solves,
+                "wall_time": self.wall_time}
 
 
 def _score(c: Certificate) -> float:
@@ -522,9 +563,10 @@ def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, searc
     return lo, "limited", best
 
 
-def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.62), decay: float = DEFAULT_DECAY,
-                gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0, tolerance: float = 0.1,
-                search_limit: float = 20.0, decay_box: tuple[float, float] | None = None,
+def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.62), decay: float | None = None,
+                decay_fraction: float = DEFAULT_DECAY_FRACTION, gamma: float | None = None,
+                gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
+                tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
                 **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
@@ -537,8 +579,22 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
         Airspeeds (m/s).
     spans : (float, float)
         Span range of the maneuvers (m).
-    decay, gamma, acceleration
+    decay : float, optional
+        Required decay rate (1/s). Default ``decay_fraction`` times the frozen wing's own
+        decay rate over the span range (``-max Re lambda`` at rate 0): the maneuver may
+        use up the rest of the frozen margin. Near the flutter boundary the frozen margin
+        goes to zero, and so do the limits (docs/lpv.md explains the choice).
+    decay_fraction : float
+        See ``decay``.
+    acceleration : float
         As in :func:`certify`.
+    gamma : float, optional
+        Amplification bound of the certificates. Default: ``gamma_factor`` times the smallest
+        bound that certifies the frozen wing (rate 0) over the span range, ``gamma_frozen``:
+        the maneuver may cost at most ``sqrt(gamma_factor)`` in amplitude over what the
+        frozen wing itself needs (docs/lpv.md explains the choice).
+    gamma_factor : float
+        See ``gamma``.
     tolerance : float
         Bisection tolerance on the rates (m/s).
     search_limit : float
@@ -568,7 +624,6 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
                                     "rate_limits")
     out = []
     for V in speeds:
-        t0 = time.perf_counter()
         if hasattr(model_or_family, "coefficients_grid"):
             model = model_or_family
             if abs(model.speed - V) > 1e-9 * V:
@@ -579,28 +634,60 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
         else:
             raise InvalidParameterError("model_or_family", type(model_or_family).__name__,
                                         "pass an LPVModel or a wing family span -> Wing", "rate_limits")
-        counter = [1]
-        frozen = certify(model, (0.0, 0.0), spans, decay, gamma, acceleration)
-        common = dict(decay=decay, gamma=gamma, acceleration=acceleration, tolerance=tolerance,
-                      search_limit=search_limit, spans=frozen.spans)
-        if not frozen.feasible:
-            st = "solver_failed" if frozen.status == "solver_failed" else "no stable rate"
-            out.append(RateLimits(float(V), None, None, st, st, st, certificates={"frozen": frozen},
-                                  solves=counter[0], wall_time=time.perf_counter() - t0, **common))
-            continue
-        ext, ext_st, ext_c = _limit(model, +1, spans, decay, gamma, acceleration, tolerance, search_limit, counter,
-                                    frozen)
-        ret, ret_st, ret_c = _limit(model, -1, spans, decay, gamma, acceleration, tolerance, search_limit, counter,
-                                    frozen)
-        sts = {ext_st, ret_st}
-        status = ("solver_failed" if "solver_failed" in sts else
-                  "certified to search limit" if sts == {"certified to search limit"} else "limited")
-        cd = None
-        if decay_box is not None:
-            cd, _ = decay_rate(model, decay_box, spans, gamma, acceleration)
-        out.append(RateLimits(float(V), ext, ret, ext_st, ret_st, status, certified_decay=cd, decay_box=decay_box,
-                              certificates={"extension": ext_c or frozen, "retraction": ret_c or frozen},
-                              solves=counter[0], wall_time=time.perf_counter() - t0, **common))
-        log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
-                 counter[0])
+        out.append(_limits_at(model, float(V), spans, decay, decay_fraction, gamma, gamma_factor, acceleration,
+                              tolerance, search_limit, decay_box))
     return out
+
+
+def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_factor, acceleration, tolerance,
+               search_limit, decay_box) -> RateLimits:
+    """:func:`rate_limits` at one airspeed for one LPV model."""
+    t0 = time.perf_counter()
+    counter = [0]
+    lo_, hi_ = _validate(model, (0.0, 0.0), spans, 0.0 if decay is None else decay, 1.0, acceleration)[1]
+    worst_re = max(float(np.max(model.frozen_eigenvalues(L).real)) for L in np.linspace(lo_, hi_, 33))
+    requested = decay
+    decay = max(0.0, -decay_fraction * worst_re) if requested is None else float(decay)
+    common = {"decay": decay, "acceleration": acceleration, "tolerance": tolerance, "search_limit": search_limit,
+              "spans": (lo_, hi_), "frozen_growth": worst_re}
+
+    def stop(st: str, msg: str, g, certs: dict) -> RateLimits:
+        return RateLimits(float(V), None, None, st, st, st, gamma=g, message=msg, certificates=certs,
+                          solves=counter[0], wall_time=time.perf_counter() - t0, **common)
+
+    if worst_re >= -decay and not (requested is None and worst_re < 0):
+        return stop("no stable rate", f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -decay "
+                    f"somewhere in [{lo_:g}, {hi_:g}] m", gamma, {})
+    g, g0 = gamma, None
+    if gamma is None:
+        # the smallest bound on the grid (one SDP; the certificate at gamma_factor times it
+        # is then solved and re-checked densely like any other)
+        counter[0] += 1
+        c0 = _solve(model, (0.0, 0.0), _initial_grid(model, (lo_, hi_)), decay, None, acceleration, 1e-6)
+        g0 = c0.solver.get("gamma_min")
+        if c0.status == "solver_failed" or g0 is None:
+            return stop("solver_failed", c0.message, None, {"frozen": c0})
+        g = gamma_factor * max(g0, 1.0)
+    counter[0] += 1
+    frozen = certify(model, (0.0, 0.0), spans, decay, g, acceleration)
+    common["gamma_frozen"] = g0
+    if not frozen.feasible:
+        st = "solver_failed" if frozen.status == "solver_failed" else "frozen not certified"
+        return stop(st, f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with "
+                    f"I <= P <= {g:g} I proves it on this grid; raise gamma. {frozen.message}", g,
+                    {"frozen": frozen})
+    ext, ext_st, ext_c = _limit(model, +1, spans, decay, g, acceleration, tolerance, search_limit, counter,
+                                frozen)
+    ret, ret_st, ret_c = _limit(model, -1, spans, decay, g, acceleration, tolerance, search_limit, counter,
+                                frozen)
+    sts = {ext_st, ret_st}
+    status = ("solver_failed" if "solver_failed" in sts else
+              "certified to search limit" if sts == {"certified to search limit"} else "limited")
+    cd = None
+    if decay_box is not None:
+        cd, _ = decay_rate(model, decay_box, spans, g, acceleration)
+    log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
+             counter[0])
+    return RateLimits(float(V), ext, ret, ext_st, ret_st, status, gamma=g, certified_decay=cd, decay_box=decay_box,
+                      certificates={"extension": ext_c or frozen, "retraction": ret_c or frozen},
+                      solves=counter[0], wall_time=time.perf_counter() - t0, **common)

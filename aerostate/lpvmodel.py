@@ -32,8 +32,8 @@ outright (MODEL.md section 7).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import numpy as np
 import scipy.linalg
@@ -42,10 +42,17 @@ from scipy.interpolate import CubicSpline
 
 from .aero.rfa import DEFAULT_K_MAX, fit_theodorsen
 from .errors import InvalidParameterError
-from .statespace import ModalBasis, _load_vectors, _system_name, modal_basis, model_on_basis, system_matrices
+from .statespace import (
+    ModalBasis,
+    _load_vectors,
+    _system_name,
+    modal_basis,
+    model_on_basis,
+    system_matrices,
+)
 from .wing import Wing
 
-__all__ = ["LPVModel", "lpv", "DEFAULT_LPV_MODES", "DEFAULT_LPV_LAGS"]
+__all__ = ["DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "LPVModel", "lpv"]
 
 log = logging.getLogger(__name__)
 
@@ -304,7 +311,7 @@ def _transform(family, basis, L: float, aero_scale: NDArray) -> tuple[NDArray, N
     structural energy of the frozen wing at every span; aerodynamic states scaled by
     ``aero_scale``, gust states unscaled.
     """
-    def T_at(span: float) -> NDArray:  # noqa: D401
+    def T_at(span: float) -> NDArray:
         K, M = _structural(family, basis, span)
         n = K.shape[0]
         T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))

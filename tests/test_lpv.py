@@ -78,7 +78,7 @@ def test_lpv_frozen_flutter_speed_matches_pk():
         m = lpv(FAM, 120.0, grid=np.array([L - 0.01, L + 0.01]) if L < 7 else np.array([L - 0.02, L]))
         basis = m.basis
 
-        def growth(V: float) -> float:
+        def growth(V: float, L=L, basis=basis, m=m) -> float:
             mm = model_on_basis(FAM(L), basis)
             A = system_matrices(mm, V, 1.225, theodorsen_fit=fit_theodorsen(m.lags)).A
             return float(np.max(np.linalg.eigvals(A[:m.free_states, :m.free_states]).real))
@@ -189,6 +189,10 @@ def test_rate_limits_statuses(small):
     hot = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
     [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
     assert high.status == "no stable rate" and high.extension_limit is None
+    [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
+    assert tight.status == "frozen not certified" and "raise gamma" in tight.message
+    [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5)
+    assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
         rate_limits(small, [100.0])
 
