@@ -175,11 +175,12 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         Span history (:func:`aerostate.schedule.ramp`, or any ``from_callable``).
     density : float
     initial : ndarray, optional
-        Initial state (default: unit velocity of basis mode ``tracked_mode``, scaled 1e-3).
+        Initial state (default: velocity 1e-3 of basis vector ``tracked_mode``, 0-based: the
+        default 1 is the second vector).
     gust, torque : callable, optional
         Inputs as functions of time (m/s, N m).
     tracked_mode : int
-        Basis mode whose in-vacuo frequency scales the action.
+        Basis vector (0-based) whose in-vacuo frequency scales the action.
     method : str
         ``solve_ivp`` method, or ``"magnus4"`` (fixed ``step``; exact for frozen matrices,
         so not limited by stiff basis vectors; free responses only).
@@ -252,7 +253,9 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         w2 = scipy.linalg.eigh(m["stiffness"], m["mass"], eigvals_only=True, subset_by_index=[j, j])[0]
         action[i] = energy[i] / np.sqrt(max(w2, 1e-300))
     stats = {"nfev": int(sol.nfev), "rhs_calls": calls[0], "method": method, "rtol": rtol, "atol": atol,
-             "states": N, "step": step, "max_commutator": getattr(sol, "max_commutator", None)}
+             "states": N, "step": step, "max_commutator": getattr(sol, "max_commutator", None),
+             "speed": float(speed), "density": float(density), "lags": int(lags), "k_max": float(k_max),
+             "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
     return Simulation(int(sol.status), str(sol.message), t, sol.y, sm0_states, outs, span, rate, acc, energy,
                       action, stats)
 

@@ -204,7 +204,8 @@ def test_slow_deployment_adiabatic_invariant(start, end):
     sec = uniform(4)
     fam = matrix_family(family_of(sec), (1.0, 1.5), points=41)
     q0 = 0.01 * aerostate.modes(family_of(sec)(start), count=1).shapes[:, 0]
-    res = simulate_structure(fam, ramp(start, end, 0.002), q0, method="magnus4", step=0.04)
+    res = simulate_structure(fam, ramp(start, end, 0.002), q0, method="magnus4", step=0.02)
+    assert res.success, res.message  # the step guard accepts this step (it rejects 0.04)
     h = res.tip_plunge
     peaks = [i for i in range(1, h.size - 1) if h[i] > h[i - 1] and h[i] >= h[i + 1]]
     assert len(peaks) > 80
@@ -213,6 +214,82 @@ def test_slow_deployment_adiabatic_invariant(start, end):
     w0, w1 = (aerostate.modes(family_of(sec)(L), count=1).frequencies[0] for L in (start, end))
     assert res.energy[-1] / w1 == pytest.approx(res.energy[0] / w0, rel=2e-3)
     assert res.energy[-1] * end**2 == pytest.approx(res.energy[0] * start**2, rel=2e-3)
+
+
+def _adiabatic_measures(elements: int, start: float, end: float, step: float) -> dict:
+    """Slow deployment (0.002 m/s, about 93 cycles), first bending mode: amplitude exponent and actions.
+
+    - ``exponent``: slope of ln(tip amplitude) against ln(L), the peaks refined by a parabola
+      through the three samples around each (the raw sampled peaks carry a bias of
+      ``(omega step)^2 / 8`` that changes with ``L`` by itself: +0.0018 in the exponent at step 0.04);
+    - ``action``: change over the maneuver of the first mode's action ``J = (adot^2 + omega^2 a^2) /
+      (2 omega)`` (``a = phi' M q``, ``phi`` the frozen mass-normalised mode), averaged over the first
+      and the last four periods;
+    - ``energy_action``: the change of ``E / omega_1`` end to end, as in the test above (total energy:
+      it also sees the integrator's error in the unresolved stiff modes).
+    """
+    import scipy.linalg
+
+    sec = uniform(elements)
+    fam = matrix_family(family_of(sec), (1.0, 1.5), points=41)
+    q0 = 0.01 * aerostate.modes(family_of(sec)(start), count=1).shapes[:, 0]
+    res = simulate_structure(fam, ramp(start, end, 0.002), q0, method="magnus4", step=step)
+    h = res.tip_plunge
+    pk = np.array([i for i in range(1, h.size - 1)
+                   if h[i] > h[i - 1] and h[i] >= h[i + 1] and h[i] > 0.5 * np.abs(h).max()])
+    y0, y1, y2 = h[pk - 1], h[pk], h[pk + 1]
+    shift = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)              # vertex of the parabola, in steps
+    amplitude = y1 - 0.25 * (y0 - y2) * shift
+    span = np.interp(res.t[pk] + shift * (res.t[1] - res.t[0]), res.t, res.span)
+    exponent = np.polyfit(np.log(span), np.log(amplitude), 1)[0]
+
+    def omega_mode(L: float) -> tuple[float, np.ndarray, np.ndarray]:
+        m = fam(L)
+        w2, phi = scipy.linalg.eigh(m["stiffness"], m["mass"], subset_by_index=[0, 0])
+        return float(np.sqrt(w2[0])), phi[:, 0], m["mass"]
+
+    def mean_action(window: np.ndarray) -> float:
+        J = np.empty(window.size)
+        for k, i in enumerate(window):
+            w, phi, M = omega_mode(res.span[i])
+            a, adot = phi @ M @ res.q[:, i], phi @ M @ res.qdot[:, i]
+            J[k] = 0.5 * (adot**2 + w**2 * a**2) / w
+        t = res.t[window]
+        return np.trapezoid(J, t) / (t[-1] - t[0])
+
+    w_start, w_end = omega_mode(start)[0], omega_mode(end)[0]
+    first = np.flatnonzero(res.t <= 4 * 2 * np.pi / w_start)
+    last = np.flatnonzero(res.t >= res.t[-1] - 4 * 2 * np.pi / w_end)
+    w0, w1 = (aerostate.modes(family_of(sec)(L), count=1).frequencies[0] for L in (start, end))
+    return {"status": res.status, "exponent": exponent, "peaks": pk.size,
+            "action": mean_action(last) / mean_action(first) - 1,
+            "energy_action": (res.energy[-1] / w1) / (res.energy[0] / w0) - 1}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start, end", [(1.0, 1.5), (1.5, 1.0)])
+def test_adiabatic_invariant_is_mesh_and_step_converged(start, end):
+    """MODEL.md section 3 checks 2-3, converged: 4 and 8 elements, Magnus steps 0.02 and 0.01 s (all
+    within the commutator guard, which flags 0.04 s on 4 elements and 0.02 s on 8).
+
+    Measured, extension / retraction, for (4 el, 0.02 s), (4 el, 0.01 s), (8 el, 0.01 s):
+    exponent 0.49999 / 0.49998, 0.50024 / 0.49997, 0.50014 / 0.49999 (largest change between
+    settings 2.5e-4); first-mode action change -4.9e-5 / -1.7e-5, 2.3e-6 / 1.1e-5, 3.8e-5 / 3.4e-5.
+    The total-energy action ``E / omega_1`` is the weaker measure: it changes by 4.8e-4 / -6.5e-5,
+    4.5e-4 / 4.2e-5, 2.2e-3 / 1.2e-3 and is not step-converged on 8 elements at 0.01 s (2.4e-4 at
+    0.005 s): it also carries the Magnus error in the unresolved stiff modes.
+    """
+    runs = {(n, h): _adiabatic_measures(n, start, end, h) for n, h in ((4, 0.02), (4, 0.01), (8, 0.01))}
+    for r in runs.values():
+        assert r["status"] == 0 and r["peaks"] > 80
+        assert r["exponent"] == pytest.approx(0.5, abs=5e-4)
+        assert abs(r["action"]) < 1e-4
+        assert abs(r["energy_action"]) < 3e-3
+    step_change = runs[4, 0.01]["exponent"] - runs[4, 0.02]["exponent"]
+    mesh_change = runs[8, 0.01]["exponent"] - runs[4, 0.01]["exponent"]
+    assert abs(step_change) < 5e-4 and abs(mesh_change) < 5e-4
+    assert abs(runs[4, 0.01]["action"] - runs[4, 0.02]["action"]) < 1e-4
+    assert abs(runs[8, 0.01]["action"] - runs[4, 0.01]["action"]) < 1e-4
 
 
 def test_magnus_agrees_with_dop853():
