@@ -9,6 +9,8 @@ Examples
     aerostate modes --wing goland --count 6 --json
     aerostate flutter --wing asapp --span 6.111 --outboard-ea 0.13 --spring-gj 0.01 --rate 10 --json
     aerostate study --out study --workers 2
+    aerostate study --out study --time-domain --workers 2
+    aerostate rate-limits --wing asapp --outboard-ea 0.13 --speeds 100:120:5 --json --plot envelope.png
     aerostate report --out report
 """
 
@@ -24,6 +26,7 @@ import numpy as np
 from typing import Any, Sequence
 
 from .errors import AerostateError, InvalidParameterError
+from .lmi import DEFAULT_GAMMA_FACTOR as DEFAULT_GAMMA_FACTOR_CLI
 from .model import DEFAULT_MODES, build_model
 from .wing import ASAPP_ELEMENTS, PRESETS, Wing, asapp, resolve_wing
 
@@ -183,15 +186,40 @@ def cmd_study(args: argparse.Namespace) -> int:
                                         "pip install 'aerostate[distributed]'") from None
         client = Client(args.scheduler)
         executor = client.get_executor()
+    td_cfg = None
+    if args.time_domain:
+        from .timestudy import TimeDomainConfig
+
+        td_kwargs = {k: kwargs[k] for k in ("spans", "outboard_ea", "spring_gj", "modes") if k in kwargs}
+        if args.maneuver_rates:
+            td_kwargs["maneuver_rates"] = _floats(args.maneuver_rates, "--maneuver-rates")
+        if args.local_rates:
+            td_kwargs["local_rates"] = _floats(args.local_rates, "--local-rates")
+        td_cfg = TimeDomainConfig(**td_kwargs)          # validated before anything runs
+    elif args.maneuver_rates or args.local_rates:
+        raise InvalidParameterError("--maneuver-rates" if args.maneuver_rates else "--local-rates",
+                                    args.maneuver_rates or args.local_rates, "they apply with --time-domain only")
+    td = None
     try:
         result = run_study(args.out, cfg, executor=executor, workers=args.workers,
                            progress=False if args.quiet else None)
+        if td_cfg is not None:
+            from .timestudy import run_time_domain
+
+            td = run_time_domain(args.out, td_cfg, executor=executor, workers=args.workers,
+                                 progress=False if args.quiet else None)
     finally:
         if client is not None:
             client.close()
     paths = write_outputs(result, args.out)
     print(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
           f"in {result.wall_time:.1f} s -> {result.csv_path}, " + ", ".join(p.name for p in paths))
+    if td is not None:
+        from .timestudy import write_time_domain_outputs
+
+        td_paths = write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
+        print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
+              f"{td.wall_time:.1f} s -> {td.csv_path}, " + ", ".join(p.name for p in td_paths))
     return 0
 
 
@@ -258,6 +286,84 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         fig.savefig(args.plot, dpi=110)
     print(f"simulate: status {res.status} ({res.message}); {res.t.size} samples -> {args.out}")
     return 0 if res.success else 3
+
+
+def _speed_range(text: str) -> tuple[float, ...]:
+    parts = text.split(":")
+    try:
+        if len(parts) == 3:
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1 or hi < lo or lo <= 0:
+                raise ValueError
+            return tuple(float(x) for x in np.linspace(lo, hi, n))
+        return tuple(float(x) for x in text.replace(",", " ").split())
+    except ValueError:
+        raise InvalidParameterError("--speeds", text, "use LO:HI:N (0 < LO <= HI, N >= 1) or a list of "
+                                    "airspeeds, e.g. 100:120:5") from None
+
+
+def _span_pair(text: str) -> tuple[float, float]:
+    parts = text.split(":")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+        if len(parts) != 2 or not 0 < lo < hi:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise InvalidParameterError("--spans", text, "use LO:HI half spans (m) with 0 < LO < HI, "
+                                    "e.g. 6.096:7.62") from None
+    return lo, hi
+
+
+def cmd_rate_limits(args: argparse.Namespace) -> int:
+    from functools import partial
+
+    from .envelope import morphing_envelope
+
+    if args.wing != "asapp":
+        raise InvalidParameterError("--wing", args.wing, "rate limits need a morphing wing family: use --wing asapp")
+    ea = 0.33 if args.outboard_ea is None else args.outboard_ea
+    gj = 1.0 if args.spring_gj is None else args.spring_gj
+    fam = partial(asapp, outboard_ea=ea, spring_gj=gj)
+    speeds = _speed_range(args.speeds)
+    spans = _span_pair(args.spans)
+    opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
+    executor = None
+    if args.workers > 1 and len(speeds) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        executor = ProcessPoolExecutor(max_workers=args.workers)
+    try:
+        env = morphing_envelope(fam, speeds, spans=spans, decay=args.decay, decay_fraction=args.decay_fraction,
+                                gamma=args.gamma,
+                                gamma_factor=args.gamma_factor, acceleration=args.acceleration, tolerance=args.tolerance,
+                                search_limit=args.search_limit, pk=not args.no_pk, executor=executor,
+                                label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ", **opts)
+    finally:
+        if executor is not None:
+            executor.shutdown()
+    records = env.records()
+    if args.plot:
+        from .plots import plot_envelope
+
+        plot_envelope(env, args.plot)
+    if args.json:
+        print(json.dumps([{k: _clean(v) for k, v in r.items()} for r in records], indent=2, default=_json_default))
+    else:
+        gam = f"{args.gamma:g}" if args.gamma else f"{args.gamma_factor:g} x frozen"
+        dec = f"{args.decay:g} 1/s" if args.decay is not None else f"{args.decay_fraction:g} x frozen"
+        print(f"rate limits, ASAPP EA {ea:g}c spring {100 * gj:g}% GJ, spans {spans[0]:g}-{spans[1]:g} m, "
+              f"decay {dec}, gamma {gam} (retraction as a positive rate)")
+        print(f"{'speed':>8} {'extension':>10} {'retraction':>11} {'frozen ss ext/ret':>19} {'frozen pk ext/ret':>19}"
+              "  status")
+
+        def fmt(x: float | None) -> str:
+            return "-" if x is None else f"{x:.2f}"
+
+        for r in records:
+            print(f"{r['speed']:8.2f} {fmt(r['extension_limit']):>10} {fmt(r['retraction_limit']):>11} "
+                  f"{fmt(r['frozen_ss_extension']) + '/' + fmt(r['frozen_ss_retraction']):>19} "
+                  f"{fmt(r['frozen_pk_extension']) + '/' + fmt(r['frozen_pk_retraction']):>19}  {r['status']}")
+    return 3 if any(r["status"] == "solver_failed" for r in records) else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -346,7 +452,41 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--workers", type=int, default=2, help="worker processes (default 2; 1: serial)")
     st.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.add_argument("--time-domain", action="store_true",
+                    help="also the time-domain boundaries (local windows and whole maneuvers, simulated) beside the "
+                    "frozen-time curves: time_domain.csv, time_domain_span_*.png, time_domain.md; spans default "
+                    "6.111, EA '0.13 0.33'; --spans/--outboard-ea/--spring-gj/--modes apply to both")
+    st.add_argument("--maneuver-rates", help="rates of whole 6.096 <-> 7.62 m maneuvers (m/s, + extension), "
+                    "default '-10 -5 -2 -1 1 2 5 10' (with --time-domain)")
+    st.add_argument("--local-rates", help="rates of the local windows (m/s), default '-1 -0.5 -0.25 0 0.25 0.5 1' "
+                    "(with --time-domain)")
     st.set_defaults(func=cmd_study)
+
+    rl = sub.add_parser("rate-limits", help="LMI-certified extension/retraction rate limits against airspeed")
+    rl.add_argument("--wing", default="asapp", help="asapp (the morphing family)")
+    rl.add_argument("--outboard-ea", type=float, help="ASAPP outboard elastic axis, default 0.33")
+    rl.add_argument("--spring-gj", type=float, help="ASAPP spring GJ fraction, default 1")
+    rl.add_argument("--speeds", required=True, help="airspeeds LO:HI:N or a list (m/s)")
+    rl.add_argument("--spans", default="6.096:7.62", help="span range LO:HI (m), default 6.096:7.62")
+    rl.add_argument("--decay", type=float, help="required decay rate alpha (1/s); default --decay-fraction times "
+                    "the frozen wing's own decay rate")
+    rl.add_argument("--decay-fraction", type=float, default=0.5, help="see --decay (default 0.5)")
+    rl.add_argument("--gamma", type=float, help="amplification bound on P (|x| grows at most sqrt(gamma)); "
+                    "default --gamma-factor times the frozen wing's own bound")
+    rl.add_argument("--gamma-factor", type=float, default=DEFAULT_GAMMA_FACTOR_CLI,
+                    help=f"ratio of gamma to the frozen wing's bound when --gamma is not given "
+                    f"(default {DEFAULT_GAMMA_FACTOR_CLI:g})")
+    rl.add_argument("--acceleration", type=float, default=0.0, help="bound on the morphing acceleration (m/s^2)")
+    rl.add_argument("--tolerance", type=float, default=0.25, help="rate tolerance of the search (m/s)")
+    rl.add_argument("--search-limit", type=float, default=10.0, help="largest rate searched (m/s), default 10")
+    rl.add_argument("--modes", type=int, help="LPV modal basis size (default 3)")
+    rl.add_argument("--lags", type=int, help="Roger lags of the LPV model (default 2)")
+    rl.add_argument("--points", type=int, help="LPV grid spans (default 5)")
+    rl.add_argument("--workers", type=int, default=2, help="processes over airspeeds (default 2)")
+    rl.add_argument("--no-pk", action="store_true", help="skip the frozen-time p-k limits")
+    rl.add_argument("--json", action="store_true", help="JSON list of records")
+    rl.add_argument("--plot", help="PNG of the morphing envelope")
+    rl.set_defaults(func=cmd_rate_limits)
 
     r = sub.add_parser("report", help="write the validation report (markdown + PNG)")
     r.add_argument("--out", required=True, help="output folder")
@@ -363,7 +503,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     # "--rates -10:10:41" would read as an option: glue a negative range to its flag
     for i in range(len(argv) - 1):
-        if argv[i] in ("--rates", "--rate", "--speeds") and argv[i + 1].startswith("-") and argv[i + 1][1:2].isdigit():
+        if argv[i] in ("--rates", "--rate", "--speeds", "--maneuver-rates", "--local-rates") and argv[i + 1].startswith("-") and argv[i + 1][1:2].isdigit():
             argv[i:i + 2] = [f"{argv[i]}={argv[i + 1]}", ""]
     args = build_parser().parse_args([a for a in argv if a != ""])
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,

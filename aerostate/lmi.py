@@ -66,6 +66,8 @@ DEFAULT_DECAY = 0.0
 DEFAULT_GAMMA_FACTOR = 4.0
 #: Default fraction of the frozen wing's decay rate that a maneuver must keep (rate_limits).
 DEFAULT_DECAY_FRACTION = 0.5
+#: Largest amplification bound tried when classifying a frozen wing that no P certifies.
+_GAMMA_CAP = 1e6
 _STATUSES = ("feasible", "infeasible", "solver_failed")
 
 
@@ -666,7 +668,17 @@ def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_facto
         c0 = _solve(model, (0.0, 0.0), _initial_grid(model, (lo_, hi_)), decay, None, acceleration, 1e-6)
         g0 = c0.solver.get("gamma_min")
         if c0.status == "solver_failed" or g0 is None:
-            return stop("solver_failed", c0.message, None, {"frozen": c0})
+            # Clarabel does not always detect an infeasible gamma minimisation; classify with
+            # the (always feasible) margin formulation at a generous bound
+            counter[0] += 1
+            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, acceleration)
+            if big.status == "solver_failed":
+                return stop("solver_failed", f"{c0.message}; {big.message}", None, {"frozen": big})
+            if not big.feasible:
+                return stop("frozen not certified", f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no "
+                            f"P with I <= P <= {_GAMMA_CAP:g} I proves it on this grid. {big.message}", None,
+                            {"frozen": big})
+            g0 = big.gamma_proven
         g = gamma_factor * max(g0, 1.0)
     counter[0] += 1
     frozen = certify(model, (0.0, 0.0), spans, decay, g, acceleration)

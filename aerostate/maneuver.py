@@ -29,6 +29,7 @@ from .errors import InvalidParameterError
 from .model import DEFAULT_MODES
 from .schedule import Schedule
 from .statespace import ModalBasis, _load_vectors, modal_basis, model_on_basis, system_matrices
+from .threads import blas_threads
 from .wing import Wing
 
 __all__ = ["AeroFamily", "aero_family", "Simulation", "simulate", "simulate_family"]
@@ -218,21 +219,8 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
             out = out + B @ np.array([gust(t) if gust else 0.0, torque(t) if torque else 0.0])
         return out
 
-    if method == "magnus4":
-        if gust is not None or torque is not None:
-            raise InvalidParameterError("method", method, "magnus4 integrates free responses; use DOP853 with "
-                                        "gust or torque inputs", "simulate")
-        from .invacuo import _magnus4
-
-        def A_only(t: float) -> NDArray:
-            calls[0] += 1
-            return system(t)[0]
-
-        sol = _magnus4(A_only, y0, T, step, None)
-    else:
-        extra = {"jac": lambda t, y: system(t)[0]} if method in ("Radau", "BDF", "LSODA") else {}
-        sol = solve_ivp(rhs, (0.0, T), y0, method=method, rtol=rtol, atol=atol, max_step=max_step, t_eval=t_eval,
-                        **extra)
+    with blas_threads(1):  # small matrices: threaded BLAS only adds overhead (aerostate.threads)
+        sol = _integrate(system, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque)
     sm0_states = poly["states"]
     t = sol.t
     span = np.asarray(schedule.span(t), dtype=float)
@@ -258,6 +246,26 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
              "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
     return Simulation(int(sol.status), str(sol.message), t, sol.y, sm0_states, outs, span, rate, acc, energy,
                       action, stats)
+
+
+def _integrate(system, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque):
+    """Run the Magnus integrator or ``solve_ivp`` on the assembled right-hand side."""
+    if method == "magnus4":
+        if gust is not None or torque is not None:
+            raise InvalidParameterError("method", method, "magnus4 integrates free responses; use DOP853 with "
+                                        "gust or torque inputs", "simulate")
+        from .invacuo import _magnus4
+
+        def A_only(t: float) -> NDArray:
+            calls[0] += 1
+            return system(t)[0]
+
+        sol = _magnus4(A_only, y0, T, step, None)
+    else:
+        extra = {"jac": lambda t, y: system(t)[0]} if method in ("Radau", "BDF", "LSODA") else {}
+        sol = solve_ivp(rhs, (0.0, T), y0, method=method, rtol=rtol, atol=atol, max_step=max_step, t_eval=t_eval,
+                        **extra)
+    return sol
 
 
 def _rate_polynomial_splines(fam: AeroFamily, speed: float, density: float, tf) -> dict:

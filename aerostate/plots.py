@@ -8,10 +8,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .envelope import Envelope
     from .modes import Modes
     from .stability.pk import FlutterResult
 
-__all__ = ["plot_vg", "plot_modes", "plot_study"]
+__all__ = ["plot_vg", "plot_modes", "plot_study", "plot_time_domain", "plot_envelope"]
 
 
 def _pyplot() -> Any:
@@ -115,3 +116,127 @@ def plot_study(rows: list[dict], span: float, path: str | Path | None = None, ti
         ax.set_xlabel("morphing rate (m/s), + extension")
     fig.suptitle(title or f"Frozen-time flutter vs morphing rate, span {span:g} m")
     return _finish(fig, path, 110)
+
+
+def plot_time_domain(rows: list[dict], frozen_study_rows: list[dict] | None = None, span: float | None = None,
+                     path: str | Path | None = None, title: str | None = None) -> Any:
+    """Flutter boundaries against morphing rate at one span: frozen-time p-k curves beside the
+    time-domain boundaries (rows of :func:`aerostate.timestudy.run_time_domain`).
+
+    One column per spring GJ, one colour per outboard EA. Top row, the whole rate range: the
+    frozen-time p-k flutter speed at the span (line; from ``frozen_study_rows`` when given,
+    else from the time-domain rows), the whole-maneuver time-domain boundary (filled squares)
+    and the frozen-integrated one (open squares); the shaded band spans the rate-0 p-k
+    flutter speeds at the maneuver's two end spans. Bottom row, the slow rates of the local
+    windows, as changes from rate 0 (%): p-k (line), frozen-time window mean (crosses) and
+    time domain (filled circles). Rows without a number are left out.
+    """
+    plt = _pyplot()
+    spans = sorted({r["span"] for r in rows})
+    span = spans[0] if span is None else span
+    sel = [r for r in rows if abs(r["span"] - span) < 1e-9]
+    gjs = sorted({r["spring_gj"] for r in sel})
+    eas = sorted({r["outboard_ea"] for r in sel})
+    ncol = max(1, len(gjs))
+    fig, axes = plt.subplots(2, ncol, figsize=(5.2 * ncol, 8.0), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    def pts(items, key, scale=None):
+        p = sorted((r["rate"], r[key]) for r in items if r.get(key) is not None)
+        x = np.array([a for a, _ in p], dtype=float)
+        y = np.array([b for _, b in p], dtype=float)
+        if scale:
+            y = 100.0 * (y / scale - 1.0)
+        return x, y
+
+    for i, gj in enumerate(gjs):
+        top, bot = axes[0, i], axes[1, i]
+        for k, ea in enumerate(eas):
+            c = colours[k % len(colours)]
+            case = [r for r in sel if r["spring_gj"] == gj and r["outboard_ea"] == ea]
+            loc = [r for r in case if r["measure"] == "local"]
+            man = [r for r in case if r["measure"] == "maneuver"]
+            frozen = [r for r in (frozen_study_rows or []) if abs(r["span"] - span) < 1e-9
+                      and r["spring_gj"] == gj and r["outboard_ea"] == ea]
+            x, y = pts(frozen, "flutter_speed") if frozen else pts(case, "pk_flutter_speed")
+            x, idx = np.unique(x, return_index=True)      # time-domain rows may repeat a rate
+            y = y[idx]
+            top.plot(x, y, "-", color=c, lw=1.3, label=f"EA {ea:.2f}c: frozen p-k at {span:g} m")
+            ends = [r for r in man if r.get("pk_start_span_speed") is not None]
+            if ends:
+                v = [ends[0]["pk_start_span_speed"], ends[0]["pk_end_span_speed"]]
+                top.axhspan(min(v), max(v), color=c, alpha=0.07, lw=0)
+            top.plot(*pts(man, "td_boundary"), "s", color=c, ms=6, label="maneuver, time domain" if k == 0 else None)
+            top.plot(*pts(man, "frozen_boundary"), "s", color=c, ms=7, mfc="none",
+                     label="maneuver, frozen-integrated" if k == 0 else None)
+            # slow rates, relative to rate 0
+            v0 = next((r["pk_rate0_flutter_speed"] for r in case if r.get("pk_rate0_flutter_speed")), None)
+            ok = [r for r in loc if r.get("td_boundary") is not None]
+            if v0 and ok:
+                lo, hi = min(r["rate"] for r in ok), max(r["rate"] for r in ok)
+                band = (x >= lo - 1e-9) & (x <= hi + 1e-9)
+                bot.plot(x[band], 100.0 * (y[band] / v0 - 1.0), "-", color=c, lw=1.3,
+                         label=f"EA {ea:.2f}c: frozen p-k")
+                td0 = next((r["td_boundary"] for r in ok if r["rate"] == 0.0), None)
+                fr0 = next((r["frozen_boundary"] for r in ok if r["rate"] == 0.0), None)
+                if fr0:
+                    bot.plot(*pts(ok, "frozen_boundary", fr0), "x", color=c, ms=6,
+                             label="local, frozen-time window mean" if k == 0 else None)
+                if td0:
+                    bot.plot(*pts(ok, "td_boundary", td0), "o-", color=c, ms=5, lw=0.8,
+                             label="local, time domain" if k == 0 else None)
+        top.set_title(f"spring GJ {100 * gj:g} %: whole maneuvers 6.096 <-> 7.62 m", fontsize=9)
+        bot.set_title(f"spring GJ {100 * gj:g} %: local windows at {span:g} m", fontsize=9)
+        top.set_xlabel("morphing rate (m/s), + extension")
+        bot.set_xlabel("morphing rate (m/s), + extension")
+        for ax in (top, bot):
+            ax.axvline(0.0, color="k", lw=0.6)
+            ax.grid(alpha=0.3)
+        bot.axhline(0.0, color="k", lw=0.6)
+    axes[0, 0].set_ylabel("flutter boundary (m/s)")
+    axes[1, 0].set_ylabel("change of the boundary from rate 0 (%)")
+    axes[0, 0].legend(fontsize=6.5, loc="best")
+    axes[1, 0].legend(fontsize=6.5, loc="best")
+    fig.suptitle(title or f"Frozen-time p-k vs time-domain boundaries, span {span:g} m "
+                 "(shaded: rate-0 p-k between the maneuver's end spans)", fontsize=10)
+    return _finish(fig, path, 110)
+
+
+def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: str | None = None) -> Any:
+    """The morphing envelope: certified extension/retraction rate limits against airspeed.
+
+    Retraction is drawn as negative rates. The certified limits (filled markers; an open
+    triangle marks "certified to search limit", a lower bound) are shown beside the
+    frozen-time limits of the same LPV model (state-space eigenvalues at constant rate,
+    dashed) and of p-k (the rate at which p-k says the frozen wing flutters, dotted).
+    Airspeeds without a certificate (no stable rate, frozen not certified) leave a gap.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    V = np.asarray(envelope.speeds)
+
+    def series(items, key):
+        return np.array([np.nan if it[key] is None else it[key] for it in items], dtype=float)
+
+    cert = [r.as_dict() for r in envelope.certified]
+    for key, sign, color in (("extension", 1.0, "C0"), ("retraction", -1.0, "C3")):
+        y = sign * series(cert, f"{key}_limit")
+        capped = np.array([c[f"{key}_status"] == "certified to search limit" for c in cert])
+        ax.plot(V, y, "-", color=color, label=f"certified {key}")
+        ax.plot(V[~capped], y[~capped], "o", color=color)
+        ax.plot(V[capped], y[capped], "^" if sign > 0 else "v", color=color, mfc="none")
+        ax.plot(V, sign * series(envelope.frozen_ss, key), "--", color=color, alpha=0.8,
+                label=f"frozen-time (LPV eigenvalues) {key}")
+        if any(d["status"] != "not computed" for d in envelope.frozen_pk):
+            ax.plot(V, sign * series(envelope.frozen_pk, key), ":", color=color, alpha=0.8,
+                    label=f"frozen-time p-k {key}")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("airspeed (m/s)")
+    ax.set_ylabel("allowed morphing rate (m/s; + extension, - retraction)")
+    gam = f"{envelope.gamma:g}" if envelope.gamma else f"{envelope.gamma_factor:g} x frozen"
+    dec = f"{envelope.decay:g} 1/s" if envelope.decay is not None else f"{envelope.decay_fraction:g} x frozen"
+    ax.set_title(title or f"{envelope.label} spans {envelope.spans[0]:g}-{envelope.spans[1]:g} m, "
+                 f"decay {dec}, gamma {gam}", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    return _finish(fig, path, 120)

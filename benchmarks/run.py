@@ -161,6 +161,112 @@ def bench_statespace(repeat: int) -> dict:
     }
 
 
+def bench_time_domain(quick: bool) -> dict:
+    """The time-varying layer on the default ASAPP model (EA 0.33, spring 100 %, 16 + 6 elements, 8 modes).
+
+    ``maneuver_2s``: 6.096 -> 7.62 m at 10 m/s, then held to t = 2 s, at 120 m/s, Magnus step
+    5e-4 s (the family is built once, outside the timing). Timed with single-threaded BLAS
+    (as the time-domain study runs its cases) and, once, with the default BLAS pool.
+    ``time_domain_boundary_point``: one whole-maneuver boundary (10 m/s extension) as the
+    time-domain study computes it (simulations from the flutter-mode shape, root finding).
+    """
+    from functools import partial
+
+    from aerostate.aero.rfa import fit_theodorsen
+    from aerostate.maneuver import aero_family, simulate
+    from aerostate.schedule import ramp
+    from aerostate.statespace import system_matrices
+    from aerostate.threads import blas_threads
+    from aerostate.timestudy import flutter_reference, maneuver_boundary
+    from aerostate.timestudy import maneuver_schedule as whole_maneuver
+
+    family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    t0 = time.perf_counter()
+    fam = aero_family(family, (6.096, 7.62))
+    t_family = time.perf_counter() - t0
+    A = system_matrices(fam.at(6.096), 120.0, 1.225, theodorsen_fit=fit_theodorsen(4), loads=fam.loads(6.096)).A
+    sched = ramp(6.096, 7.62, 10.0)
+    runs = []
+
+    def maneuver():
+        runs.append(simulate(fam, 120.0, sched, method="magnus4", step=5e-4, t_end=2.0))
+
+    with blas_threads(1):
+        t_eig = best_time(lambda: np.linalg.eigvals(A), 20)
+    t_man = best_time(maneuver, 1 if quick else 3)  # simulate limits BLAS to one thread itself
+    sim = runs[-1]
+    out = {
+        "td_baseline_eigvals_s": t_eig,
+        "td_baseline_size": int(A.shape[0]),
+        "td_family_build_s": t_family,
+        "maneuver_2s_s": t_man,
+        "maneuver_2s_ratio": t_man / t_eig,
+        "maneuver_2s_target_s": 10.0,
+        "maneuver_2s_rhs_calls": int(sim.stats["rhs_calls"]),
+        "maneuver_2s_steps": int(sim.t.size - 1),
+        "maneuver_2s_success": bool(sim.success),
+    }
+    v0 = pk_flutter(build_model(family(6.111)), 1.225).flutter_speed
+    ref = flutter_reference(fam, 6.111, 1.01 * v0)
+    with blas_threads(1):
+        t0 = time.perf_counter()
+        b = maneuver_boundary(fam, whole_maneuver(10.0), ref, v0, step=5e-4)
+        t_b = time.perf_counter() - t0
+    out.update({
+        "time_domain_boundary_point_s": t_b,
+        "time_domain_boundary_point_ratio": t_b / t_eig,
+        "time_domain_boundary_point_status": b.status,
+        "time_domain_boundary_point_speed": b.speed,
+        "time_domain_boundary_point_simulations": b.evaluations,
+    })
+    return out
+
+
+def bench_lpv(quick: bool) -> dict:
+    """LPV model and LMI certificates, default ASAPP family (EA 0.33, spring 100 %), 116 m/s.
+
+    Default model: 3 modes x (2 + 2 lags) = 12 aeroelastic states on 5 grid spans over
+    6.096-7.62 m (``--quick``: 2 modes, 1 lag). ``certificate_solve``: one
+    ``certify`` of the extension box (0, 5) m/s with gamma 1e3 (one SDP plus the dense
+    re-check, refinements included); ``rate_limit_pair``: ``rate_limits`` at the airspeed
+    with the defaults (both directions, search limit 10 m/s, tolerance 0.25 m/s).
+    Target (issue): a pair in under 10 s for about 20 states.
+    """
+    import warnings
+    from functools import partial
+
+    from aerostate.lmi import certify, rate_limits
+
+    warnings.simplefilter("ignore")  # cvxpy's "may be inaccurate": every certificate is re-checked
+    family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    opts = {"modes": 2, "lags": 1} if quick else {}
+    V = 116.0
+    t0 = time.perf_counter()
+    model = aerostate.lpv(family, V, **opts)
+    t_build = time.perf_counter() - t0
+    f = model.free_states
+    A = model.A(6.858)[:f, :f]
+    t_eig = best_time(lambda: np.linalg.eigvals(A), 50)
+    t0 = time.perf_counter()
+    c = certify(model, (0.0, 5.0), gamma=1e3)
+    t_cert = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    [lim] = rate_limits(model, [V])
+    t_pair = time.perf_counter() - t0
+    return {
+        "lpv_states": model.size, "lpv_free_states": f, "lpv_grid_spans": int(model.spans.size),
+        "lpv_build_s": t_build, "lpv_baseline_eigvals_s": t_eig,
+        "lpv_interpolation_error_A": model.interpolation_error["A"],
+        "certificate_solve_s": t_cert, "certificate_solve_ratio": t_cert / t_eig,
+        "certificate_status": c.status, "certificate_lmis": c.solver["lmis"], "certificate_lmi_size": f,
+        "certificate_grid_spans": c.solver["grid_spans"], "certificate_refinements": c.solver["refinements"],
+        "certificate_clarabel_s": c.solver["solve_time"],
+        "rate_limit_pair_s": t_pair, "rate_limit_pair_ratio": t_pair / t_eig, "rate_limit_pair_target_s": 10.0,
+        "rate_limit_pair_solves": lim.solves, "rate_limit_status": lim.status,
+        "extension_limit": lim.extension_limit, "retraction_limit": lim.retraction_limit,
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
@@ -171,6 +277,8 @@ def main() -> None:
     out["foundation"] = bench_foundation(repeat)
     out["morphing"] = bench_morphing(repeat, study=not args.no_study)
     out["statespace"] = bench_statespace(repeat)
+    out["time_domain"] = bench_time_domain(args.quick)
+    out["lpv"] = bench_lpv(args.quick)
     print(json.dumps(out, indent=2))
 
 

@@ -191,6 +191,9 @@ def test_rate_limits_statuses(small):
     assert high.status == "no stable rate" and high.extension_limit is None
     [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
     assert tight.status == "frozen not certified" and "raise gamma" in tight.message
+    coarse = lpv(FAM, 116.0, modes=2, lags=1, points=3)   # stable at 33 spans, no common P on 3 spans
+    [nop] = rate_limits(coarse, [116.0])
+    assert nop.status == "frozen not certified" and nop.frozen_growth < 0
     [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5)
     assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
