@@ -24,9 +24,8 @@ import hashlib
 import json
 import logging
 import os
-import sys
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -35,6 +34,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 from .model import DEFAULT_MODES, build_model
+from .runner import atomic_write, run_cached
 from .stability.pk import _mac, pk_flutter
 from .wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
 
@@ -166,12 +166,6 @@ def run_group(span: float, outboard_ea: float, spring_gj: float, rates: Sequence
     return [results[r] for r in rates_sorted]
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 @dataclass(frozen=True)
 class StudyResult:
     """Outcome of :func:`run_study`.
@@ -195,16 +189,6 @@ class StudyResult:
     config: StudyConfig
 
 
-def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a declared dependency
-        return None
-    return tqdm(total=total, unit="case", desc="study", file=sys.stderr)
-
-
 def run_study(out: str | Path, config: StudyConfig | None = None, executor: Executor | None = None,
               workers: int | None = 2, progress: bool | None = None) -> StudyResult:
     """Run (or resume) the parametric study and write ``DIR/study.csv``.
@@ -222,54 +206,21 @@ def run_study(out: str | Path, config: StudyConfig | None = None, executor: Exec
     """
     cfg = config or StudyConfig()
     out = Path(out)
-    cases = out / "cases"
-    cases.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    todo, rows_by_key = [], {}
-    for g in cfg.groups():
-        key = _group_key(cfg, *g)
-        path = cases / f"{key}.json"
-        if path.exists():
-            try:
-                rows_by_key[key] = json.loads(path.read_text())["rows"]
-                continue
-            except (json.JSONDecodeError, KeyError):
-                log.warning("study: discarding unreadable case file %s", path.name)
-        todo.append((key, g))
-    reused = len(rows_by_key)
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = _progress(len(todo), show and bool(todo))
     kwargs = dict(rates=cfg.rates, elements=cfg.elements, modes=cfg.modes, density=cfg.density,
                   max_speed=cfg.max_speed)
-
-    def store(key: str, g: tuple, rows: list[dict]) -> None:
-        _atomic_write(cases / f"{key}.json", json.dumps({"group": g, "config": _config_json(cfg), "rows": rows}))
-        rows_by_key[key] = rows
-        if bar is not None:
-            bar.update(1)
-
-    own = None
-    if todo:
-        if executor is None and (workers or 0) > 1:
-            executor = own = ProcessPoolExecutor(max_workers=workers)
-        try:
-            if executor is None:
-                for key, g in todo:
-                    store(key, g, run_group(*g, **kwargs))
-            else:
-                futures = {executor.submit(run_group, *g, **kwargs): (key, g) for key, g in todo}
-                for fut in as_completed(futures):
-                    key, g = futures[fut]
-                    store(key, g, fut.result())
-        finally:
-            if own is not None:
-                own.shutdown()
-            if bar is not None:
-                bar.close()
-    rows = [row for g in cfg.groups() for row in rows_by_key[_group_key(cfg, *g)]]
+    tasks = [(_group_key(cfg, *g), (*g, kwargs, _config_json(cfg))) for g in cfg.groups()]
+    done, computed, reused = run_cached(tasks, _group_task, out / "cases", executor, workers, progress, "study")
+    rows = [row for key, _ in tasks for row in done[key]["rows"]]
     csv_path = out / "study.csv"
     write_csv(rows, csv_path)
-    return StudyResult(rows, csv_path, len(todo), reused, time.perf_counter() - t0, cfg)
+    return StudyResult(rows, csv_path, computed, reused, time.perf_counter() - t0, cfg)
+
+
+def _group_task(span: float, outboard_ea: float, spring_gj: float, kwargs: dict, config: dict) -> dict:
+    """One cached study group (a module-level function, so process pools can pickle it)."""
+    return {"group": [span, outboard_ea, spring_gj], "config": config,
+            "rows": run_group(span, outboard_ea, spring_gj, **kwargs)}
 
 
 def _config_json(cfg: StudyConfig) -> dict:
@@ -414,6 +365,6 @@ def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
           f"Computed {result.computed} groups, reused {result.reused}, in {result.wall_time:.1f} s.", ""]
     md += summarize(result.rows)
     md += [f"![span {s:g}](study_span_{s:g}.png)" for s in result.config.spans]
-    _atomic_write(out / "summary.md", "\n".join(md) + "\n")
+    atomic_write(out / "summary.md", "\n".join(md) + "\n")
     paths.append(out / "summary.md")
     return paths

@@ -48,10 +48,9 @@ import json
 import logging
 import math
 import os
-import sys
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
@@ -65,6 +64,7 @@ from .errors import InvalidParameterError
 from .maneuver import AeroFamily, aero_family, simulate
 from .model import DEFAULT_MODES
 from .schedule import Schedule, from_callable, ramp
+from .runner import atomic_write, run_cached
 from .threads import blas_threads
 from .timedomain import frozen_mode, least_damped_mode
 from .wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
@@ -677,10 +677,12 @@ def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomain
 # The study: cache, executors, outputs
 # ----------------------------------------------------------------------------------------------
 
-def _timed_case(span: float, ea: float, gj: float, cfg: TimeDomainConfig) -> tuple[list[dict], dict]:
+def _timed_case(span: float, ea: float, gj: float, cfg: TimeDomainConfig) -> dict:
+    """One cached case: its rows and its wall and CPU seconds."""
     t0, c0 = time.perf_counter(), time.process_time()
     rows = run_case(span, ea, gj, cfg)
-    return rows, {"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}
+    return {"case": [span, ea, gj], "config": _config_json(cfg), "rows": rows,
+            "seconds": {"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}}
 
 
 def _case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
@@ -694,11 +696,6 @@ def _case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
 def _config_json(cfg: TimeDomainConfig) -> dict:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
 
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 @dataclass(frozen=True)
@@ -723,57 +720,11 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
     """
     cfg = config or TimeDomainConfig()
     out = Path(out)
-    cases = out / "time_domain_cases"
-    cases.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    todo, rows_by_key = [], {}
-    for c in cfg.cases():
-        key = _case_key(cfg, *c)
-        path = cases / f"{key}.json"
-        if path.exists():
-            try:
-                rows_by_key[key] = json.loads(path.read_text())["rows"]
-                continue
-            except (json.JSONDecodeError, KeyError):
-                log.warning("time-domain study: discarding unreadable case file %s", path.name)
-        todo.append((key, c))
-    reused = len(rows_by_key)
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = None
-    if show and todo:
-        try:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(todo), unit="case", desc="time-domain", file=sys.stderr)
-        except ImportError:  # pragma: no cover
-            bar = None
-
-    def store(key: str, c: tuple, rows: list[dict], seconds: dict | None = None) -> None:
-        _atomic_write(cases / f"{key}.json", json.dumps({"case": c, "config": _config_json(cfg), "rows": rows,
-                                                         "seconds": seconds}))
-        rows_by_key[key] = rows
-        if bar is not None:
-            bar.update(1)
-
-    own = None
-    if todo:
-        if executor is None and (workers or 0) > 1:
-            executor = own = ProcessPoolExecutor(max_workers=min(workers, len(todo)))
-        try:
-            if executor is None:
-                for key, c in todo:
-                    store(key, c, *_timed_case(*c, cfg))
-            else:
-                futures = {executor.submit(_timed_case, *c, cfg): (key, c) for key, c in todo}
-                for fut in as_completed(futures):
-                    key, c = futures[fut]
-                    store(key, c, *fut.result())
-        finally:
-            if own is not None:
-                own.shutdown()
-            if bar is not None:
-                bar.close()
-    rows = [row for c in cfg.cases() for row in rows_by_key[_case_key(cfg, *c)]]
+    tasks = [(_case_key(cfg, *c), (*c, cfg)) for c in cfg.cases()]
+    done, computed, reused = run_cached(tasks, _timed_case, out / "time_domain_cases", executor, workers, progress,
+                                        "time-domain")
+    rows = [row for key, _ in tasks for row in done[key]["rows"]]
     csv_path = out / "time_domain.csv"
     tmp = csv_path.with_name(csv_path.name + f".tmp{os.getpid()}")
     with tmp.open("w", newline="") as fh:
@@ -782,7 +733,7 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
         for row in rows:
             w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in TD_COLUMNS})
     os.replace(tmp, csv_path)
-    return TimeDomainResult(rows, csv_path, len(todo), reused, time.perf_counter() - t0, cfg)
+    return TimeDomainResult(rows, csv_path, computed, reused, time.perf_counter() - t0, cfg)
 
 
 def read_time_domain_csv(path: str | Path) -> list[dict[str, Any]]:
@@ -955,6 +906,6 @@ def write_time_domain_outputs(result: TimeDomainResult, out: str | Path,
     md = ["# Morphing-rate study: time-domain boundaries", "", _describe(result), ""]
     md += summarize_time_domain(result.rows, c)
     md += [f"![span {s:g}](time_domain_span_{s:g}.png)" for s in c.spans]
-    _atomic_write(out / "time_domain.md", "\n".join(md) + "\n")
+    atomic_write(out / "time_domain.md", "\n".join(md) + "\n")
     paths.append(out / "time_domain.md")
     return paths
