@@ -6,6 +6,11 @@
   eigenvalues predict along the same maneuver, ``exp(int sigma_frozen dt)``.
 - :func:`time_domain_boundary`: the airspeed where the maneuver amplification is 1.
 
+These start from the least-damped frozen root (the flutter mode near and above the
+flutter speed). The time-domain study (:mod:`aerostate.timestudy`) instead follows the
+flutter mode by MAC from its shape at the rate-0 p-k point, which also works well below
+the flutter speed, where the least-damped root is often a lightly damped high mode.
+
 At constant span both reduce to the frozen LTI model, whose amplification is
 ``exp(sigma T)``: the time-domain boundary is then the state-space flutter speed (tested
 against p-k).
@@ -27,7 +32,7 @@ from .stability.ss import match_roots
 from .statespace import system_matrices
 
 __all__ = ["ManeuverResult", "maneuver_amplification", "time_domain_boundary", "frozen_mode", "LocalGrowth",
-           "local_growth_rate", "least_damped_mode"]
+           "local_growth_rate", "least_damped_mode", "action_slope"]
 
 
 def _frozen_eig(fam: AeroFamily, speed: float, span: float, rate: float, density: float, acceleration: float,
@@ -82,6 +87,24 @@ class ManeuverResult:
     sigma: NDArray
 
 
+def action_slope(t: NDArray, log_action: NDArray, omega: NDArray, harmonics: int) -> float:
+    """Slope ``s`` of ``log(action) ~ c + s t + sum_h (a_h cos 2h phi + b_h sin 2h phi)``, ``phi = int omega dt``.
+
+    The structural action of an aeroelastic mode oscillates at twice the mode's frequency
+    (the energy exchange with the air within a cycle); fitting that oscillation with the
+    trend removes the bias a plain straight-line fit has over runs of one or two cycles
+    (measured at constant span, ASAPP EA 0.33, GJ 100 %: over 0.1 s the straight line puts
+    the boundary 2.2 m/s below the flutter speed, the fit with ``harmonics=2`` 0.01 m/s).
+    ``harmonics=0`` is a straight line.
+    """
+    phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t))])
+    cols = [np.ones_like(t), t - t[0]]
+    for h in range(1, harmonics + 1):
+        cols += [np.cos(2 * h * phi), np.sin(2 * h * phi)]
+    coef = np.linalg.lstsq(np.stack(cols, axis=1), log_action, rcond=None)[0]
+    return float(coef[1])
+
+
 def least_damped_mode(fam: AeroFamily, speed: float, span: float, rate: float, density: float = 1.225,
                       acceleration: float = 0.0, lags: int = DEFAULT_LAGS) -> tuple[complex, NDArray]:
     """The oscillatory, structure-dominated frozen-time root with the largest real part."""
@@ -125,21 +148,22 @@ def maneuver_amplification(fam: AeroFamily, speed: float, schedule: Schedule, mo
     # frozen-time real part along the maneuver, tracked by MAC
     tf = np.linspace(0.0, T, frozen_points)
     sig = np.empty(tf.size)
+    om = np.empty(tf.size)
     r = vec0[:n]
     worst = 1.0
     for i, t in enumerate(tf):
         L, v, a = schedule(t)
         lam, vec, mac = frozen_mode(fam, speed, L, v, r, density, a)
-        sig[i] = lam.real
+        sig[i], om[i] = lam.real, abs(lam.imag)
         r = vec[:n]
         worst = min(worst, mac)
     frozen = float(np.exp(np.trapezoid(sig, tf)))
     k = max(1, sim.t.size // 10)
     tw, rb = np.abs(sim.outputs["tip_twist"]), np.abs(sim.outputs["root_bending_moment"])
     status, msg = ("ok", "") if worst > 0.8 else ("tracking_failed", f"frozen-mode MAC fell to {worst:.2f}")
-    # the structural action oscillates within a cycle (the phase of the energy exchange with the
-    # air); a least-squares line through log(action) over the run averages that out
-    slope = np.polyfit(sim.t, np.log(sim.action), 1)[0]
+    # the structural action oscillates at twice the mode frequency (the energy exchange with the
+    # air within a cycle): fit the trend together with two harmonics of that oscillation
+    slope = action_slope(sim.t, np.log(sim.action), np.interp(sim.t, tf, om), 2)
     amp = float(np.exp(0.5 * slope * T))
     return ManeuverResult(status, msg, float(speed), amp, frozen, float(tw[-k:].max() / tw[:k].max()),
                           float(rb[-k:].max() / rb[:k].max()), sim, np.interp(sim.t, tf, sig))

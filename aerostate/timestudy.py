@@ -66,7 +66,7 @@ from .model import DEFAULT_MODES
 from .schedule import Schedule, from_callable, ramp
 from .runner import atomic_write, run_cached
 from .threads import blas_threads
-from .timedomain import frozen_mode, least_damped_mode
+from .timedomain import action_slope, frozen_mode, least_damped_mode
 from .wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
 
 __all__ = ["MANEUVER_SPANS", "TD_COLUMNS", "Boundary", "TimeDomainConfig", "TimeDomainResult", "TrackedGrowth",
@@ -341,24 +341,6 @@ def _peak_ratio(t: NDArray, y: NDArray, period_start: float, period_end: float) 
     return float(b / a) if a > 0 else float("nan")
 
 
-def _action_slope(t: NDArray, log_action: NDArray, omega: NDArray, harmonics: int) -> float:
-    """Slope ``s`` of ``log(action) ~ c + s t + sum_h (a_h cos 2h phi + b_h sin 2h phi)``, ``phi = int omega dt``.
-
-    The structural action of an aeroelastic mode oscillates at twice the mode's frequency
-    (the energy exchange with the air within a cycle); fitting that oscillation with the
-    trend removes the bias a plain straight-line fit has over runs of one or two cycles
-    (measured at constant span, ASAPP EA 0.33, GJ 100 %: over 0.1 s the straight line puts
-    the boundary 2.2 m/s below the flutter speed, the fit with ``harmonics=2`` 0.01 m/s).
-    ``harmonics=0`` is the straight line of :func:`aerostate.timedomain.maneuver_amplification`.
-    """
-    phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t))])
-    cols = [np.ones_like(t), t - t[0]]
-    for h in range(1, harmonics + 1):
-        cols += [np.cos(2 * h * phi), np.sin(2 * h * phi)]
-    coef = np.linalg.lstsq(np.stack(cols, axis=1), log_action, rcond=None)[0]
-    return float(coef[1])
-
-
 def tracked_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray,
                    density: float = SEA_LEVEL_DENSITY, step: float = 5e-4, frozen_points: int = 41,
                    t_end: float | None = None, harmonics: int = 2) -> TrackedGrowth:
@@ -389,7 +371,7 @@ def tracked_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference:
     if not np.all(action > 0):
         return TrackedGrowth("solver_failed", "the structural energy is not positive along the run", float(speed), T,
                              nan, nan, math.exp(integral), integral / T, float(np.mean(om)), nan, nan, worst, calls)
-    slope = _action_slope(sim.t, np.log(action), omega, harmonics)
+    slope = action_slope(sim.t, np.log(action), omega, harmonics)
     amp = math.exp(0.5 * slope * T)
     p0, p1 = 2 * np.pi / om[0], 2 * np.pi / om[-1]
     status, msg = ("ok", "") if worst > _MAC_LIMIT else ("tracking_failed", f"frozen-mode MAC fell to {worst:.2f}")
