@@ -460,14 +460,16 @@ class RateLimits:
         ``"certified to search limit"`` it is the search limit (a lower bound of the true
         limit); None with ``"no stable rate"``.
     extension_status, retraction_status : str
-        ``"limited"`` (bisected to ``tolerance``), ``"certified to search limit"``,
-        ``"no stable rate"`` or ``"solver_failed"``.
+        ``"limited"`` (bracketed to ``tolerance``), ``"certified to search limit"``,
+        ``"no stable rate"``, ``"frozen not certified"`` or ``"solver_failed"``.
     status : str
         ``"no stable rate"`` when a frozen eigenvalue (rate 0, dense spans) has
         ``Re >= -decay`` somewhere in the span range; ``"frozen not certified"`` when the frozen
         wing is stable but no Lyapunov matrix within ``gamma`` proves it (raise ``gamma``);
         ``"certified to search limit"`` when both directions are; ``"limited"`` when at least
-        one limit was found; ``"solver_failed"`` when a solve failed.
+        one limit was found; ``"solver_failed"`` when the frozen-wing solve failed. A failed
+        solve during the search counts as "not certified" (the reported limit stays a proven
+        lower bound): ``solver_failures`` counts them and ``message`` lists them.
     decay, gamma, acceleration, tolerance, search_limit : float
     gamma_frozen : float or None
         Smallest amplification bound certifying the frozen wing (when ``gamma`` was derived).
@@ -498,6 +500,7 @@ class RateLimits:
     gamma_frozen: float | None = None
     frozen_growth: float = np.nan
     message: str = ""
+    solver_failures: int = 0
     certificates: dict = field(default_factory=dict, repr=False)
     solves: int = 0
     wall_time: float = 0.0
@@ -511,6 +514,7 @@ class RateLimits:
                 "tolerance": self.tolerance, "search_limit": self.search_limit, "spans": list(self.spans),
                 "certified_decay": self.certified_decay, "gamma_frozen": self.gamma_frozen,
                 "frozen_growth": self.frozen_growth, "message": self.message, "solves": self.solves,
+                "solver_failures": self.solver_failures,
                 "wall_time": self.wall_time}
 
 
@@ -524,21 +528,25 @@ def _score(c: Certificate) -> float:
     return max(m, 1e-12)
 
 
-def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, search_limit, counter, frozen):
+def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, search_limit, counter, frozen,
+           failures: list):
     """Largest certified rate magnitude in one direction (the other bound 0).
 
     The grid margin ``s(r)`` of the SDP is continuous and increasing in the box size, so the
     limit is bracketed and the bracket shrunk by the Illinois variant of regula falsi on
     ``s`` (a bisection step whenever it would shrink the bracket by less than half), to
-    ``tolerance``. A box counts as certified only when its certificate passed the dense check.
+    ``tolerance``. A box counts as certified only when its certificate passed the dense check;
+    a box whose solve failed counts as not certified (the limit stays a proven lower bound)
+    and is listed in ``failures``.
     """
     def run(x: float) -> Certificate:
         counter[0] += 1
-        return certify(model, (0.0, x) if sign > 0 else (-x, 0.0), spans, decay, gamma, acceleration)
+        c = certify(model, (0.0, x) if sign > 0 else (-x, 0.0), spans, decay, gamma, acceleration)
+        if c.status == "solver_failed":  # not certified; the search goes on below it (counted, reported)
+            failures.append(f"{x:.3g} m/s: {c.message}")
+        return c
 
     top = run(search_limit)
-    if top.status == "solver_failed":
-        return None, "solver_failed", top
     if top.feasible:
         return float(search_limit), "certified to search limit", top
     lo, hi = 0.0, float(search_limit)
@@ -549,8 +557,6 @@ def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, searc
         if not (lo + 0.05 * (hi - lo) <= x <= hi - 0.05 * (hi - lo)):
             x = 0.5 * (lo + hi)
         c = run(x)
-        if c.status == "solver_failed":
-            return None, "solver_failed", c
         fx = _score(c)
         if c.feasible:
             lo, f_lo, best = x, fx, c
@@ -688,18 +694,19 @@ def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_facto
         return stop(st, f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with "
                     f"I <= P <= {g:g} I proves it on this grid; raise gamma. {frozen.message}", g,
                     {"frozen": frozen})
+    failures: list[str] = []
     ext, ext_st, ext_c = _limit(model, +1, spans, decay, g, acceleration, tolerance, search_limit, counter,
-                                frozen)
+                                frozen, failures)
     ret, ret_st, ret_c = _limit(model, -1, spans, decay, g, acceleration, tolerance, search_limit, counter,
-                                frozen)
-    sts = {ext_st, ret_st}
-    status = ("solver_failed" if "solver_failed" in sts else
-              "certified to search limit" if sts == {"certified to search limit"} else "limited")
+                                frozen, failures)
+    status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
     cd = None
     if decay_box is not None:
         cd, _ = decay_rate(model, decay_box, spans, g, acceleration)
     log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
              counter[0])
+    msg = f"{len(failures)} solve(s) failed, counted as not certified: " + "; ".join(failures) if failures else ""
     return RateLimits(float(V), ext, ret, ext_st, ret_st, status, gamma=g, certified_decay=cd, decay_box=decay_box,
+                      message=msg, solver_failures=len(failures),
                       certificates={"extension": ext_c or frozen, "retraction": ret_c or frozen},
                       solves=counter[0], wall_time=time.perf_counter() - t0, **common)

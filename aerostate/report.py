@@ -153,9 +153,116 @@ def morphing_section(out: Path) -> list[str]:
     return lines
 
 
+#: The report's subset of the time-domain study (the full one: ``aerostate study --out DIR --time-domain``).
+REPORT_TIME_DOMAIN = {"outboard_ea": (0.13, 0.33), "spring_gj": (0.01, 1.0), "maneuver_rates": (-10.0, -2.0, 2.0, 10.0),
+                      "local_rates": (-0.5, -0.25, 0.0, 0.25, 0.5)}
+
+
+def time_varying_section(out: Path) -> list[str]:
+    """Time-domain boundaries (simulated growth of the flutter mode) beside the frozen-time p-k curves."""
+    from .study import read_csv
+    from .timestudy import TimeDomainConfig, run_time_domain, summarize_time_domain
+    from .timestudy import write_time_domain_outputs as write_td
+
+    td_dir = out / "time_domain"
+    cfg = TimeDomainConfig(**REPORT_TIME_DOMAIN)
+    res = run_time_domain(td_dir, cfg, workers=2, progress=False)
+    frozen_csv = out / "study" / "study.csv"          # the morphing section's frozen study, when it ran
+    frozen = read_csv(frozen_csv) if frozen_csv.exists() else None
+    write_td(res, td_dir, frozen_rows=frozen)
+    c = cfg
+    lines = ["## Time-varying: growth in time simulations against the frozen-time flutter speed", "",
+             ("The flutter speeds above are frozen-time quantities; frozen-time eigenvalues are not growth rates of "
+              "the morphing wing (MODEL.md section 3). Here the flutter mode is simulated with the time-varying "
+              "equations (unsteady aerodynamics by Roger lags on a fixed multi-span basis, fourth-order Magnus "
+              "integrator; docs/time-varying.md) and its growth is measured directly."), "",
+             (f"**Subset shown** (to keep the report short): span {c.spans[0]:g} m, EA "
+              f"{' and '.join(f'{e:g}' for e in c.outboard_ea)}, spring GJ "
+              f"{' and '.join(f'{100 * g:g} %' for g in c.spring_gj)}, local rates "
+              f"{list(c.local_rates)} m/s and whole maneuvers at {list(c.maneuver_rates)} m/s; {len(res.rows)} rows "
+              f"in {res.wall_time:.1f} s ({res.computed} cases computed, {res.reused} reused from "
+              "`time_domain/time_domain_cases`). The full study (spring GJ 1 / 10 / 100 %, maneuvers at +/-1, 2, 5, "
+              "10 m/s, local rates -1..1 m/s) is `aerostate study --out DIR --time-domain`; table: "
+              "`time_domain/time_domain.csv`."), ""]
+    lines += summarize_time_domain(res.rows, cfg)
+    lines += [f"![time domain span {s:g}](time_domain/time_domain_span_{s:g}.png)" for s in c.spans]
+    lines.append("")
+    return lines
+
+
+#: The report's LPV envelopes: wings (outboard EA, spring GJ) and airspeeds as fractions of the
+#: lowest rate-0 p-k flutter speed over the span range.
+REPORT_LPV = {"wings": ((0.33, 1.0),), "speed_fractions": (0.85, 0.99), "spans": (6.096, 7.62)}
+
+
+def lpv_section(out: Path) -> list[str]:
+    """Certified morphing envelopes (LMI rate limits) beside the frozen-time limits."""
+    import json
+    from concurrent.futures import ProcessPoolExecutor
+    from functools import partial
+
+    from .envelope import morphing_envelope
+    from .plots import plot_envelope
+    from .stability import flutter
+    from .wing import asapp
+
+    lpv_dir = out / "lpv"
+    lpv_dir.mkdir(parents=True, exist_ok=True)
+    lo, hi = REPORT_LPV["spans"]
+    lines = ["## LPV model and certified rate limits", "",
+             ("LMI certificates (cvxpy + Clarabel) on the LPV model scheduled on span and rate (default model: 3 "
+              "modes x (2 + 2 Roger lags) = 12 aeroelastic states on 5 grid spans; docs/lpv.md). At each airspeed: "
+              "the largest extension and retraction rate for which every maneuver in the span range keeps half the "
+              "frozen wing's decay rate with at most 4x its amplification bound, beside the frozen-time limits "
+              "(LPV eigenvalues at constant rate; p-k: the rate at which the frozen wing flutters). '>=' marks "
+              "'certified to search limit' (10 m/s), a lower bound. Shown: one wing at two airspeeds (85 and 99 % of "
+              "its lowest rate-0 p-k flutter speed over the span range; a rate limit costs 4-11 SDP solves of 2-10 s "
+              "each, docs/lpv.md section 5). Other wings and airspeeds: "
+              "`aerostate rate-limits --outboard-ea E --spring-gj G --speeds LO:HI:N --plot envelope.png`."), "",
+             "| wing | V (m/s) | V / V_f | certified ext / ret (m/s) | frozen LPV ext / ret | frozen p-k ext / ret "
+             "| alpha (1/s) | gamma | solves | status |", "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def fmt(x, st=""):
+        capped = st == "certified to search limit" or (st == "frozen" and x is not None and x >= 10.0)
+        return "-" if x is None else (">=" if capped else "") + f"{x:.2f}"
+
+    for ea, gj in REPORT_LPV["wings"]:
+        family = partial(asapp, outboard_ea=ea, spring_gj=gj)
+        vf = min(flutter(family(L)).flutter_speed for L in (lo, 0.5 * (lo + hi), hi))
+        speeds = [round(f * vf, 2) for f in REPORT_LPV["speed_fractions"]]
+        tag = f"ea{ea:g}_gj{gj:g}"
+        cache = lpv_dir / f"envelope_{tag}.json"
+        key = {"speeds": speeds, "spans": [lo, hi]}
+        records = None
+        if cache.exists():
+            data = json.loads(cache.read_text())
+            if data.get("key") == key:
+                records = data["records"]
+        if records is None:
+            with ProcessPoolExecutor(max_workers=2) as ex:
+                env = morphing_envelope(family, speeds, spans=(lo, hi), executor=ex,
+                                        label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ")
+            plot_envelope(env, lpv_dir / f"envelope_{tag}.png")
+            records = env.records()
+            cache.write_text(json.dumps({"key": key, "records": records}, default=float, indent=1))
+        for r in records:
+            lines.append(
+                f"| EA {ea:g}c, GJ {100 * gj:g} % | {r['speed']:.1f} | {r['speed'] / vf:.2f} | "
+                f"{fmt(r['extension_limit'], r['extension_status'])} / {fmt(r['retraction_limit'], r['retraction_status'])} | "
+                f"{fmt(r['frozen_ss_extension'], 'frozen')} / {fmt(r['frozen_ss_retraction'], 'frozen')} | "
+                f"{fmt(r['frozen_pk_extension'], 'frozen')} / {fmt(r['frozen_pk_retraction'], 'frozen')} | "
+                f"{_fmt(r['decay'], 2)} | {'-' if r['gamma'] is None else format(r['gamma'], '.4g')} | "
+                f"{r['solves']} | {r['status']} |")
+    lines.append("")
+    lines += [f"![envelope EA {ea:g} GJ {gj:g}](lpv/envelope_ea{ea:g}_gj{gj:g}.png)" for ea, gj in REPORT_LPV["wings"]]
+    lines.append("")
+    return lines
+
+
 #: Report sections in order.
 SECTIONS: dict[str, Callable[[Path], list[str]]] = {"goland": goland_section, "hale": hale_section,
-                                                   "morphing": morphing_section}
+                                                   "morphing": morphing_section, "time-varying": time_varying_section,
+                                                   "lpv": lpv_section}
 
 
 def write_report(out: str | Path, sections: tuple[str, ...] | None = None) -> Path:
