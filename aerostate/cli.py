@@ -329,9 +329,9 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
     executor = None
     if args.workers > 1 and len(speeds) > 1:
-        from concurrent.futures import ProcessPoolExecutor
+        from .envelope import sdp_pool
 
-        executor = ProcessPoolExecutor(max_workers=args.workers)
+        executor = sdp_pool(args.workers)
     try:
         env = morphing_envelope(fam, speeds, spans=spans, decay=args.decay, decay_fraction=args.decay_fraction,
                                 gamma=args.gamma,

@@ -136,6 +136,20 @@ class Envelope:
         return out
 
 
+def sdp_pool(workers: int = 2) -> Executor:
+    """A process pool safe for SDP solves: workers are *spawned*, not forked.
+
+    Clarabel's linear algebra runs on a thread pool; a process forked after the parent
+    has solved an SDP inherits that pool's locks and can hang (seen here: a forked pool
+    created after a solve in the parent never started its tasks). Spawned workers import
+    aerostate afresh (about 2 s each) and are safe whatever the parent did.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=int(workers), mp_context=multiprocessing.get_context("spawn"))
+
+
 def _one_speed(args) -> tuple[RateLimits, dict]:
     family, V, spans, decay, fraction, gamma, factor, acceleration, tolerance, search_limit, opts = args
     model = lpv(family, V, spans=spans, **opts)
@@ -154,8 +168,9 @@ def morphing_envelope(family: Callable[[float], Wing], speeds, spans: tuple[floa
                       **lpv_options) -> Envelope:
     """Certified and frozen-time rate limits of a wing family at each airspeed.
 
-    ``executor`` (any ``concurrent.futures.Executor``, e.g. a process pool) runs the
-    airspeeds in parallel; ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates``
+    ``executor`` (any ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: a process
+    pool of spawned workers; a *forked* pool created after this process solved an SDP can
+    hang) runs the airspeeds in parallel; ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates``
     flutter solutions over ``[-search_limit, search_limit]``).
     """
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))

@@ -575,7 +575,7 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
                 decay_fraction: float = DEFAULT_DECAY_FRACTION, gamma: float | None = None,
                 gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
                 tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
-                **lpv_options) -> list[RateLimits]:
+                executor=None, **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
     Parameters
@@ -609,6 +609,10 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
         Largest rate searched (m/s).
     decay_box : (float, float), optional
         Also certify the largest decay rate for this rate box.
+    executor : concurrent.futures.Executor, optional
+        Runs the extension and the retraction search of each airspeed concurrently (e.g.
+        :func:`aerostate.envelope.sdp_pool`; a *forked* pool created after this process
+        solved an SDP can hang); default both in this process.
 
     Examples
     --------
@@ -643,12 +647,20 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
             raise InvalidParameterError("model_or_family", type(model_or_family).__name__,
                                         "pass an LPVModel or a wing family span -> Wing", "rate_limits")
         out.append(_limits_at(model, float(V), spans, decay, decay_fraction, gamma, gamma_factor, acceleration,
-                              tolerance, search_limit, decay_box))
+                              tolerance, search_limit, decay_box, executor))
     return out
 
 
+def _direction(sign: int, model, spans, decay, gamma, acceleration, tolerance, search_limit, frozen):
+    """One direction's search (module level, so that a process pool can run it)."""
+    counter, failures = [0], []
+    lim, st, cert = _limit(model, sign, spans, decay, gamma, acceleration, tolerance, search_limit, counter, frozen,
+                           failures)
+    return lim, st, cert, counter[0], failures
+
+
 def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_factor, acceleration, tolerance,
-               search_limit, decay_box) -> RateLimits:
+               search_limit, decay_box, executor=None) -> RateLimits:
     """:func:`rate_limits` at one airspeed for one LPV model."""
     t0 = time.perf_counter()
     counter = [0]
@@ -694,11 +706,14 @@ def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_facto
         return stop(st, f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with "
                     f"I <= P <= {g:g} I proves it on this grid; raise gamma. {frozen.message}", g,
                     {"frozen": frozen})
-    failures: list[str] = []
-    ext, ext_st, ext_c = _limit(model, +1, spans, decay, g, acceleration, tolerance, search_limit, counter,
-                                frozen, failures)
-    ret, ret_st, ret_c = _limit(model, -1, spans, decay, g, acceleration, tolerance, search_limit, counter,
-                                frozen, failures)
+    args = (model, spans, decay, g, acceleration, tolerance, search_limit, frozen)
+    if executor is not None:  # the two directions are independent searches
+        futs = [executor.submit(_direction, sign, *args) for sign in (+1, -1)]
+        (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (fu.result() for fu in futs)
+    else:
+        (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (_direction(sign, *args) for sign in (+1, -1))
+    counter[0] += n1 + n2
+    failures = f1 + f2
     status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
     cd = None
     if decay_box is not None:

@@ -198,10 +198,9 @@ REPORT_LPV = {"wings": ((0.33, 1.0),), "speed_fractions": (0.85, 0.99), "spans":
 def lpv_section(out: Path) -> list[str]:
     """Certified morphing envelopes (LMI rate limits) beside the frozen-time limits."""
     import json
-    from concurrent.futures import ProcessPoolExecutor
     from functools import partial
 
-    from .envelope import morphing_envelope
+    from .envelope import morphing_envelope, sdp_pool
     from .plots import plot_envelope
     from .stability import flutter
     from .wing import asapp
@@ -239,7 +238,7 @@ def lpv_section(out: Path) -> list[str]:
             if data.get("key") == key:
                 records = data["records"]
         if records is None:
-            with ProcessPoolExecutor(max_workers=2) as ex:
+            with sdp_pool(2) as ex:
                 env = morphing_envelope(family, speeds, spans=(lo, hi), executor=ex,
                                         label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ")
             plot_envelope(env, lpv_dir / f"envelope_{tag}.png")

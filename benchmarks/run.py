@@ -253,6 +253,13 @@ def bench_lpv(quick: bool) -> dict:
     t0 = time.perf_counter()
     [lim] = rate_limits(model, [V])
     t_pair = time.perf_counter() - t0
+    from aerostate.envelope import sdp_pool
+
+    with sdp_pool(2) as ex:  # the two directions on two spawned workers
+        list(ex.map(abs, [0, 0]))  # start the workers outside the timing
+        t0 = time.perf_counter()
+        rate_limits(model, [V], executor=ex)
+        t_pair2 = time.perf_counter() - t0
     return {
         "lpv_states": model.size, "lpv_free_states": f, "lpv_grid_spans": int(model.spans.size),
         "lpv_build_s": t_build, "lpv_baseline_eigvals_s": t_eig,
@@ -262,6 +269,7 @@ def bench_lpv(quick: bool) -> dict:
         "certificate_grid_spans": c.solver["grid_spans"], "certificate_refinements": c.solver["refinements"],
         "certificate_clarabel_s": c.solver["solve_time"],
         "rate_limit_pair_s": t_pair, "rate_limit_pair_ratio": t_pair / t_eig, "rate_limit_pair_target_s": 10.0,
+        "rate_limit_pair_2_workers_s": t_pair2,
         "rate_limit_pair_solves": lim.solves, "rate_limit_status": lim.status,
         "extension_limit": lim.extension_limit, "retraction_limit": lim.retraction_limit,
     }
