@@ -356,8 +356,8 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
         print(f"{'speed':>8} {'extension':>10} {'retraction':>11} {'frozen ss ext/ret':>19} {'frozen pk ext/ret':>19}"
               "  status")
 
-        def fmt(x: float | None) -> str:
-            return "-" if x is None else f"{x:.2f}"
+        def fmt(x: float | None) -> str:  # ">=": nothing found up to the search limit (a lower bound)
+            return "-" if x is None else (">=" if x >= args.search_limit else "") + f"{x:.2f}"
 
         for r in records:
             print(f"{r['speed']:8.2f} {fmt(r['extension_limit']):>10} {fmt(r['retraction_limit']):>11} "

@@ -209,3 +209,17 @@ def test_cli_rate_limits_json(capsys):
     assert rc == 0 and out[0]["speed"] == 90.0
     assert {"extension_limit", "retraction_limit", "status"} <= set(out[0])
     assert main(["rate-limits", "--speeds", "90", "--spans", "7:6"]) == 2
+
+
+def test_cli_rate_limits_on_spawned_workers(tmp_path, capsys):
+    """Two airspeeds on the default 2-worker pool (spawned: a forked pool can hang after a solve)."""
+    from aerostate.cli import main
+    from aerostate.lmi import certify
+
+    certify(lpv(FAM, 90.0, spans=(6.096, 6.5), modes=2, lags=1, points=3), rates=(0.0, 1.0), gamma=1e3)
+    png = tmp_path / "envelope.png"
+    rc = main(["rate-limits", "--speeds", "90 95", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
+               "--points", "3", "--search-limit", "2", "--tolerance", "1", "--no-pk", "--plot", str(png)])
+    out = capsys.readouterr().out
+    assert rc == 0 and png.stat().st_size > 1000
+    assert "90.00" in out and "95.00" in out
