@@ -20,7 +20,7 @@ the action):
   (``smoothing_fraction``). The *maneuver amplification* is ``exp(s T / 2)`` with ``s`` the
   trend of ``log(action)`` over the run, fitted together with its oscillation at twice the
   mode's frequency (a straight line alone is biased by up to 2 m/s in the boundary over
-  runs of one or two cycles; :func:`_action_slope`); the *maneuver time-domain boundary*
+  runs of one or two cycles; :func:`aerostate.timedomain.action_slope`); the *maneuver time-domain boundary*
   is the airspeed where it is 1, beside the *frozen-integrated boundary* where the
   frozen-time prediction ``exp(int sigma_frozen dt)`` along the same maneuver is 1. At
   10 m/s the maneuver lasts 0.15 s (0.17 s smoothed), under two cycles of the flutter
@@ -33,7 +33,7 @@ mode); the action uses the frozen-time frequency of that root (in vacuo it is th
 mode's own frequency, whose action is the adiabatic invariant).
 
 Cases run on any ``concurrent.futures.Executor`` (one task per case, with single-threaded
-BLAS: :func:`blas_threads`); every finished case is cached in
+BLAS: :func:`aerostate.threads.blas_threads`); every finished case is cached in
 ``DIR/time_domain_cases/<key>.json`` so a rerun resumes. Everything here is computed on
 the reduced fixed-basis family of :func:`aerostate.maneuver.aero_family` with Roger
 aerodynamics; the p-k columns are the exact-Theodorsen frozen-time reference (at rate 0
@@ -350,7 +350,7 @@ def tracked_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference:
     states included) of the root MAC-closest to ``reference`` at the schedule's start; the
     same root is followed along the schedule for the frozen prediction and its frequency.
     The growth is the trend of ``log(E / omega_frozen)`` fitted with ``harmonics`` harmonics
-    of its within-cycle oscillation (:func:`_action_slope`).
+    of its within-cycle oscillation (:func:`aerostate.timedomain.action_slope`).
     """
     if not (math.isfinite(speed) and speed > 0):
         raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "tracked_growth")
