@@ -296,7 +296,10 @@ def _speed_range(text: str) -> tuple[float, ...]:
             if n < 1 or hi < lo or lo <= 0:
                 raise ValueError
             return tuple(float(x) for x in np.linspace(lo, hi, n))
-        return tuple(float(x) for x in text.replace(",", " ").split())
+        speeds = tuple(float(x) for x in text.replace(",", " ").split())
+        if not speeds or not all(math.isfinite(v) and v > 0 for v in speeds):
+            raise ValueError
+        return speeds
     except ValueError:
         raise InvalidParameterError("--speeds", text, "use LO:HI:N (0 < LO <= HI, N >= 1) or a list of "
                                     "airspeeds, e.g. 100:120:5") from None
