@@ -12,21 +12,18 @@ construction and kept in :attr:`LPVModel.interpolation_error`).
 
 State coordinates
 -----------------
-The states are *energy coordinates* of the frozen wing at each span:
-``z = [R_K(L) q, R_M(L) qdot, aero / c, gust]`` with ``K = R_K' R_K`` and ``M = R_M' R_M``
-the Cholesky factors of the reduced stiffness and mass at span ``L`` (smooth in ``L``), so
-``|z_struct|^2 / 2`` is the structural energy at every span and a bound on ``|z|`` is a
-bound on the energy. Each aerodynamic state is scaled by ``c_k = |A_kk| / |A[k, struct]|``
-(for a Roger lag state ``x' = qdot - p x`` this is ``p``: the scaled state has the size
-of the velocity that drives it). The transformation ``x = T(L) z`` of the state-space
-coordinates (:func:`aerostate.statespace.system_matrices` on the same basis) is exact for
-a moving span: ``z' = (T^-1 A T - r T^-1 dT/dL) z``, which adds a term linear in the rate
-and keeps the polynomial form. Measured on ASAPP (3 modes, 2 lags, 110 m/s): with fixed
-energy coordinates of the middle span the off-reference coupling of the stiff basis
-vector (3179 rad/s) made the Lyapunov matrix swing between grid spans (dense re-check
-violated by 1e3 at rate 0); with span-wise energy coordinates ... (docs/lpv.md).
-Without any scaling (raw modal coordinates, lag states of other units) Clarabel failed
-outright (MODEL.md section 7).
+The states are *energy coordinates* of the reference (middle) span, the same at every
+span: ``z = [R_K q, R_M qdot, aero / c, gust]`` with ``K = R_K' R_K`` and ``M = R_M' R_M``
+the Cholesky factors of the reduced stiffness and mass of the reference wing, so at that
+span ``|z_struct|^2 / 2`` is the structural energy. Each aerodynamic state is scaled by
+``c_k = |A_kk| / |A[k, struct]|`` (for a Roger lag state ``x' = qdot - p x`` this is ``p``:
+the scaled state has the size of the velocity that drives it). ``LPVModel.transform``
+maps them to the coordinates of :func:`aerostate.statespace.system_matrices` on the same
+basis (``x = T z``). Without this scaling (raw modal coordinates, lag states of other
+units, frequencies from 38 to 3179 rad/s) Clarabel failed outright (MODEL.md section 7).
+Span-wise energy coordinates (Cholesky factors at each span, with the exact extra rate
+term ``-r T^-1 dT/dL``) were tried and rejected: they made the matrices vary faster with
+the span (mid-point error of A 7.7 % against 0.06 %; docs/lpv.md).
 """
 
 from __future__ import annotations
@@ -304,22 +301,17 @@ def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:
 
 
 def _transform(family, basis, L: float, aero_scale: NDArray) -> tuple[NDArray, NDArray]:
-    """``T(L)`` with ``x_ss = T z`` and its span derivative (central difference, step 1e-4 L).
+    """``T`` with ``x_ss = T z`` built at span ``L`` (the reference span), and ``dT/dL`` (zero: fixed).
 
     ``z_q = R_K q``, ``z_qdot = R_M qdot`` with ``K = R_K' R_K`` and ``M = R_M' R_M`` (Cholesky
-    factors: smooth in the span), so ``|z_struct|^2 / 2 = q'Kq/2 + qdot'M qdot/2`` is the
-    structural energy of the frozen wing at every span; aerodynamic states scaled by
-    ``aero_scale``, gust states unscaled.
+    factors of the reduced matrices at ``L``); aerodynamic states scaled by ``aero_scale``,
+    gust states unscaled.
     """
-    def T_at(span: float) -> NDArray:
-        K, M = _structural(family, basis, span)
-        n = K.shape[0]
-        T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))
-        T[:n, :n] = np.linalg.inv(np.linalg.cholesky(K).T)
-        T[n:2 * n, n:2 * n] = np.linalg.inv(np.linalg.cholesky(M).T)
-        return T
-
-    T = T_at(L)
+    K, M = _structural(family, basis, L)
+    n = K.shape[0]
+    T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))
+    T[:n, :n] = np.linalg.inv(np.linalg.cholesky(K).T)
+    T[n:2 * n, n:2 * n] = np.linalg.inv(np.linalg.cholesky(M).T)
     return T, np.zeros_like(T)
 
 
