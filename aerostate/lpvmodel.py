@@ -39,12 +39,14 @@ from scipy.interpolate import CubicSpline
 
 from .aero.rfa import DEFAULT_K_MAX, fit_theodorsen
 from .errors import InvalidParameterError
+from .morphing import rate_matrices
 from .statespace import (
     ModalBasis,
     _load_vectors,
     _system_name,
     modal_basis,
     model_on_basis,
+    rate_polynomial,
     system_matrices,
 )
 from .wing import Wing
@@ -73,8 +75,8 @@ class LPVModel:
     B, C, D : ndarray (K, N, m), (K, p, N), (p, m)
         Input and output matrices at the grid spans (they do not depend on the rate).
     states, inputs, outputs : tuple of str
-    transforms : ndarray (K, N, N)
-        ``x_statespace = T(L) z`` at the grid spans; :meth:`transform` at any span.
+    transform_matrix : ndarray (N, N)
+        ``x_statespace = T z`` (the same at every span; :meth:`transform`).
     free_states : int
         Number of leading states of the aeroelastic free response (structure and
         aerodynamic lags); the trailing gust-filter states are driven by the gust input
@@ -104,7 +106,7 @@ class LPVModel:
     states: tuple[str, ...]
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
-    transforms: NDArray[np.float64]
+    transform_matrix: NDArray[np.float64]
     free_states: int
     omega_ref: float
     interpolation: str
@@ -114,7 +116,6 @@ class LPVModel:
     rfa: str = "roger"
     lags: int = DEFAULT_LPV_LAGS
     _splines: tuple = field(repr=False, default=())
-    aero_scale: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.zeros(0))
 
     @property
     def size(self) -> int:
@@ -170,9 +171,9 @@ class LPVModel:
                                   name=_system_name(wing, self.speed, rate) + "_lpv")
 
     def transform(self, span: float) -> NDArray[np.float64]:
-        """``T(L)`` with ``x_statespace = T z`` (exact, from the family)."""
+        """``T`` with ``x_statespace = T z`` at ``span`` (the coordinates are the same at every span)."""
         self._check(span)
-        return self.transforms[0]
+        return self.transform_matrix
 
     def frozen_eigenvalues(self, span: float, rate: float = 0.0) -> NDArray[np.complex128]:
         """Eigenvalues of the free-response block of ``A(L, r)``."""
@@ -187,18 +188,22 @@ def _lerp(x: NDArray, y: NDArray, xi: float) -> NDArray:
 
 
 def _exact(family, basis, L: float, speed: float, rho: float, tf) -> tuple[NDArray, NDArray, NDArray, tuple]:
-    """Exact ``(A0, A1, A2, Aa)``, ``B``, ``C`` and names at span ``L`` (statespace coordinates)."""
+    """Exact ``(A0, A1, A2, Aa)``, ``B``, ``C`` and the rate-0 system at span ``L`` (statespace coordinates)."""
     wing = family(float(L))
-    m0 = model_on_basis(wing, basis)
-    loads = _load_vectors(m0)
+    rm = rate_matrices(wing, slope_reference=basis.slope_reference)  # assembled once for all rates
+    loads = _load_vectors(model_on_basis(wing, basis, matrices=rm))
 
-    def sm(r: float, a: float = 0.0):
-        m = m0 if (r == 0 and a == 0) else model_on_basis(wing, basis, r, a, matrices=None)
-        return system_matrices(m, speed, rho, theodorsen_fit=tf, loads=loads)
+    def system_at(r: float, a: float):
+        return system_matrices(model_on_basis(wing, basis, r, a, matrices=rm), speed, rho, theodorsen_fit=tf,
+                               loads=loads)
 
-    s0, sp, sm_, sa = sm(0.0), sm(1.0), sm(-1.0), sm(0.0, 1.0)
-    co = np.stack([s0.A, 0.5 * (sp.A - sm_.A), 0.5 * (sp.A + sm_.A) - s0.A, sa.A - s0.A])
+    co, s0 = rate_polynomial(system_at)
     return co, s0.B, s0.C, s0
+
+
+def _to_lpv(co: NDArray, T: NDArray, Ti: NDArray) -> NDArray:
+    """Rate-polynomial coefficients in the LPV coordinates ``z = T^-1 x`` (``T`` fixed: no extra rate term)."""
+    return np.einsum("ij,ajl,lm->aim", Ti, co, T)
 
 
 def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float] = (6.096, 7.62),
@@ -267,27 +272,26 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     if basis is None:
         basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
     tf = fit_theodorsen(int(lags), k_max)
-    aero_scale = _aero_scaling(family, basis, ref_span, speed, rho, tf)
-    coz, Bz, Cz, Ts = [], [], [], []
+    K_ref, M_ref = _structural(family, basis, ref_span)
+    T = _transform(K_ref, M_ref, _aero_scaling(family, basis, ref_span, speed, rho, tf, K_ref, M_ref))
+    Ti = np.linalg.inv(T)
+    coz, Bz, Cz = [], [], []
     s0 = None
     for L in grid:
         c, B, C, s0 = _exact(family, basis, L, speed, rho, tf)
-        T, dT = _transform(family, basis, ref_span, aero_scale)
-        Ti = np.linalg.inv(T)
-        coz.append(np.stack([Ti @ c[0] @ T, Ti @ c[1] @ T - Ti @ dT, Ti @ c[2] @ T, Ti @ c[3] @ T]))
+        coz.append(_to_lpv(c, T, Ti))
         Bz.append(Ti @ B)
         Cz.append(C @ T)
-        Ts.append(T)
-    coz, Bz, Cz, Ts = np.asarray(coz), np.asarray(Bz), np.asarray(Cz), np.asarray(Ts)
-    omega_ref = float(np.sqrt(scipy.linalg.eigh(*_structural(family, basis, ref_span), eigvals_only=True)[0]))
+    coz, Bz, Cz = np.asarray(coz), np.asarray(Bz), np.asarray(Cz)
+    omega_ref = float(np.sqrt(scipy.linalg.eigh(K_ref, M_ref, eigvals_only=True)[0]))
     n = basis.size
     names = tuple(f"z_{s}" for s in s0.states)
     free = 2 * n + s0.aero_states
     splines = ()
     if interpolation == "cubic":
         splines = tuple(CubicSpline(grid, x, axis=0) for x in (coz, Bz, Cz))
-    model = LPVModel(grid, float(speed), rho, coz, Bz, Cz, s0.D, names, s0.inputs, s0.outputs, Ts, free,
-                     omega_ref, interpolation, {}, family, basis, "roger", int(lags), splines, aero_scale)
+    model = LPVModel(grid, float(speed), rho, coz, Bz, Cz, s0.D, names, s0.inputs, s0.outputs, T, free,
+                     omega_ref, interpolation, {}, family, basis, "roger", int(lags), splines)
     err = _interpolation_error(model, tf, rate_scale)
     log.info("LPV model: %d states on %d spans, mid-point error A %.2e, eig %.2e", model.size, grid.size,
              err["A"], err["eig"])
@@ -300,39 +304,32 @@ def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:
     return m.stiffness, m.mass
 
 
-def _transform(family, basis, L: float, aero_scale: NDArray) -> tuple[NDArray, NDArray]:
-    """``T`` with ``x_ss = T z`` built at span ``L`` (the reference span), and ``dT/dL`` (zero: fixed).
+def _transform(K: NDArray, M: NDArray, aero_scale: NDArray) -> NDArray:
+    """``T`` with ``x_ss = T z``: ``z_q = R_K q``, ``z_qdot = R_M qdot`` (``K = R_K' R_K``, ``M = R_M' R_M``).
 
-    ``z_q = R_K q``, ``z_qdot = R_M qdot`` with ``K = R_K' R_K`` and ``M = R_M' R_M`` (Cholesky
-    factors of the reduced matrices at ``L``); aerodynamic states scaled by ``aero_scale``,
-    gust states unscaled.
+    Aerodynamic states are scaled by ``aero_scale``; gust states are not.
     """
-    K, M = _structural(family, basis, L)
     n = K.shape[0]
     T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))
     T[:n, :n] = np.linalg.inv(np.linalg.cholesky(K).T)
     T[n:2 * n, n:2 * n] = np.linalg.inv(np.linalg.cholesky(M).T)
-    return T, np.zeros_like(T)
+    return T
 
 
-def _aero_scaling(family, basis, ref_span, speed, rho, tf) -> NDArray:
+def _aero_scaling(family, basis, ref_span, speed, rho, tf, K: NDArray, M: NDArray) -> NDArray:
     """Scale of the aerodynamic and gust states (``x = scale * z``), from the reference span.
 
     Each aerodynamic state is scaled by ``c_k = |A_kk| / |A[k, struct]|`` in the structural
-    energy coordinates (for a Roger lag state ``x' = qdot - p x`` this is ``p``: the scaled
-    state has the size of the velocity that drives it); gust states are not scaled.
+    energy coordinates of ``K, M`` (for a Roger lag state ``x' = qdot - p x`` this is ``p``:
+    the scaled state has the size of the velocity that drives it); gust states are not scaled.
     """
-    wing = family(ref_span)
-    m = model_on_basis(wing, basis)
-    A = system_matrices(m, speed, rho, theodorsen_fit=tf).A
+    A = system_matrices(model_on_basis(family(ref_span), basis), speed, rho, theodorsen_fit=tf).A
     n = basis.size
-    K, M = m.stiffness, m.mass
-    Ts = scipy.linalg.block_diag(np.linalg.inv(np.linalg.cholesky(K).T), np.linalg.inv(np.linalg.cholesky(M).T))
+    Ts = _transform(K, M, np.zeros(0))
     scale = []
     n_gust = tf.lags.size
     for k in range(2 * n, A.shape[0]):
-        row = A[k, :2 * n] @ Ts
-        nr = np.linalg.norm(row)
+        nr = np.linalg.norm(A[k, :2 * n] @ Ts)
         gust = k >= A.shape[0] - n_gust
         scale.append(1.0 if gust or nr == 0 or A[k, k] == 0 else nr / abs(A[k, k]))
     return np.asarray(scale)
@@ -342,13 +339,11 @@ def _interpolation_error(model: LPVModel, tf, rate_scale: float) -> dict:
     """Interpolated against exact matrices at the interval mid-points."""
     mids = 0.5 * (model.spans[1:] + model.spans[:-1])
     f = model.free_states
+    Ti = np.linalg.inv(model.transform_matrix)
     worst_A, worst_eig = 0.0, 0.0
     for L in mids:
         co, _, _, _ = _exact(model.family, model.basis, L, model.speed, model.density, tf)
-        T = model.transforms[0]
-        dT = np.zeros_like(T)
-        Ti = np.linalg.inv(T)
-        co = np.stack([Ti @ co[0] @ T, Ti @ co[1] @ T - Ti @ dT, Ti @ co[2] @ T, Ti @ co[3] @ T])
+        co = _to_lpv(co, model.transform_matrix, Ti)
         for r in (0.0, rate_scale, -rate_scale):
             Ae = co[0] + r * co[1] + r * r * co[2]
             Ai = model.A(L, r)

@@ -28,7 +28,7 @@ from .aero.theodorsen import AeroMatrices
 from .errors import InvalidParameterError
 from .model import DEFAULT_MODES
 from .schedule import Schedule
-from .statespace import ModalBasis, _load_vectors, modal_basis, model_on_basis, system_matrices
+from .statespace import ModalBasis, _load_vectors, modal_basis, model_on_basis, rate_polynomial, system_matrices
 from .threads import blas_threads
 from .wing import Wing
 
@@ -273,12 +273,10 @@ def _rate_polynomial_splines(fam: AeroFamily, speed: float, density: float, tf) 
     As, Bs = [], []
     states = None
     for L in fam.spans:
-        def A_at(r: float, a: float = 0.0):
-            return system_matrices(fam.at(L, r, a), speed, density, theodorsen_fit=tf, loads=fam.loads(L))
-
-        s0, sp, sm, sa = A_at(0.0), A_at(1.0), A_at(-1.0), A_at(0.0, 1.0)
+        co, s0 = rate_polynomial(lambda r, a, L=L: system_matrices(fam.at(L, r, a), speed, density,
+                                                                  theodorsen_fit=tf, loads=fam.loads(L)))
         states = s0.states
-        As.append(np.stack([s0.A, 0.5 * (sp.A - sm.A), 0.5 * (sp.A + sm.A) - s0.A, sa.A - s0.A]))
+        As.append(co)
         Bs.append(s0.B)
     return {"A": CubicSpline(fam.spans, np.asarray(As), axis=0), "B": CubicSpline(fam.spans, np.asarray(Bs), axis=0),
             "N": As[0].shape[1], "states": states}

@@ -41,7 +41,8 @@ from .morphing import rate_matrices, root_strain_rows, to_nodal
 from .structure import DOF_PER_NODE, GAUSS_W, GAUSS_XI, StructuralMatrices, assemble_vector, shape_functions
 from .wing import Wing
 
-__all__ = ["ModalBasis", "modal_basis", "model_on_basis", "statespace", "system_matrices", "SystemMatrices"]
+__all__ = ["ModalBasis", "modal_basis", "model_on_basis", "statespace", "system_matrices", "SystemMatrices",
+           "rate_polynomial"]
 
 
 @dataclass(frozen=True)
@@ -296,6 +297,17 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     states = tuple([f"q{i + 1}" for i in range(n)] + [f"qdot{i + 1}" for i in range(n)] + names_aero
                    + [f"gust_lag{j + 1}{'' if G == 1 else f'_g{g + 1}'}" for g in range(G) for j in range(nl)])
     return SystemMatrices(A, B, C, D, states, ("gust", "torque"), out_names, n, n_aero)
+
+
+def rate_polynomial(system_at) -> tuple[NDArray[np.float64], SystemMatrices]:
+    """Coefficients ``(A0, A1, A2, Aa)`` of ``A(r, a) = A0 + r A1 + r^2 A2 + a Aa``, and the rate-0 system.
+
+    ``system_at(rate, acceleration) -> SystemMatrices``. The first-order matrix is exactly
+    quadratic in the rate and linear in the acceleration (docs/statespace.md section 2), so
+    the assemblies at ``r = 0, +-1`` and ``a = 1`` determine it without truncation.
+    """
+    s0, sp, sm, sa = system_at(0.0, 0.0), system_at(1.0, 0.0), system_at(-1.0, 0.0), system_at(0.0, 1.0)
+    return np.stack([s0.A, 0.5 * (sp.A - sm.A), 0.5 * (sp.A + sm.A) - s0.A, sa.A - s0.A]), s0
 
 
 def statespace(wing: Wing, speed: float, density: float | None = None, rate: float = 0.0, modes: int = DEFAULT_MODES,
