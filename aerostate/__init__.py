@@ -1,31 +1,30 @@
 """aerostate: control-oriented aeroelastic models of span-morphing wings.
 
 Units are SI throughout (m, kg, s, N, rad); angular frequencies are in rad/s.
+
+The package is laid out by stage of the data flow, each subpackage importing only from
+the stages before it (README "Package layout"; CONTRIBUTING.md)::
+
+    wing, schedule -> structure -> aero -> model -> lti -> stability -> timedomain -> lmi
+                   -> studies -> report -> cli
+
+The public API is re-exported here.
 """
+
+from . import schedule, structure  # noqa: F401  (aerostate.schedule.ramp, aerostate.structure.mesh, ...)
+from .aero import rfa
+from .lmi import (Certificate, LPVModel, RateLimits, certify, lpv, morphing_envelope,  # noqa: F401
+                  rate_limits)
+from .lti import modal_basis, statespace
+from .model import AeroelasticModel, build_model
+from .stability import DivergenceResult, FlutterResult, PKOptions, divergence, flutter
+from .structure.modes import Modes, modes
+from .timedomain import Simulation, aero_family
+from .timedomain import simulate_family as simulate
 from .wing import Section, Wing, asapp, goland, load_wing, patil_hale
-from . import structure  # noqa: F401  (aerostate.structure for users and benchmarks)
-from .modes import Modes, modes
 
 __version__ = "0.1.0"
-__all__ = ["Section", "Wing", "asapp", "goland", "patil_hale", "load_wing", "modes", "Modes"]
-from .model import AeroelasticModel, build_model
-from .stability import FlutterResult, DivergenceResult, PKOptions, divergence, flutter
-
-__all__ += ["AeroelasticModel", "build_model", "FlutterResult", "DivergenceResult", "PKOptions",
-            "divergence", "flutter"]
-from .statespace import modal_basis, statespace
-
-__all__ += ["statespace", "modal_basis"]
-from .aero import rfa
-
-__all__ += ["rfa"]
-from . import schedule  # noqa: F401  (aerostate.schedule.ramp, ...)
-from .maneuver import Simulation, aero_family
-from .maneuver import simulate_family as simulate
-
-__all__ += ["simulate", "Simulation", "aero_family", "schedule"]
-from .lpvmodel import LPVModel, lpv
-from .lmi import Certificate, RateLimits, certify, rate_limits
-from .envelope import morphing_envelope
-
-__all__ += ["lpv", "LPVModel", "certify", "Certificate", "rate_limits", "RateLimits", "morphing_envelope"]
+__all__ = ["AeroelasticModel", "Certificate", "DivergenceResult", "FlutterResult", "LPVModel", "Modes", "PKOptions",
+           "RateLimits", "Section", "Simulation", "Wing", "aero_family", "asapp", "build_model", "certify",
+           "divergence", "flutter", "goland", "load_wing", "lpv", "modal_basis", "modes", "morphing_envelope",
+           "patil_hale", "rate_limits", "rfa", "schedule", "simulate", "statespace"]

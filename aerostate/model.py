@@ -1,29 +1,155 @@
-"""The assembled aeroelastic model of a wing, full order or on a modal basis.
+"""The assembled aeroelastic model of a wing: structure and aerodynamics together.
 
-:class:`AeroelasticModel` bundles the structural matrices, the density- and
-speed-free aerodynamic matrices and (optionally) their Ritz projection onto a fixed
-set of in-vacuo modes. Flutter and divergence solvers take it as input, so a model
-is assembled once and reused across speeds and densities.
+What enters: a :class:`~aerostate.wing.Wing` (and optionally a modal basis size). What
+leaves: :class:`RateMatrices` (the structural rate polynomial of
+:mod:`aerostate.structure.morphing` with the strip-theory matrices of
+:mod:`aerostate.aero`, the moving-mesh downwash included) and :class:`AeroelasticModel`
+(the frozen-time model at one span, rate and acceleration, full order or on a Ritz basis
+of in-vacuo modes). Flutter and divergence solvers, the state-space and LPV models and
+the time simulations all start from these, so a model is assembled once and reused
+across speeds and densities.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .aero.theodorsen import AeroMatrices
+from .aero.theodorsen import AeroMatrices, aero_matrices
 from .errors import InvalidParameterError
-from .modes import Modes, modal_analysis
-from .morphing import RateMatrices, rate_matrices
-from .structure import StructuralMatrices
+from .structure.fe import Mesh, StructuralMatrices
+from .structure.modes import Modes, modal_analysis
+from .structure.morphing import StructuralRates, scaling_diagonals, structural_rates
 from .wing import Wing
 
-__all__ = ["AeroelasticModel", "build_model", "DEFAULT_MODES"]
+__all__ = ["AeroelasticModel", "DEFAULT_MODES", "RateMatrices", "build_model", "check_rate", "rate_matrices"]
 
 #: Default size of the modal basis of flutter analyses (converged: docs/validation.md).
 DEFAULT_MODES = 8
+
+
+@dataclass(frozen=True)
+class RateMatrices:
+    """Frozen-time matrices with their exact dependence on rate and acceleration.
+
+    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q = Q_aero`` at morphing rate ``r``
+    (m/s, positive = extension) and acceleration ``a`` (m/s^2), in some coordinates
+    (FE DOF or a modal basis).
+
+    Attributes
+    ----------
+    mass, stiffness : ndarray
+        ``M`` and the elastic stiffness ``K_s``.
+    damping_rate : ndarray
+        ``C1 = dM/dL + H1 - H1'``.
+    stiffness_rate2 : ndarray
+        ``K2 = dH1/dL - R2``.
+    stiffness_accel : ndarray
+        ``Ka = H1 + Kg1``.
+    mass_rate : ndarray
+        ``dM/dL`` (symmetric; its trace is positive: more material as the span grows).
+    coupling : ndarray
+        ``H1``: kinetic energy ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``.
+    coupling_quadratic : ndarray
+        ``R2``.
+    axial : ndarray
+        ``Kg1``: geometric stiffness per unit acceleration.
+    bending_stiffness, torsion_stiffness : ndarray
+        The ``EI`` and ``GJ`` parts of ``K_s``.
+    aero : AeroMatrices
+        Strip-theory matrices with the Eulerian rate terms per unit rate.
+    mesh : Mesh
+    morphing : bool
+        Whether the wing has a telescoping section.
+    slope_reference : float or None
+        None for nodal coordinates; else the reference length of the shape coordinates.
+    """
+
+    mass: NDArray[np.float64]
+    stiffness: NDArray[np.float64]
+    damping_rate: NDArray[np.float64]
+    stiffness_rate2: NDArray[np.float64]
+    stiffness_accel: NDArray[np.float64]
+    mass_rate: NDArray[np.float64]
+    coupling: NDArray[np.float64]
+    coupling_quadratic: NDArray[np.float64]
+    axial: NDArray[np.float64]
+    bending_stiffness: NDArray[np.float64]
+    torsion_stiffness: NDArray[np.float64]
+    aero: AeroMatrices
+    mesh: Mesh
+    morphing: bool
+    slope_reference: float | None = None
+
+    def damping(self, rate: float) -> NDArray[np.float64]:
+        """Structural ``C(r) = r C1`` (N s/m in DOF units)."""
+        return rate * self.damping_rate
+
+    def stiffness_at(self, rate: float, acceleration: float = 0.0) -> NDArray[np.float64]:
+        """Structural ``K(r, a) = K_s + r^2 K2 + a Ka``."""
+        return self.stiffness + rate**2 * self.stiffness_rate2 + acceleration * self.stiffness_accel
+
+    def project(self, basis: NDArray[np.float64]) -> "RateMatrices":
+        """Ritz projection ``basis' A basis`` of every matrix (a fixed basis for all rates)."""
+        def pr(A: NDArray) -> NDArray:
+            return basis.T @ A @ basis
+
+        return replace(
+            self, mass=pr(self.mass), stiffness=pr(self.stiffness), damping_rate=pr(self.damping_rate),
+            stiffness_rate2=pr(self.stiffness_rate2), stiffness_accel=pr(self.stiffness_accel),
+            mass_rate=pr(self.mass_rate), coupling=pr(self.coupling), coupling_quadratic=pr(self.coupling_quadratic),
+            axial=pr(self.axial), bending_stiffness=pr(self.bending_stiffness),
+            torsion_stiffness=pr(self.torsion_stiffness), aero=self.aero.project(basis),
+        )
+
+    def energy(self, q: NDArray, qdot: NDArray, rate: float) -> NDArray:
+        """Mechanical energy ``E = T + U`` with material rates (docs/model.md section 3).
+
+        ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``, ``U = 1/2 q'K_s q``.
+        ``q``, ``qdot`` may be (n,) or (n, nt).
+        """
+        T = 0.5 * np.einsum("i...,ij,j...->...", qdot, self.mass, qdot)
+        T = T + rate * np.einsum("i...,ij,j...->...", qdot, self.coupling, q)
+        T = T + 0.5 * rate**2 * np.einsum("i...,ij,j...->...", q, self.coupling_quadratic, q)
+        return T + 0.5 * np.einsum("i...,ij,j...->...", q, self.stiffness, q)
+
+
+def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatrices:
+    """Assemble the frozen-time matrices and their rate polynomial on the FE DOF, with aerodynamics.
+
+    The structural part is :func:`aerostate.structure.morphing.structural_rates`; the
+    strip-theory matrices come from :func:`aerostate.aero.theodorsen.aero_matrices` with the
+    Eulerian rate rows of the moving mesh in the downwash, transformed like the structure
+    when ``slope_reference`` selects shape coordinates.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> rm = rate_matrices(aerostate.asapp(6.111))
+    >>> bool(np.allclose(rm.mass_rate, rm.mass_rate.T)), float(np.trace(rm.mass_rate)) > 0
+    (True, True)
+    """
+    st = structural_rates(wing, slope_reference=slope_reference)
+    aero = aero_matrices(st.mesh, eulerian=st.eulerian)
+    if st.slope_reference is not None:
+        aero = _shape_coordinates(aero, st.mesh, st.slope_reference)
+    values = {f.name: getattr(st, f.name) for f in fields(StructuralRates) if f.name != "eulerian"}
+    return RateMatrices(aero=aero, **values)
+
+
+def _shape_coordinates(aero: AeroMatrices, m: Mesh, slope_reference: float) -> AeroMatrices:
+    """Strip-theory matrices in shape coordinates ``q = D(L) q_hat`` (the rate rows gain ``D'(L)`` terms)."""
+    d, d1, _ = scaling_diagonals(m, slope_reference)
+    sc = lambda A: np.einsum("i,...ij,j->...ij", d, A, d)  # noqa: E731
+    sc1 = lambda A: np.einsum("i,...ij,j->...ij", d, A, d1)  # noqa: E731
+    return AeroMatrices(
+        noncirc_mass=sc(aero.noncirc_mass), noncirc_damping=sc(aero.noncirc_damping),
+        semichords=aero.semichords, circ_damping=sc(aero.circ_damping), circ_stiffness=sc(aero.circ_stiffness),
+        rate_noncirc=sc1(aero.noncirc_damping) + sc(aero.rate_noncirc),
+        rate_circ=sc1(aero.circ_damping) + sc(aero.rate_circ),
+    )
 
 
 @dataclass(frozen=True)
@@ -94,13 +220,14 @@ class AeroelasticModel:
         >>> m.at_rate(5.0).rate
         5.0
         """
-        _check_rate(self.wing, rate, acceleration)
+        check_rate(self.wing, rate, acceleration)
         rm = self.rate_matrices
         return replace(self, damping=rm.damping(rate), stiffness=rm.stiffness_at(rate, acceleration), rate=float(rate),
                        acceleration=float(acceleration))
 
 
-def _check_rate(wing: Wing, rate: float, acceleration: float) -> None:
+def check_rate(wing: Wing, rate: float, acceleration: float) -> None:
+    """Refuse a non-finite rate or acceleration, or a non-zero one on a wing that cannot morph."""
     for name, v in (("rate", rate), ("acceleration", acceleration)):
         if not np.isfinite(v):
             raise InvalidParameterError(name, v, "it must be finite", "morphing")
@@ -126,7 +253,7 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
         Morphing acceleration (m/s^2).
     slope_reference : float, optional
         Use shape coordinates with this reference length (m) instead of nodal
-        coordinates (see :func:`aerostate.morphing.rate_matrices`). Frozen-time
+        coordinates (see :func:`rate_matrices`). Frozen-time
         eigenvalues at a nonzero rate depend on this choice (docs/morphing.md); the
         default (nodal) is the reference paper's.
 
@@ -137,7 +264,7 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
     >>> build_model(aerostate.goland(), modes=6).size
     6
     """
-    _check_rate(wing, rate, acceleration)
+    check_rate(wing, rate, acceleration)
     rm = rate_matrices(wing, slope_reference=slope_reference)
     n_dof = rm.mass.shape[0]
     if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))

@@ -1,4 +1,4 @@
-"""Span schedules ``L(t)`` of morphing maneuvers.
+"""Span schedules ``L(t)`` of morphing maneuvers: an input, like the wing.
 
 A schedule gives the total span and its first two time derivatives. Only the
 telescoping root section changes length, so ``L_in(t) = L(t) - (fixed outboard length)``
@@ -10,11 +10,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+import math
+
 import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["Schedule", "ramp", "from_callable"]
+__all__ = ["MANEUVER_SPANS", "Schedule", "from_callable", "maneuver_schedule", "ramp"]
+
+#: The reference paper's maneuver: half span 6.096 m (100 %) to 7.620 m (125 %).
+MANEUVER_SPANS = (6.096, 7.62)
 
 
 @dataclass(frozen=True)
@@ -130,3 +135,23 @@ def from_callable(span: Callable[[float], float], duration: float, bounds: tuple
 
     return Schedule(span=np.vectorize(span), rate=rate_f, acceleration=accel_f, duration=duration,
                     bounds=(float(bounds[0]), float(bounds[1])))
+
+
+def maneuver_schedule(rate: float, spans: tuple[float, float] = MANEUVER_SPANS,
+                      smoothing_fraction: float = 0.1) -> Schedule:
+    """The whole maneuver at ``|rate|``: extension ``spans[0] -> spans[1]`` for rate > 0, retraction for < 0.
+
+    The rate rises and falls over ``smoothing_fraction`` of the constant-rate time (half-sine
+    acceleration pulses, :func:`ramp`).
+
+    Examples
+    --------
+    >>> s = maneuver_schedule(-10.0)
+    >>> s.bounds, round(float(s.span(0.0)), 3)
+    ((6.096, 7.62), 7.62)
+    """
+    if not (math.isfinite(rate) and rate != 0):
+        raise InvalidParameterError("rate", rate, "a maneuver needs a finite non-zero rate (m/s)", "maneuver_schedule")
+    a, b = (spans[0], spans[1]) if rate > 0 else (spans[1], spans[0])
+    ts = smoothing_fraction * abs(b - a) / abs(rate)
+    return ramp(a, b, abs(rate), smoothing=ts)

@@ -79,7 +79,7 @@ def bench_morphing(repeat: int, study: bool) -> dict:
     import resource
     import tempfile
 
-    from aerostate.study import StudyConfig, run_study
+    from aerostate.studies.frozen import StudyConfig, run_study
 
     wing = aerostate.asapp(6.111, 0.13, 0.01)
     A = first_order_matrix(wing)
@@ -173,12 +173,12 @@ def bench_time_domain(quick: bool) -> dict:
     from functools import partial
 
     from aerostate.aero.rfa import fit_theodorsen
-    from aerostate.maneuver import aero_family, simulate
+    from aerostate.timedomain import aero_family, simulate
     from aerostate.schedule import ramp
-    from aerostate.statespace import system_matrices
+    from aerostate.lti import system_matrices
     from aerostate.threads import blas_threads
-    from aerostate.timestudy import flutter_reference, maneuver_boundary
-    from aerostate.timestudy import maneuver_schedule as whole_maneuver
+    from aerostate.timedomain import flutter_reference, maneuver_boundary
+    from aerostate.schedule import maneuver_schedule as whole_maneuver
 
     family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
     t0 = time.perf_counter()
@@ -253,7 +253,7 @@ def bench_lpv(quick: bool) -> dict:
     t0 = time.perf_counter()
     [lim] = rate_limits(model, [V])
     t_pair = time.perf_counter() - t0
-    from aerostate.envelope import sdp_pool
+    from aerostate.lmi.envelope import sdp_pool
 
     with sdp_pool(2) as ex:  # the two directions on two spawned workers
         list(ex.map(abs, [0, 0]))  # start the workers outside the timing

@@ -23,7 +23,7 @@ import numpy as np
 
 import aerostate
 from aerostate.lmi import certify, rate_limits
-from aerostate.maneuver import aero_family, simulate
+from aerostate.timedomain import aero_family, simulate
 from aerostate.schedule import ramp
 
 

@@ -18,7 +18,7 @@ import control
 import numpy as np
 
 import aerostate
-from aerostate.statespace import modal_basis
+from aerostate.lti import modal_basis
 
 
 def max_real(A: np.ndarray) -> float:

@@ -20,9 +20,9 @@ import pytest
 
 import aerostate
 from aerostate.aero.rfa import fit_theodorsen
-from aerostate.energy import aero_force, energy_balance
+from aerostate.timedomain.energy import aero_force, energy_balance
 from aerostate.errors import InvalidParameterError
-from aerostate.maneuver import aero_family, simulate
+from aerostate.timedomain import aero_family, simulate
 from aerostate.schedule import from_callable, ramp
 
 SPEED = 120.0

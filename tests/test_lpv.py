@@ -19,8 +19,8 @@ import aerostate
 from aerostate.aero.rfa import fit_theodorsen
 from aerostate.errors import InvalidParameterError
 from aerostate.lmi import certify, rate_limits, rate_vertices
-from aerostate.lpvmodel import lpv
-from aerostate.statespace import model_on_basis, system_matrices
+from aerostate.lmi import lpv
+from aerostate.lti import model_on_basis, system_matrices
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
 SMALL = {"modes": 2, "lags": 1, "points": 5}  # 6 aeroelastic states: fast LMIs
@@ -161,7 +161,7 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
     on the same basis and lags (its own spline matrices and integrator) and mapped to the
     LPV coordinates; the certificate covers the ramp's acceleration.
     """
-    from aerostate.maneuver import aero_family, simulate
+    from aerostate.timedomain import aero_family, simulate
     from aerostate.schedule import ramp
 
     sched = ramp(6.096, 6.858, 3.0, smoothing=0.05)

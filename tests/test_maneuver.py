@@ -13,9 +13,9 @@ import scipy.linalg
 
 import aerostate
 from aerostate.aero.rfa import fit_theodorsen
-from aerostate.maneuver import aero_family, simulate
+from aerostate.timedomain import aero_family, simulate
 from aerostate.schedule import from_callable
-from aerostate.statespace import system_matrices
+from aerostate.lti import system_matrices
 
 
 def test_constant_span_matches_matrix_exponential():

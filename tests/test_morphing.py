@@ -16,9 +16,9 @@ import pytest
 import aerostate
 from aerostate.errors import InvalidParameterError
 from aerostate.model import build_model
-from aerostate.morphing import rate_matrices
+from aerostate.model import rate_matrices
 from aerostate.schedule import ramp
-from aerostate.invacuo import matrix_family, simulate_structure
+from aerostate.timedomain.invacuo import matrix_family, simulate_structure
 from aerostate.stability.pk import pk_flutter
 
 
@@ -358,7 +358,7 @@ def test_frozen_time_eigenvalues_depend_on_coordinates():
 def test_fixed_modal_basis_across_spans_needs_shape_coordinates():
     """One basis of 6 in-vacuo modes (computed at the mid span) reproduces the full-order maneuver
     in shape coordinates; the same construction in nodal coordinates does not."""
-    from aerostate.morphing import rate_matrices
+    from aerostate.model import rate_matrices
     import scipy.linalg
 
     x = _initial()

@@ -44,9 +44,9 @@ from scipy.optimize import brentq
 
 import aerostate
 from aerostate.model import build_model
-from aerostate.morphing import rate_matrices
+from aerostate.model import rate_matrices
 from aerostate.schedule import ramp
-from aerostate.invacuo import matrix_family, simulate_structure
+from aerostate.timedomain.invacuo import matrix_family, simulate_structure
 
 
 def _load_ritz():

@@ -17,7 +17,7 @@ import aerostate
 from aerostate.aero.rfa import exact_gaf, fit, fit_theodorsen
 from aerostate.aero.theodorsen import theodorsen
 from aerostate.model import build_model
-from aerostate.statespace import _load_vectors, modal_basis, model_on_basis, system_matrices
+from aerostate.lti import load_vectors, modal_basis, model_on_basis, system_matrices
 
 
 def _pk_and_ss(wing, rate=0.0, **kw):
@@ -88,7 +88,7 @@ def test_gust_frequency_response_matches_direct_solution():
     model = model_on_basis(wing, basis)
     sm = system_matrices(model, V, rho)
     sys = control.ss(sm.A, sm.B, sm.C, sm.D)
-    loads = _load_vectors(model)
+    loads = load_vectors(model)
     out = list(sm.outputs).index("root_bending_moment")
     ae = model.aero
     omegas = np.linspace(2.0, 200.0, 60)
@@ -115,7 +115,7 @@ def test_static_loads_match_closed_forms():
     wing = aerostate.goland(12)
     basis = modal_basis(wing, 36)          # all modes: the static response is exact
     model = model_on_basis(wing, basis)
-    loads = _load_vectors(model)
+    loads = load_vectors(model)
     n_dof = 36
     f_tip = np.zeros(n_dof)
     f_tip[n_dof - 3] = 1000.0               # 1 kN downward at the tip (reference axis)
@@ -128,7 +128,7 @@ def test_static_loads_match_closed_forms():
     # ASAPP joint torque: equal and opposite across the spring: nothing reaches the root
     w2 = aerostate.asapp(6.111, 0.23, 0.1, elements=(8, 4))
     m2 = model_on_basis(w2, modal_basis(w2, 3 * 13))
-    l2 = _load_vectors(m2)
+    l2 = load_vectors(m2)
     q2 = np.linalg.solve(m2.stiffness, 100.0 * l2["torque"])
     assert abs(l2["rows"]["root_torque"] @ q2) < 1e-6
     assert l2["rows"]["joint_twist"] @ q2 == pytest.approx(100.0 * 0.1 / (0.1 * 9.87e5), rel=1e-6)

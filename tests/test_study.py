@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import aerostate
-from aerostate import study as st
+from aerostate.report.outputs import write_study_outputs
+from aerostate.studies import frozen as st
 from aerostate.cli import main
 
 SMALL = st.StudyConfig(spans=(6.111,), rates=(-10.0, -1.0, 0.0, 1.0, 10.0), outboard_ea=(0.13, 0.33),
@@ -43,7 +44,7 @@ def test_study_rows_and_physics(tmp_path):
         assert by[(ea, -10.0)]["other_unstable_ranges"] > 0      # low-speed frozen-time instabilities
         assert by[(ea, -10.0)]["low_speed_unstable_to"] < by[(ea, -10.0)]["flutter_speed"]
         assert by[(ea, 10.0)]["continuity_mac"] > 0.99
-    paths = st.write_outputs(res, tmp_path)
+    paths = write_study_outputs(res, tmp_path)
     assert all(p.exists() for p in paths)
     assert "frozen-time" in (tmp_path / "summary.md").read_text()
 

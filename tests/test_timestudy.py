@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 import aerostate
-from aerostate import timestudy as ts
+from aerostate import timedomain as td
+from aerostate.report.outputs import write_time_domain_outputs
+from aerostate.studies import timedomain as ts
 from aerostate.cli import main
 from aerostate.errors import InvalidParameterError
-from aerostate.maneuver import aero_family
+from aerostate.timedomain import aero_family
 from aerostate.schedule import from_callable
 from aerostate.threads import blas_threads
 
@@ -51,10 +53,10 @@ def test_harmonic_fit_recovers_the_frozen_growth_over_a_short_run():
                       (6.0, 6.3), modes=6, points=5)
     L = float(fam.spans[2])
     sched = from_callable(lambda t: L, duration=0.12, bounds=(L, L))
-    ref = ts.flutter_reference(fam, L, 140.0)
+    ref = td.flutter_reference(fam, L, 140.0)
     with blas_threads(1):
-        fit = ts.tracked_growth(fam, 140.0, sched, ref, step=5e-4)
-        line = ts.tracked_growth(fam, 140.0, sched, ref, step=5e-4, harmonics=0)
+        fit = td.tracked_growth(fam, 140.0, sched, ref, step=5e-4)
+        line = td.tracked_growth(fam, 140.0, sched, ref, step=5e-4, harmonics=0)
     assert fit.status == "ok" and fit.min_mac > 0.99
     assert fit.growth_rate == pytest.approx(fit.frozen_growth_rate, abs=0.03)
     assert abs(line.growth_rate - line.frozen_growth_rate) > 3 * abs(fit.growth_rate - fit.frozen_growth_rate)
@@ -99,7 +101,7 @@ def test_tiny_study_writes_csv_figure_summary_and_resumes(tmp_path):
     lo, hi = sorted((man["pk_start_span_speed"], man["pk_end_span_speed"]))
     assert 0.97 * lo < man["td_boundary"] < 1.03 * hi and 0.97 * lo < man["frozen_boundary"] < 1.03 * hi
     assert all(r["status"] and (r["td_boundary"] is not None or r["message"]) for r in rows)
-    paths = ts.write_time_domain_outputs(res, tmp_path)
+    paths = write_time_domain_outputs(res, tmp_path)
     assert (tmp_path / "time_domain_span_6.111.png").exists() and all(p.exists() for p in paths)
     assert "frozen-integrated" in (tmp_path / "time_domain.md").read_text()
     again = ts.run_time_domain(tmp_path, cfg, workers=1, progress=False)

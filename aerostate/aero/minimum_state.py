@@ -61,12 +61,13 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidParameterError
+from .minimum_state_input import (_WHERE, _check_A0, _check_data, _check_flags, _check_k, _check_lags,
+                                  _check_weights)
 
 __all__ = ["MinimumStateFit", "fit_minimum_state", "default_lags"]
 
 log = logging.getLogger(__name__)
 
-_WHERE = "fit_minimum_state"
 #: sqrt(J) below this is round-off: the iteration stops as converged.
 _ROUNDOFF = 100 * np.finfo(float).eps
 
@@ -192,128 +193,6 @@ class MinimumStateFit:
         out = np.einsum("...j,ij,jc->...ic", lag, self.D, self.E[dataset])
         pp = p[..., None, None]
         return out + self.A0[dataset] + pp * self.A1[dataset] + pp**2 * self.A2[dataset]
-
-
-# --------------------------------------------------------------------------------------
-# Input validation
-# --------------------------------------------------------------------------------------
-
-def _check_lags(lags: ArrayLike) -> NDArray[np.float64]:
-    try:
-        beta = np.asarray(lags, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError("lags", lags, "a 1-D array of real lag roots > 0", _WHERE) from None
-    if beta.ndim != 1 or beta.size == 0:
-        raise InvalidParameterError("lags", lags, "a non-empty 1-D array of lag roots", _WHERE)
-    if not np.all(np.isfinite(beta)) or np.any(beta <= 0):
-        raise InvalidParameterError("lags", lags, "finite lag roots beta_j > 0 (R = -diag(beta) "
-                                    "must be stable)", _WHERE)
-    return beta
-
-
-def _check_k(k: ArrayLike) -> NDArray[np.float64]:
-    try:
-        kk = np.asarray(k, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError("k", k, "a 1-D array of reduced frequencies >= 0", _WHERE) from None
-    if kk.ndim != 1 or kk.size == 0:
-        raise InvalidParameterError("k", k, "a non-empty 1-D array of reduced frequencies", _WHERE)
-    if not np.all(np.isfinite(kk)) or np.any(kk < 0) or not np.any(kk > 0):
-        raise InvalidParameterError("k", k, "finite reduced frequencies k >= 0, at least one > 0",
-                                    _WHERE)
-    return kk
-
-
-def _check_data(data: Sequence[ArrayLike], K: int) -> list[NDArray[np.complex128]]:
-    if isinstance(data, np.ndarray) and data.ndim == 3:
-        data = [data]                       # one data set given bare
-    try:
-        sets = [np.asarray(F, dtype=complex) for F in data]
-    except (TypeError, ValueError):
-        raise InvalidParameterError("data", type(data).__name__,
-                                    "a sequence of complex arrays of shape (K, n, m)", _WHERE) from None
-    if not sets:
-        raise InvalidParameterError("data", data, "at least one data set of shape (K, n, m)", _WHERE)
-    n = None
-    for s, F in enumerate(sets):
-        if F.ndim != 3 or F.shape[0] != K or min(F.shape) == 0:
-            raise InvalidParameterError(f"data[{s}].shape", F.shape,
-                                        f"(K, n, m) with K = len(k) = {K} and n, m >= 1", _WHERE)
-        if n is None:
-            n = F.shape[1]
-        elif F.shape[1] != n:
-            raise InvalidParameterError(f"data[{s}].shape", F.shape,
-                                        f"n = {n} rows, as data[0] (D is shared)", _WHERE)
-        if not np.all(np.isfinite(F)):
-            raise InvalidParameterError(f"data[{s}]", "non-finite values", "finite values", _WHERE)
-    return sets
-
-
-def _check_A0(A0, sets: list[NDArray]) -> list[NDArray[np.float64] | None]:
-    S = len(sets)
-    if A0 is None:
-        return [None] * S
-    if isinstance(A0, np.ndarray) and A0.ndim == 2:
-        A0 = [A0]                           # one matrix given bare
-    try:
-        entries = list(A0)
-    except TypeError:
-        raise InvalidParameterError("A0", A0, f"None or a sequence of {S} matrices (or None)",
-                                    _WHERE) from None
-    if len(entries) != S:
-        raise InvalidParameterError("len(A0)", len(entries), f"one entry per data set ({S})", _WHERE)
-    out: list[NDArray[np.float64] | None] = []
-    for s, (a, F) in enumerate(zip(entries, sets)):
-        if a is None:
-            out.append(None)
-            continue
-        try:
-            a = np.asarray(a)
-            a = np.asarray(a, dtype=complex if np.iscomplexobj(a) else float)
-        except (TypeError, ValueError):
-            raise InvalidParameterError(f"A0[{s}]", a, "a real matrix", _WHERE) from None
-        if a.shape != F.shape[1:]:
-            raise InvalidParameterError(f"A0[{s}].shape", a.shape, f"{F.shape[1:]} as data[{s}]", _WHERE)
-        if np.iscomplexobj(a):
-            if np.any(a.imag != 0):
-                raise InvalidParameterError(f"A0[{s}]", "complex entries",
-                                            "a real matrix (the realisation is real)", _WHERE)
-            a = a.real
-        if not np.all(np.isfinite(a)):
-            raise InvalidParameterError(f"A0[{s}]", "non-finite values", "finite values", _WHERE)
-        out.append(np.array(a, dtype=float))
-    return out
-
-
-def _check_flags(flag, name: str, S: int) -> list[bool]:
-    if isinstance(flag, (bool, np.bool_)):
-        return [bool(flag)] * S
-    try:
-        flags = list(flag)
-    except TypeError:
-        raise InvalidParameterError(name, flag, f"a bool or a sequence of {S} bools", _WHERE) from None
-    if len(flags) != S or not all(isinstance(f, (bool, np.bool_)) for f in flags):
-        raise InvalidParameterError(name, flag, f"a bool or a sequence of {S} bools", _WHERE)
-    return [bool(f) for f in flags]
-
-
-def _check_weights(weights, S: int, K: int) -> NDArray[np.float64]:
-    if weights is None:
-        return np.ones((S, K))
-    try:
-        w = np.asarray(weights, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError("weights", weights, f"an array of shape ({K},) or ({S}, {K})",
-                                    _WHERE) from None
-    if w.shape not in ((K,), (S, K)):
-        raise InvalidParameterError("weights.shape", w.shape, f"({K},) or ({S}, {K})", _WHERE)
-    if not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise InvalidParameterError("weights", weights, "finite weights >= 0", _WHERE)
-    w = np.broadcast_to(w, (S, K)).copy()
-    for s in range(S):
-        if not np.any(w[s] > 0):
-            raise InvalidParameterError(f"weights[{s}]", w[s], "at least one weight > 0", _WHERE)
-    return w
 
 
 # --------------------------------------------------------------------------------------
@@ -455,6 +334,55 @@ def _initial_D(beta: NDArray, p: NDArray, sets: list[_DataSet], n: int,
 # Public entry point
 # --------------------------------------------------------------------------------------
 
+def _alternate(D: NDArray, sets: list, rng: np.random.Generator, max_iter: int, tol: float):
+    """Karpel's alternating least squares from ``D``: ``(D, E, J, full_rank, converged, sweeps)``."""
+    E, J, full = _step_E(D, sets)
+    log.debug("minimum-state start: sqrt(J) = %.3e", np.sqrt(J))
+    converged = bool(np.sqrt(J) <= _ROUNDOFF)
+    it = 0
+    while not converged and it < max_iter:
+        it += 1
+        D_b, ok_b = _step_D(E, sets)
+        D_b = _normalise_columns(D_b, rng)
+        E_b, J_b, ok_a = _step_E(D_b, sets)
+        # extrapolation along the sweep direction, kept only if it lowers J further
+        D_x = _normalise_columns(D + (1 + it ** (1 / 3)) * (D_b - D), rng)
+        E_x, J_x, ok_x = _step_E(D_x, sets)
+        if J_x < J_b:
+            D_b, E_b, J_b, ok_a = D_x, E_x, J_x, ok_x
+        if J_b > J * (1 + 1e-12) + _ROUNDOFF**2:      # only round-off can do this: stop
+            log.debug("sweep %d did not decrease J (%.3e > %.3e)", it, J_b, J)
+            converged = True
+            break
+        change = abs(np.sqrt(J) - np.sqrt(J_b)) / max(np.sqrt(J), 1e-300)
+        D, E, J, full = D_b, E_b, J_b, ok_a and ok_b
+        log.debug("sweep %d: sqrt(J) = %.6e, relative change %.2e", it, np.sqrt(J), change)
+        converged = bool(change < tol or np.sqrt(J) <= _ROUNDOFF)
+    return D, E, J, full, converged, it
+
+
+def _fitted(D: NDArray, E: list, sets: list, F_sets: list, A0_pin: list, p: NDArray, g: NDArray, n: int):
+    """Polynomial matrices per data set and the fit errors (overall and largest per-frequency)."""
+    P = [ds.polynomial(D, Es) for ds, Es in zip(sets, E)]
+    A0_out, A1_out, A2_out, errors, max_errors = [], [], [], [], []
+    for s, (F, ds) in enumerate(zip(F_sets, sets)):
+        m = F.shape[2]
+        poly = {t: P[s][i] for i, t in enumerate(ds.terms)}
+        A0_s = A0_pin[s] if A0_pin[s] is not None else poly[0]
+        A0_out.append(_readonly(A0_s))
+        A1_out.append(_readonly(poly.get(1, np.zeros((n, m)))))
+        A2_out.append(_readonly(poly.get(2, np.zeros((n, m)))))
+        fitted = (np.einsum("kj,ij,jc->kic", g, D, E[s]) + A0_out[s]
+                  + p[:, None, None] * A1_out[s] + p[:, None, None] ** 2 * A2_out[s])
+        res = np.linalg.norm(fitted - F, axis=(1, 2))
+        ref = np.linalg.norm(F, axis=(1, 2))
+        tot_ref, tot_res = float(np.sqrt(np.sum(ref**2))), float(np.sqrt(np.sum(res**2)))
+        errors.append(tot_res / tot_ref if tot_ref > 0 else (0.0 if tot_res == 0 else np.inf))
+        max_errors.append(float(res.max() / ref.max()) if ref.max() > 0
+                          else (0.0 if res.max() == 0 else np.inf))
+    return A0_out, A1_out, A2_out, errors, max_errors
+
+
 def fit_minimum_state(k: ArrayLike, data: Sequence[ArrayLike], lags: ArrayLike,
                       A0: Sequence[ArrayLike | None] | None = None,
                       fix_A1_zero: bool | Sequence[bool] = False,
@@ -550,50 +478,11 @@ def fit_minimum_state(k: ArrayLike, data: Sequence[ArrayLike], lags: ArrayLike,
             for s, (F, a, f1, f2) in enumerate(zip(F_sets, A0_pin, fix1, fix2))]
     rng = np.random.default_rng(seed)
 
-    D = _initial_D(beta, p, sets, n, rng)
-    E, J, full = _step_E(D, sets)
-    log.debug("minimum-state start: sqrt(J) = %.3e", np.sqrt(J))
-    converged = bool(np.sqrt(J) <= _ROUNDOFF)
-    it = 0
-    while not converged and it < max_iter:
-        it += 1
-        D_b, ok_b = _step_D(E, sets)
-        D_b = _normalise_columns(D_b, rng)
-        E_b, J_b, ok_a = _step_E(D_b, sets)
-        # extrapolation along the sweep direction, kept only if it lowers J further
-        D_x = _normalise_columns(D + (1 + it ** (1 / 3)) * (D_b - D), rng)
-        E_x, J_x, ok_x = _step_E(D_x, sets)
-        if J_x < J_b:
-            D_b, E_b, J_b, ok_a = D_x, E_x, J_x, ok_x
-        if J_b > J * (1 + 1e-12) + _ROUNDOFF**2:      # only round-off can do this: stop
-            log.debug("sweep %d did not decrease J (%.3e > %.3e)", it, J_b, J)
-            converged = True
-            break
-        change = abs(np.sqrt(J) - np.sqrt(J_b)) / max(np.sqrt(J), 1e-300)
-        D, E, J, full = D_b, E_b, J_b, ok_a and ok_b
-        log.debug("sweep %d: sqrt(J) = %.6e, relative change %.2e", it, np.sqrt(J), change)
-        converged = bool(change < tol or np.sqrt(J) <= _ROUNDOFF)
+    D, E, J, full, converged, it = _alternate(_initial_D(beta, p, sets, n, rng), sets, rng, max_iter, tol)
     if not full:
         log.warning("minimum-state fit: rank-deficient least squares (more unknowns than the "
                     "data determine); the minimum-norm solution is used")
-    P = [ds.polynomial(D, Es) for ds, Es in zip(sets, E)]
-
-    A0_out, A1_out, A2_out, errors, max_errors = [], [], [], [], []
-    for s, (F, ds) in enumerate(zip(F_sets, sets)):
-        m = F.shape[2]
-        poly = {t: P[s][i] for i, t in enumerate(ds.terms)}
-        A0_s = A0_pin[s] if A0_pin[s] is not None else poly[0]
-        A0_out.append(_readonly(A0_s))
-        A1_out.append(_readonly(poly.get(1, np.zeros((n, m)))))
-        A2_out.append(_readonly(poly.get(2, np.zeros((n, m)))))
-        fitted = (np.einsum("kj,ij,jc->kic", g, D, E[s]) + A0_out[s]
-                  + p[:, None, None] * A1_out[s] + p[:, None, None] ** 2 * A2_out[s])
-        res = np.linalg.norm(fitted - F, axis=(1, 2))
-        ref = np.linalg.norm(F, axis=(1, 2))
-        tot_ref, tot_res = float(np.sqrt(np.sum(ref**2))), float(np.sqrt(np.sum(res**2)))
-        errors.append(tot_res / tot_ref if tot_ref > 0 else (0.0 if tot_res == 0 else np.inf))
-        max_errors.append(float(res.max() / ref.max()) if ref.max() > 0
-                          else (0.0 if res.max() == 0 else np.inf))
+    A0_out, A1_out, A2_out, errors, max_errors = _fitted(D, E, sets, F_sets, A0_pin, p, g, n)
     status = "converged" if converged else "max_iterations"
     log.info("minimum-state fit: N = %d states, %d data set(s), %d sweeps, %s, errors %s",
              beta.size, S, it, status, ", ".join(f"{e:.2e}" for e in errors))

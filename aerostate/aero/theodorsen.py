@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import hankel2
 
-from ..structure import GAUSS_XI, Mesh, assemble, integrate, shape_functions, to_reference
+from ..structure.fe import GAUSS_XI, Mesh, assemble, integrate, shape_functions, to_reference
 
 __all__ = ["theodorsen", "AeroMatrices", "aero_matrices"]
 

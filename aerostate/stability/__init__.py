@@ -1,4 +1,10 @@
-"""Aeroelastic stability: flutter (p-k) and static divergence.
+"""Aeroelastic stability: flutter (p-k, or the state-space eigenvalues) and static divergence.
+
+What enters: a :class:`~aerostate.wing.Wing` or an assembled
+:class:`~aerostate.model.AeroelasticModel` (frozen at a span, rate and acceleration) and
+the air density. What leaves: a :class:`FlutterResult` (status, flutter point, tracked
+branches, other modes' instability ranges) or a :class:`DivergenceResult` (status and
+speed); "no flutter" and "no divergence" are statuses, not fake numbers.
 
 One public entry point per question, :func:`flutter` and :func:`divergence`, with a
 ``METHODS`` table behind :func:`flutter` (as ``scipy.integrate.solve_ivp`` does).
@@ -12,7 +18,8 @@ from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, build_model
 from ..wing import Wing
 from .divergence import DivergenceResult, divergence_of_model
-from .pk import FlutterResult, PKOptions, pk_flutter
+from .pk import pk_flutter
+from .result import FlutterResult, PKOptions
 from .ss import ss_flutter
 
 __all__ = ["flutter", "divergence", "FlutterResult", "DivergenceResult", "PKOptions", "METHODS"]

@@ -1,7 +1,7 @@
 """Flutter from the eigenvalues of the frozen-time state-space matrix ``A(V)``.
 
 The same tracker as the p-k method (continuation in speed, MAC matching, refined
-crossing; :func:`aerostate.stability.pk.pk_flutter`) runs on the roots of the
+crossing; :func:`aerostate.stability.tracking.track_flutter`) runs on the roots of the
 rational-approximation state-space model, which need no frequency iteration: one
 eigen-decomposition per speed serves every mode. Roots are matched on the structural
 part ``[q, qdot]`` of the eigenvectors, weighted by its share of the eigenvector so
@@ -16,8 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, fit_minimum_state_gaf, fit_theodorsen
+from ..lti.system import system_matrices
 from ..model import AeroelasticModel
-from .pk import FlutterResult, PKOptions, pk_flutter
+from .pk import pk_flutter
+from .result import FlutterResult, PKOptions
 
 __all__ = ["ss_flutter", "match_roots"]
 
@@ -27,8 +29,6 @@ class _SS:
 
     def __init__(self, model: AeroelasticModel, density: float, opt: PKOptions, rfa: str, lags: int,
                  k_max: float) -> None:
-        from ..statespace import system_matrices
-
         self.model, self.rho, self.opt, self.rfa = model, density, opt, rfa
         self.n = model.size
         self.bmax = float(np.max(model.aero.semichords))

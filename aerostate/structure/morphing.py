@@ -1,4 +1,4 @@
-"""Variable-domain (telescoping) terms and the exact rate polynomial (MODEL.md section 3).
+"""Variable-domain (telescoping) structural terms and their exact rate polynomial (docs/model.md section 3).
 
 Only the telescoping root section changes length, ``L_in(t)``; its ``n_in`` equal
 elements have length ``l = L_in / n_in`` and inboard node ``j`` sits at ``j l(t)``.
@@ -23,21 +23,25 @@ Every rate above is proportional to ``Ldot``; per unit rate ``G = Ldot G1``,
 
 ``dM/dL`` and ``dH1/dL`` are computed by complex-step differentiation of the assembly
 with respect to the telescoping length (exact to rounding, no step-size tuning).
+
+This module is the structural half of the moving domain: it returns the structural rate
+matrices and the Eulerian rate rows ``E1`` at the Gauss points, which the aerodynamic
+stage turns into the moving-mesh downwash terms (:func:`aerostate.model.rate_matrices`
+assembles both).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .aero.theodorsen import AeroMatrices, aero_matrices
-from .structure import (DOF_PER_NODE, GAUSS_XI, Mesh, assemble, element_stiffness, integrate, mesh,
-                        section_energy, shape_functions, to_reference)
-from .wing import Wing
+from ..wing import Wing
+from .fe import (DOF_PER_NODE, GAUSS_XI, Mesh, assemble, element_stiffness, integrate, mesh, section_energy,
+                 shape_functions, to_reference)
 
-__all__ = ["RateMatrices", "rate_matrices", "kinematics"]
+__all__ = ["StructuralRates", "structural_rates", "kinematics", "scaling_diagonals", "to_nodal", "root_strain_rows"]
 
 _COMPLEX_STEP = 1e-30
 
@@ -81,12 +85,12 @@ def _mass_and_coupling(m: Mesh, length: NDArray, ldot: NDArray, xsdot: NDArray) 
 
 
 @dataclass(frozen=True)
-class RateMatrices:
-    """Frozen-time matrices with their exact dependence on rate and acceleration.
+class StructuralRates:
+    """Structural frozen-time matrices with their exact dependence on rate and acceleration.
 
-    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q = Q_aero`` at morphing rate ``r``
-    (m/s, positive = extension) and acceleration ``a`` (m/s^2), in some coordinates
-    (FE DOF or a modal basis).
+    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q`` is the structural part of the equations
+    of motion at morphing rate ``r`` (m/s, positive = extension) and acceleration ``a``
+    (m/s^2), in FE DOF (nodal or shape coordinates).
 
     Attributes
     ----------
@@ -108,13 +112,15 @@ class RateMatrices:
         ``Kg1``: geometric stiffness per unit acceleration.
     bending_stiffness, torsion_stiffness : ndarray
         The ``EI`` and ``GJ`` parts of ``K_s``.
-    aero : AeroMatrices
-        Strip-theory matrices with the Eulerian rate terms per unit rate.
     mesh : Mesh
     morphing : bool
         Whether the wing has a telescoping section.
     slope_reference : float or None
         None for nodal coordinates; else the reference length of the shape coordinates.
+    eulerian : dict or None
+        Eulerian rate rows ``E1`` per unit rate (keys ``"h"``, ``"a"``, arrays (ne, nq, 6) at
+        the Gauss points, nodal coordinates), None for a wing that does not morph: the input
+        of the aerodynamic moving-mesh terms.
     """
 
     mass: NDArray[np.float64]
@@ -128,46 +134,14 @@ class RateMatrices:
     axial: NDArray[np.float64]
     bending_stiffness: NDArray[np.float64]
     torsion_stiffness: NDArray[np.float64]
-    aero: AeroMatrices
     mesh: Mesh
     morphing: bool
     slope_reference: float | None = None
-
-    def damping(self, rate: float) -> NDArray[np.float64]:
-        """Structural ``C(r) = r C1`` (N s/m in DOF units)."""
-        return rate * self.damping_rate
-
-    def stiffness_at(self, rate: float, acceleration: float = 0.0) -> NDArray[np.float64]:
-        """Structural ``K(r, a) = K_s + r^2 K2 + a Ka``."""
-        return self.stiffness + rate**2 * self.stiffness_rate2 + acceleration * self.stiffness_accel
-
-    def project(self, basis: NDArray[np.float64]) -> "RateMatrices":
-        """Ritz projection ``basis' A basis`` of every matrix (a fixed basis for all rates)."""
-        def pr(A: NDArray) -> NDArray:
-            return basis.T @ A @ basis
-
-        return replace(
-            self, mass=pr(self.mass), stiffness=pr(self.stiffness), damping_rate=pr(self.damping_rate),
-            stiffness_rate2=pr(self.stiffness_rate2), stiffness_accel=pr(self.stiffness_accel),
-            mass_rate=pr(self.mass_rate), coupling=pr(self.coupling), coupling_quadratic=pr(self.coupling_quadratic),
-            axial=pr(self.axial), bending_stiffness=pr(self.bending_stiffness),
-            torsion_stiffness=pr(self.torsion_stiffness), aero=self.aero.project(basis),
-        )
-
-    def energy(self, q: NDArray, qdot: NDArray, rate: float) -> NDArray:
-        """Mechanical energy ``E = T + U`` with material rates (MODEL.md section 3, check 2).
-
-        ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``, ``U = 1/2 q'K_s q``.
-        ``q``, ``qdot`` may be (n,) or (n, nt).
-        """
-        T = 0.5 * np.einsum("i...,ij,j...->...", qdot, self.mass, qdot)
-        T = T + rate * np.einsum("i...,ij,j...->...", qdot, self.coupling, q)
-        T = T + 0.5 * rate**2 * np.einsum("i...,ij,j...->...", q, self.coupling_quadratic, q)
-        return T + 0.5 * np.einsum("i...,ij,j...->...", q, self.stiffness, q)
+    eulerian: dict | None = field(default=None, repr=False, compare=False)
 
 
-def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatrices:
-    """Assemble the frozen-time matrices and their rate polynomial on the FE DOF.
+def structural_rates(wing: Wing, slope_reference: float | None = None) -> StructuralRates:
+    """Assemble the structural frozen-time matrices and their rate polynomial on the FE DOF.
 
     Parameters
     ----------
@@ -182,8 +156,8 @@ def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatri
     Examples
     --------
     >>> import aerostate
-    >>> rm = rate_matrices(aerostate.asapp(6.111))
-    >>> bool(np.allclose(rm.mass_rate, rm.mass_rate.T)), float(np.trace(rm.mass_rate)) > 0
+    >>> st = structural_rates(aerostate.asapp(6.111))
+    >>> bool(np.allclose(st.mass_rate, st.mass_rate.T)), float(np.trace(st.mass_rate)) > 0
     (True, True)
     """
     m = mesh(wing)
@@ -216,7 +190,6 @@ def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatri
     Kb, Kt, Kg1 = A(Kbe), A(Kte), A(Kge)
     sym = lambda X: 0.5 * (X + X.T)  # noqa: E731
     M, R2, dM, Kb, Kt, Kg1 = sym(M), sym(R2), sym(dM), sym(Kb), sym(Kt), sym(Kg1)
-    aero = aero_matrices(m, eulerian=E if n_in else None)
     if slope_reference is not None and n_in:
         # shape coordinates q = D(L) q_hat: slopes of the telescoping nodes in units of L_ref / L_in
         d, d1, d2 = scaling_diagonals(m, slope_reference)
@@ -230,19 +203,11 @@ def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatri
         R2_hat = lr(d1, M, d1) + lr(d1, H1, d) + lr(d, H1.T, d1) + lr(d, R2, d)
         M, H1, dM, dH1, R2 = lr(d, M, d), H1_hat, dM_hat, dH1_hat, R2_hat
         Kb, Kt, Kg1 = lr(d, Kb, d), lr(d, Kt, d), lr(d, Kg1, d)
-        sc = lambda A: np.einsum("i,...ij,j->...ij", d, A, d)  # noqa: E731
-        sc1 = lambda A: np.einsum("i,...ij,j->...ij", d, A, d1)  # noqa: E731
-        aero = AeroMatrices(
-            noncirc_mass=sc(aero.noncirc_mass), noncirc_damping=sc(aero.noncirc_damping),
-            semichords=aero.semichords, circ_damping=sc(aero.circ_damping), circ_stiffness=sc(aero.circ_stiffness),
-            rate_noncirc=sc1(aero.noncirc_damping) + sc(aero.rate_noncirc),
-            rate_circ=sc1(aero.circ_damping) + sc(aero.rate_circ),
-        )
-    return RateMatrices(
+    return StructuralRates(
         mass=M, stiffness=Kb + Kt, damping_rate=dM + H1 - H1.T, stiffness_rate2=dH1 - R2,
         stiffness_accel=H1 + Kg1, mass_rate=dM, coupling=H1, coupling_quadratic=R2, axial=Kg1,
-        bending_stiffness=Kb, torsion_stiffness=Kt, aero=aero, mesh=m, morphing=bool(n_in),
-        slope_reference=slope_reference if n_in else None,
+        bending_stiffness=Kb, torsion_stiffness=Kt, mesh=m, morphing=bool(n_in),
+        slope_reference=slope_reference if n_in else None, eulerian=E if n_in else None,
     )
 
 

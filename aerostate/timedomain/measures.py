@@ -1,4 +1,4 @@
-"""Time-domain measures of morphing maneuvers (groundwork of the time-varying layer).
+"""Time-domain measures of morphing maneuvers: growth of the flutter mode, simulated and frozen-time.
 
 - :func:`maneuver_amplification`: simulate a maneuver from the frozen flutter-mode shape
   at its start and compare the growth of the structural action ``E/omega`` (as an
@@ -7,9 +7,10 @@
 - :func:`time_domain_boundary`: the airspeed where the maneuver amplification is 1.
 
 These start from the least-damped frozen root (the flutter mode near and above the
-flutter speed). The time-domain study (:mod:`aerostate.timestudy`) instead follows the
-flutter mode by MAC from its shape at the rate-0 p-k point, which also works well below
-the flutter speed, where the least-damped root is often a lightly damped high mode.
+flutter speed). :func:`tracked_growth`, :func:`local_growth` and :func:`frozen_growth` (used
+by the time-domain study, :mod:`aerostate.studies.timedomain`) instead follow the flutter
+mode by MAC from its shape at the rate-0 p-k point, which also works well below the
+flutter speed, where the least-damped root is often a lightly damped high mode.
 
 At constant span both reduce to the frozen LTI model, whose amplification is
 ``exp(sigma T)``: the time-domain boundary is then the state-space flutter speed (tested
@@ -20,19 +21,24 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from .aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
-from .errors import InvalidParameterError
-from .maneuver import AeroFamily, Simulation, simulate
-from .schedule import Schedule
-from .stability.ss import match_roots
-from .statespace import system_matrices
+from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
+from ..errors import InvalidParameterError
+from ..lti.system import system_matrices
+from ..schedule import Schedule, from_callable, ramp
+from ..stability.ss import match_roots
+from ..wing import SEA_LEVEL_DENSITY
+from .family import AeroFamily
+from .maneuver import Simulation, simulate
 
-__all__ = ["ManeuverResult", "maneuver_amplification", "time_domain_boundary", "frozen_mode", "LocalGrowth",
-           "local_growth_rate", "least_damped_mode", "action_slope"]
+__all__ = ["LocalGrowth", "ManeuverResult", "TrackedGrowth", "action_slope", "flutter_reference", "frozen_growth",
+           "frozen_mode", "least_damped_mode", "local_growth", "local_growth_rate", "local_window",
+           "maneuver_amplification", "time_domain_boundary", "tracked_growth"]
 
 
 def _frozen_eig(fam: AeroFamily, speed: float, span: float, rate: float, density: float, acceleration: float,
@@ -219,8 +225,6 @@ def local_growth_rate(fam: AeroFamily, speed: float, span: float, rate: float, c
     The window is centred on ``span``; it is meaningful when the span changes little over it
     (``window_span_fraction`` small, e.g. below a few percent), i.e. for slow rates.
     """
-    from .schedule import from_callable, ramp
-
     lam, _ = least_damped_mode(fam, speed, span, rate, density)
     T = cycles * 2 * np.pi / max(abs(lam.imag), 1e-9)
     if rate == 0:
@@ -235,3 +239,156 @@ def local_growth_rate(fam: AeroFamily, speed: float, span: float, rate: float, c
     g = float(np.log(r.amplification) / T)
     return LocalGrowth(r.status, float(speed), float(span), float(rate), g, float(np.mean(r.sigma)), float(T),
                        float(abs(rate) * T / span))
+
+
+@dataclass(frozen=True)
+class TrackedGrowth:
+    """Growth of the flutter mode along a schedule, simulated and frozen-time.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, ``"solver_failed"`` or ``"tracking_failed"`` (with ``message``).
+    amplification : float
+        Simulated amplitude ratio ``exp(s T / 2)`` (``s``: least-squares slope of
+        ``log(action)``, action ``E / omega_frozen``); NaN when not simulated.
+    growth_rate : float
+        ``log(amplification) / T`` (1/s).
+    frozen_amplification : float
+        ``exp(int_0^T sigma_frozen dt)``; ``frozen_growth_rate`` its logarithm over ``T``.
+    frequency : float
+        Mean frozen-time frequency of the tracked root (rad/s).
+    tip_twist_ratio, root_moment_ratio : float
+        Peak |value| over the last cycle over the peak over the first cycle (cycles capped
+        at half the duration); NaN when not simulated.
+    min_mac : float
+        Smallest MAC of the tracked root: with the reference at the start, then step to step.
+    """
+
+    status: str
+    message: str
+    speed: float
+    duration: float
+    amplification: float
+    growth_rate: float
+    frozen_amplification: float
+    frozen_growth_rate: float
+    frequency: float
+    tip_twist_ratio: float
+    root_moment_ratio: float
+    min_mac: float
+    rhs_calls: int
+
+
+def flutter_reference(fam: AeroFamily, span: float, speed: float, density: float = SEA_LEVEL_DENSITY) -> NDArray:
+    """Structural part ``q`` of the flutter-mode eigenvector (least-damped root just above the flutter speed)."""
+    _, vec = least_damped_mode(fam, speed, span, 0.0, density)
+    return vec[:fam.size]
+
+
+def _track(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray, density: float,
+           points: int, T: float) -> tuple[NDArray, NDArray, NDArray, NDArray, float]:
+    """Frozen-time root tracked by MAC along the schedule: times, real parts, frequencies, start vector, min MAC."""
+    tf = np.linspace(0.0, T, points)
+    sig, om = np.empty(points), np.empty(points)
+    r = reference
+    worst = 1.0
+    vec0 = None
+    for i, t in enumerate(tf):
+        L, v, a = schedule(t)
+        lam, vec, mac = frozen_mode(fam, speed, L, v, r, density, a)
+        if vec0 is None:
+            vec0 = vec
+        sig[i], om[i] = lam.real, abs(lam.imag)
+        r = vec[:fam.size]
+        worst = min(worst, mac)
+    return tf, sig, om, vec0, worst
+
+
+_MAC_LIMIT = 0.8
+
+
+def frozen_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray,
+                  density: float = SEA_LEVEL_DENSITY, points: int = 41, t_end: float | None = None) -> TrackedGrowth:
+    """Frozen-time prediction only (no simulation): ``exp(int sigma_frozen dt)`` of the tracked root."""
+    T = schedule.duration if t_end is None else float(t_end)
+    tf, sig, om, _, worst = _track(fam, speed, schedule, reference, density, points, T)
+    integral = float(np.trapezoid(sig, tf))
+    status, msg = ("ok", "") if worst > _MAC_LIMIT else ("tracking_failed", f"frozen-mode MAC fell to {worst:.2f}")
+    nan = float("nan")
+    return TrackedGrowth(status, msg, float(speed), T, nan, nan, math.exp(integral), integral / T,
+                         float(np.mean(om)), nan, nan, worst, 0)
+
+
+def _peak_ratio(t: NDArray, y: NDArray, period_start: float, period_end: float) -> float:
+    T = t[-1] - t[0]
+    a = np.abs(y[t <= t[0] + min(period_start, 0.5 * T)]).max()
+    b = np.abs(y[t >= t[-1] - min(period_end, 0.5 * T)]).max()
+    return float(b / a) if a > 0 else float("nan")
+
+
+def tracked_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray,
+                   density: float = SEA_LEVEL_DENSITY, step: float = 5e-4, frozen_points: int = 41,
+                   t_end: float | None = None, harmonics: int = 2) -> TrackedGrowth:
+    """Simulate the schedule from the frozen flutter-mode shape at its start and measure its growth.
+
+    The initial state is the real part of the frozen-time eigenvector (all states, lag
+    states included) of the root MAC-closest to ``reference`` at the schedule's start; the
+    same root is followed along the schedule for the frozen prediction and its frequency.
+    The growth is the trend of ``log(E / omega_frozen)`` fitted with ``harmonics`` harmonics
+    of its within-cycle oscillation (:func:`action_slope`).
+    """
+    if not (math.isfinite(speed) and speed > 0):
+        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "tracked_growth")
+    n = fam.size
+    T = schedule.duration if t_end is None else float(t_end)
+    tf, sig, om, vec0, worst = _track(fam, speed, schedule, reference, density, frozen_points, T)
+    integral = float(np.trapezoid(sig, tf))
+    k0 = int(np.argmax(np.abs(vec0[n:2 * n])))
+    y0 = np.real(vec0 / vec0[n + k0]) * 1e-3
+    sim = simulate(fam, speed, schedule, density=density, initial=y0, t_end=T, method="magnus4", step=step)
+    nan = float("nan")
+    calls = int(sim.stats["rhs_calls"])
+    if not sim.success:
+        return TrackedGrowth("solver_failed", sim.message, float(speed), T, nan, nan, math.exp(integral),
+                             integral / T, float(np.mean(om)), nan, nan, worst, calls)
+    omega = np.interp(sim.t, tf, om)
+    action = sim.energy / omega
+    if not np.all(action > 0):
+        return TrackedGrowth("solver_failed", "the structural energy is not positive along the run", float(speed), T,
+                             nan, nan, math.exp(integral), integral / T, float(np.mean(om)), nan, nan, worst, calls)
+    slope = action_slope(sim.t, np.log(action), omega, harmonics)
+    amp = math.exp(0.5 * slope * T)
+    p0, p1 = 2 * np.pi / om[0], 2 * np.pi / om[-1]
+    status, msg = ("ok", "") if worst > _MAC_LIMIT else ("tracking_failed", f"frozen-mode MAC fell to {worst:.2f}")
+    return TrackedGrowth(status, msg, float(speed), T, amp, 0.5 * slope, math.exp(integral), integral / T,
+                         float(np.mean(om)), _peak_ratio(sim.t, sim.outputs["tip_twist"], p0, p1),
+                         _peak_ratio(sim.t, sim.outputs["root_bending_moment"], p0, p1), worst, calls)
+
+
+def local_window(fam: AeroFamily, speed: float, span: float, rate: float, reference: NDArray, cycles: float = 6.0,
+                 density: float = SEA_LEVEL_DENSITY) -> tuple[Schedule, float]:
+    """Constant-rate window of ``cycles`` cycles of the tracked root, centred on ``span``; returns ``(schedule, T)``."""
+    lam, _, _ = frozen_mode(fam, speed, span, rate, reference, density)
+    T = cycles * 2 * np.pi / max(abs(lam.imag), 1e-9)
+    if rate == 0:
+        return from_callable(lambda t: span, duration=T, bounds=(span, span)), T
+    a, b = span - 0.5 * rate * T, span + 0.5 * rate * T
+    if min(a, b) < fam.spans[0] or max(a, b) > fam.spans[-1]:
+        raise InvalidParameterError("rate", rate, f"the {T:.3g} s window spans [{min(a, b):.4g}, {max(a, b):.4g}] m, "
+                                    "outside the family's range", "local_window")
+    return ramp(a, b, abs(rate)), T
+
+
+def local_growth(fam: AeroFamily, speed: float, span: float, rate: float, reference: NDArray, cycles: float = 6.0,
+                 density: float = SEA_LEVEL_DENSITY, step: float = 2e-3, frozen_points: int = 21,
+                 simulated: bool = True, harmonics: int = 2) -> TrackedGrowth:
+    """Growth of the flutter mode over a window of ``cycles`` cycles passing ``span`` at constant ``rate``.
+
+    ``growth_rate`` is the simulated one, ``frozen_growth_rate`` the mean frozen-time real part
+    over the same window; ``simulated=False`` computes only the latter.
+    """
+    sched, _ = local_window(fam, speed, span, rate, reference, cycles, density)
+    if simulated:
+        return tracked_growth(fam, speed, sched, reference, density, step, frozen_points, harmonics=harmonics)
+    return frozen_growth(fam, speed, sched, reference, density, frozen_points)

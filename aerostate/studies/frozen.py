@@ -32,13 +32,14 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .errors import InvalidParameterError
-from .model import DEFAULT_MODES, build_model
-from .runner import atomic_write, run_cached
-from .stability.pk import _mac, pk_flutter
-from .wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
+from ..errors import InvalidParameterError
+from ..model import DEFAULT_MODES, build_model
+from ..stability.pk import modal_assurance, pk_flutter
+from ..wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
+from .runner import run_cached
 
-__all__ = ["StudyConfig", "default_rates", "run_group", "run_study", "StudyResult", "CSV_COLUMNS"]
+__all__ = ["CSV_COLUMNS", "StudyConfig", "StudyResult", "default_rates", "read_csv", "run_group", "run_study",
+           "summarize", "write_csv"]
 
 log = logging.getLogger(__name__)
 
@@ -146,7 +147,7 @@ def run_group(span: float, outboard_ea: float, spring_gj: float, rates: Sequence
         side = 1 if r > 0 else -1
         mac = None
         if r != 0.0 and res.flutter_shape is not None and neighbour_vec[side] is not None:
-            mac = float(_mac(neighbour_vec[side], res.flutter_shape))
+            mac = float(modal_assurance(neighbour_vec[side], res.flutter_shape))
         if r != 0.0:
             neighbour_vec[side] = res.flutter_shape
         others = [rng for rng in res.unstable_ranges
@@ -345,26 +346,3 @@ def summarize(rows: list[dict[str, Any]]) -> list[str]:
               f"{n_low} of {len(rows)}; they occur under retraction at low airspeed, where the frozen-time "
               "structural rate terms give every mode a real part of about +|rate|/(2 L_in).", ""]
     return lines
-
-
-def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
-    """Figures (one per span, laid out like the paper's Figures 8-10) and ``summary.md``."""
-    from .plots import plot_study
-
-    out = Path(out)
-    paths = []
-    for s in result.config.spans:
-        p = out / f"study_span_{s:g}.png"
-        plot_study(result.rows, s, p)
-        paths.append(p)
-    md = ["# Morphing-rate study (frozen-time flutter)", "",
-          f"{len(result.rows)} flutter points: spans {list(result.config.spans)} m, "
-          f"{len(result.config.rates)} rates from {min(result.config.rates):g} to {max(result.config.rates):g} m/s, "
-          f"outboard EA {list(result.config.outboard_ea)}, spring GJ {list(result.config.spring_gj)} of Goland's; "
-          f"elements {result.config.elements}, {result.config.modes} modes, density {result.config.density} kg/m^3. "
-          f"Computed {result.computed} groups, reused {result.reused}, in {result.wall_time:.1f} s.", ""]
-    md += summarize(result.rows)
-    md += [f"![span {s:g}](study_span_{s:g}.png)" for s in result.config.spans]
-    atomic_write(out / "summary.md", "\n".join(md) + "\n")
-    paths.append(out / "summary.md")
-    return paths

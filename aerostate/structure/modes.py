@@ -13,9 +13,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from .errors import InvalidParameterError
-from .structure import DOF_PER_NODE, Mesh, StructuralMatrices, structural_matrices
-from .wing import Wing
+from ..errors import InvalidParameterError
+from ..wing import Wing
+from .fe import DOF_PER_NODE, Mesh, StructuralMatrices, structural_matrices
 
 __all__ = ["Modes", "modes", "modal_analysis"]
 

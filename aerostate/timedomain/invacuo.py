@@ -7,7 +7,7 @@ basis): inboard nodes sit at fixed fractions of the telescoping length, so a DOF
 its meaning while the span changes.
 
 In vacuo the equations are ``M(L) qddot + Ldot C1(L) qdot + (K_s + Ldot^2 K2 + Lddot Ka) q = 0``
-(MODEL.md section 3).
+(docs/model.md section 3).
 """
 
 from __future__ import annotations
@@ -20,11 +20,13 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
-from .errors import InvalidParameterError
-from .morphing import RateMatrices, rate_matrices, root_strain_rows, to_nodal
-from .schedule import Schedule
-from .structure import DOF_PER_NODE, mesh
-from .wing import Wing
+from ..errors import InvalidParameterError
+from ..model import RateMatrices, rate_matrices
+from ..schedule import Schedule
+from ..structure.fe import DOF_PER_NODE, mesh
+from ..structure.morphing import root_strain_rows, to_nodal
+from ..wing import Wing
+from .integrators import magnus4
 
 __all__ = ["MatrixFamily", "matrix_family", "StructuralSimulation", "simulate_structure"]
 
@@ -89,7 +91,7 @@ def matrix_family(family: Callable[[float], Wing], spans: tuple[float, float], p
 
     The element counts must not change with the span (same DOF at every grid span).
     ``slope_reference`` selects shape coordinates (see
-    :func:`aerostate.morphing.rate_matrices`); a fixed ``basis`` across spans needs them.
+    :func:`aerostate.model.rate_matrices`); a fixed ``basis`` across spans needs them.
     """
     lo, hi = float(min(spans)), float(max(spans))
     if not (0 < lo < hi):
@@ -117,59 +119,6 @@ def matrix_family(family: Callable[[float], Wing], spans: tuple[float, float], p
     dynamic = CubicSpline(grid, np.asarray(dyn), axis=0)
     return MatrixFamily(spans=grid, family=family, basis=basis, _spline=spline, _dynamic=dynamic, _n=int(n),
                         reference=ref, slope_reference=slope_reference)
-
-
-@dataclass
-class _MagnusSolution:
-    t: NDArray
-    y: NDArray
-    nfev: int
-    status: int = 0
-    message: str = "magnus4: reached the end of the interval"
-    max_commutator: float = 0.0
-
-
-#: Largest accepted norm of the commutator correction of one Magnus step (see :func:`_magnus4`).
-MAGNUS_COMMUTATOR_LIMIT = 0.05
-
-
-def _magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: float | None,
-             t_eval: NDArray | None) -> _MagnusSolution:
-    """Fourth-order Magnus integrator (two Gauss points, one commutator) for ``y' = A(t) y``.
-
-    Exact when ``A`` is constant, so a step far longer than the period of the stiff,
-    unexcited high modes is fine *while A changes slowly*. The truncation error grows
-    with the commutator term ``C = (sqrt(3)/12) h^2 [A2, A1]``. The largest relative size of
-    its effect on the actual state, ``|C y| / |y|``, is returned; a run where it exceeded
-    ``MAGNUS_COMMUTATOR_LIMIT`` reports status 1 (step too large for how fast the
-    matrices change). This is a coarse guard against gross failure (measured: runs below
-    the limit were within 0.3 % of DOP853, runs above it off by 3 % to 100 %), not an
-    error estimate: confirm a result with a second step size.
-    """
-    from scipy.linalg import expm
-
-    if step is None or not (step > 0):
-        raise InvalidParameterError("step", step, "magnus4 needs a fixed step > 0 (s)", "simulate")
-    nsteps = max(1, int(np.ceil(T / step)))
-    h = T / nsteps
-    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
-    ts = np.linspace(0.0, T, nsteps + 1)
-    ys = np.empty((y0.size, nsteps + 1))
-    ys[:, 0] = y0
-    y = y0.copy()
-    worst = 0.0
-    for k in range(nsteps):
-        t = ts[k]
-        A1, A2 = system(t + c1 * h), system(t + c2 * h)
-        comm = (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
-        worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
-        y = expm(0.5 * h * (A1 + A2) + comm) @ y
-        ys[:, k + 1] = y
-    if worst > MAGNUS_COMMUTATOR_LIMIT:
-        return _MagnusSolution(ts, ys, 2 * nsteps, 1, f"magnus4: step {h:.3g} s too large for the rate of change "
-                               f"of the matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); "
-                               "reduce the step", worst)
-    return _MagnusSolution(ts, ys, 2 * nsteps, max_commutator=worst)
 
 
 @dataclass(frozen=True)
@@ -262,7 +211,7 @@ def simulate_structure(fam: MatrixFamily, schedule: Schedule, q0: NDArray, qdot0
         if t_eval is not None:
             raise InvalidParameterError("t_eval", "given", "magnus4 returns every step; leave t_eval None",
                                         "simulate")
-        sol = _magnus4(system, y0, T, step, t_eval)
+        sol = magnus4(system, y0, T, step)
     else:
         kwargs = {"jac": lambda t, y: system(t)} if method in ("Radau", "BDF", "LSODA") else {}
         sol = solve_ivp(lambda t, y: system(t) @ y, (0.0, T), y0, method=method, rtol=rtol, atol=atol,

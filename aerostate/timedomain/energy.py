@@ -1,6 +1,6 @@
 """Energy balance of a simulated maneuver with aerodynamics: ``dE/dt = sleeve flux + aerodynamic power``.
 
-Along a solution of the time-varying equations of :mod:`aerostate.maneuver` (MODEL.md
+Along a solution of the time-varying equations of :mod:`aerostate.timedomain.maneuver` (MODEL.md
 section 3, on the fixed basis ``q``)::
 
     M qdd + r C1 qd + (K_s + r^2 K2 + a Ka) q = Q_aero (+ Q_torque)
@@ -54,7 +54,7 @@ Examples
 --------
 >>> import aerostate
 >>> from functools import partial
->>> from aerostate.maneuver import aero_family, simulate
+>>> from aerostate.timedomain import aero_family, simulate
 >>> from aerostate.schedule import ramp
 >>> family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0, elements=(4, 2))
 >>> fam = aero_family(family, (6.3, 6.5), modes=4, points=5)
@@ -74,11 +74,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import cumulative_simpson, cumulative_trapezoid
 
-from .aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
-from .errors import InvalidParameterError
-from .maneuver import AeroFamily, Simulation, _rate_polynomial_splines
-from .morphing import root_strain_rows, to_nodal
-from .structure import mesh
+from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
+from ..errors import InvalidParameterError
+from ..structure.fe import mesh
+from ..structure.morphing import root_strain_rows, to_nodal
+from .family import AeroFamily
+from .maneuver import Simulation
 
 __all__ = ["DEFAULT_TOLERANCE", "EnergyBalance", "aero_force", "energy_balance", "physical_sleeve_flux",
            "structural_flux"]
@@ -252,7 +253,7 @@ def aero_force(fam: AeroFamily, tf: TheodorsenFit, speed: float, density: float,
     """
     n = fam.size
     mats = fam.structure(span)
-    slopes = dict(zip(mats, fam._struct(span, 1)))
+    slopes = fam.structure(span, derivative=1)
     q, qd = y[:n], y[n:2 * n]
     S, F_s, v = structural_flux(mats, slopes, q, qd, rate, acceleration)
     ae = fam.at(span).aero
@@ -283,7 +284,7 @@ def physical_sleeve_flux(fam: AeroFamily, sim: Simulation) -> NDArray:
     """Physical sleeve flux ``-1/2 r [EI h_XX(0)^2 + (GJ - I_a r^2) alpha_X(0)^2]`` (W) along ``sim``.
 
     The root strains are those of the nodal displacement reconstructed from the basis
-    coordinates (:func:`aerostate.morphing.root_strain_rows` on the first element); on a
+    coordinates (:func:`aerostate.structure.morphing.root_strain_rows` on the first element); on a
     reduced basis this is a truncation check of :func:`structural_flux`, not an identity.
     """
     n = fam.size
@@ -318,7 +319,7 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
     fam : AeroFamily
         The family the simulation used.
     sim : Simulation
-        From :func:`aerostate.maneuver.simulate` with these ``speed``, ``density``,
+        From :func:`aerostate.timedomain.simulate` with these ``speed``, ``density``,
         ``lags``, ``k_max`` (and inputs). Sample it densely (``t_eval``): the integrals are
         composite Simpson over the samples, so the samples must resolve the power's
         fastest oscillation (``quadrature_error`` reports it).
@@ -359,7 +360,7 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
                                     "t_eval)", "energy_balance")
     tf = fit_theodorsen(lags, k_max)
     n, _, _ = _lag_layout(fam, sim, tf)
-    poly = _rate_polynomial_splines(fam, speed, density, tf)   # the simulation's own A(L): for the defect only
+    poly = fam.system(speed, density, theodorsen_fit=tf)   # the simulation's own A(L): for the defect only
     nt = sim.t.size
     S, P, Pt, E, D, Pax = (np.empty(nt) for _ in range(6))
     for i in range(nt):
@@ -372,8 +373,7 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
         P[i] = Q @ v
         Pax[i] = -a * ((mats["stiffness_accel"] - mats["coupling"]) @ y[:n]) @ v   # Kg1 = Ka - H1
         Pt[i] = u * (fam.loads(L)["torque"] @ v)
-        A0, A1, A2, Aa = poly["A"](L)
-        ydot = (A0 + r * A1 + r * r * A2 + a * Aa) @ y + poly["B"](L) @ np.array([w, u])
+        ydot = poly.A(L, r, a) @ y + poly.B(L) @ np.array([w, u])
         D[i] = (mats["mass"] @ (ydot[n:2 * n] - qdd)) @ v
         q, qd = y[:n], y[n:2 * n]
         E[i] = (0.5 * qd @ mats["mass"] @ qd + r * qd @ mats["coupling"] @ q

@@ -18,7 +18,7 @@ the Cholesky factors of the reduced stiffness and mass of the reference wing, so
 span ``|z_struct|^2 / 2`` is the structural energy. Each aerodynamic state is scaled by
 ``c_k = |A_kk| / |A[k, struct]|`` (for a Roger lag state ``x' = qdot - p x`` this is ``p``:
 the scaled state has the size of the velocity that drives it). ``LPVModel.transform``
-maps them to the coordinates of :func:`aerostate.statespace.system_matrices` on the same
+maps them to the coordinates of :func:`aerostate.lti.system_matrices` on the same
 basis (``x = T z``). Without this scaling (raw modal coordinates, lag states of other
 units, frequencies from 38 to 3179 rad/s) Clarabel failed outright (MODEL.md section 7).
 Span-wise energy coordinates (Cholesky factors at each span, with the exact extra rate
@@ -37,19 +37,13 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from .aero.rfa import DEFAULT_K_MAX, fit_theodorsen
-from .errors import InvalidParameterError
-from .morphing import rate_matrices
-from .statespace import (
-    ModalBasis,
-    _load_vectors,
-    _system_name,
-    modal_basis,
-    model_on_basis,
-    rate_polynomial,
-    system_matrices,
-)
-from .wing import Wing
+from ..aero.rfa import DEFAULT_K_MAX, fit_theodorsen
+from ..errors import InvalidParameterError
+from ..lti.basis import ModalBasis, modal_basis, model_on_basis
+from ..lti.signals import load_vectors
+from ..lti.system import rate_polynomial, system_matrices, system_name
+from ..model import rate_matrices
+from ..wing import Wing
 
 __all__ = ["DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "LPVModel", "lpv"]
 
@@ -130,7 +124,8 @@ class LPVModel:
                                         "LPVModel")
         return min(max(span, lo), hi)
 
-    def _coeffs(self, span: float) -> NDArray[np.float64]:
+    def rate_polynomial(self, span: float) -> NDArray[np.float64]:
+        """``(A0, A1, A2, Aa)`` at ``span``, stacked (4, N, N): ``A(L, r, a) = A0 + r A1 + r^2 A2 + a Aa``."""
         span = self._check(span)
         if self.interpolation == "cubic":
             return self._splines[0](span)
@@ -140,16 +135,16 @@ class LPVModel:
 
     def coefficients(self, span: float) -> tuple[NDArray, NDArray, NDArray]:
         """``(A0, A1, A2)`` at ``span`` with ``A(L, r) = A0 + r A1 + r^2 A2`` (constant rate)."""
-        c = self._coeffs(span)
+        c = self.rate_polynomial(span)
         return c[0], c[1], c[2]
 
     def acceleration_matrix(self, span: float) -> NDArray[np.float64]:
         """``Aa`` at ``span``: the term ``a Aa`` of a morphing acceleration ``a`` (m/s^2)."""
-        return self._coeffs(span)[3]
+        return self.rate_polynomial(span)[3]
 
     def A(self, span: float, rate: float = 0.0, acceleration: float = 0.0) -> NDArray[np.float64]:
         """The first-order matrix ``A(L, r, a)``."""
-        c = self._coeffs(span)
+        c = self.rate_polynomial(span)
         return c[0] + rate * c[1] + rate * rate * c[2] + acceleration * c[3]
 
     def input_matrix(self, span: float) -> NDArray[np.float64]:
@@ -168,7 +163,7 @@ class LPVModel:
         return control.StateSpace(self.A(span, rate, acceleration), self.input_matrix(span),
                                   self.output_matrix(span), self.D, inputs=list(self.inputs),
                                   outputs=list(self.outputs), states=list(self.states),
-                                  name=_system_name(wing, self.speed, rate) + "_lpv")
+                                  name=system_name(wing, self.speed, rate) + "_lpv")
 
     def transform(self, span: float) -> NDArray[np.float64]:
         """``T`` with ``x_statespace = T z`` at ``span`` (the coordinates are the same at every span)."""
@@ -191,7 +186,7 @@ def _exact(family, basis, L: float, speed: float, rho: float, tf) -> tuple[NDArr
     """Exact ``(A0, A1, A2, Aa)``, ``B``, ``C`` and the rate-0 system at span ``L`` (statespace coordinates)."""
     wing = family(float(L))
     rm = rate_matrices(wing, slope_reference=basis.slope_reference)  # assembled once for all rates
-    loads = _load_vectors(model_on_basis(wing, basis, matrices=rm))
+    loads = load_vectors(model_on_basis(wing, basis, matrices=rm))
 
     def system_at(r: float, a: float):
         return system_matrices(model_on_basis(wing, basis, r, a, matrices=rm), speed, rho, theodorsen_fit=tf,
@@ -224,7 +219,7 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
         Air density (kg/m^3); default that of the family's wings.
     modes : int
         Size of the fixed modal basis (default 4; built from the modes at the ends and the
-        middle of the range, shape coordinates: :func:`aerostate.statespace.modal_basis`).
+        middle of the range, shape coordinates: :func:`aerostate.lti.modal_basis`).
     lags : int
         Roger lag terms of the Theodorsen fit (default 2: ``2 * modes`` aerodynamic states).
     points : int
@@ -250,18 +245,8 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
         raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "lpv")
     if interpolation not in ("cubic", "linear"):
         raise InvalidParameterError("interpolation", interpolation, "choose 'cubic' or 'linear'", "lpv")
-    if grid is None:
-        lo, hi = (float(s) for s in spans)
-        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-            raise InvalidParameterError("spans", spans, "need 0 < lower < upper span (m)", "lpv")
-        if int(points) < 2:
-            raise InvalidParameterError("points", points, "need at least 2 grid spans", "lpv")
-        grid = np.linspace(lo, hi, int(points))
-    else:
-        grid = np.asarray(grid, dtype=float)
-        if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or grid[0] <= 0:
-            raise InvalidParameterError("grid", grid, "need >= 2 increasing positive spans (m)", "lpv")
-        lo, hi = float(grid[0]), float(grid[-1])
+    grid = _grid(spans, points, grid)
+    lo, hi = float(grid[0]), float(grid[-1])
     ref_span = 0.5 * (lo + hi)
     ref = family(ref_span)
     if not ref.morphing:
@@ -296,6 +281,21 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     log.info("LPV model: %d states on %d spans, mid-point error A %.2e, eig %.2e", model.size, grid.size,
              err["A"], err["eig"])
     return replace(model, interpolation_error=err)
+
+
+def _grid(spans, points, grid) -> NDArray[np.float64]:
+    """The LPV grid: ``points`` equal spans over ``spans``, or ``grid`` as given (validated)."""
+    if grid is None:
+        lo, hi = (float(s) for s in spans)
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise InvalidParameterError("spans", spans, "need 0 < lower < upper span (m)", "lpv")
+        if int(points) < 2:
+            raise InvalidParameterError("points", points, "need at least 2 grid spans", "lpv")
+        return np.linspace(lo, hi, int(points))
+    grid = np.asarray(grid, dtype=float)
+    if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or grid[0] <= 0:
+        raise InvalidParameterError("grid", grid, "need >= 2 increasing positive spans (m)", "lpv")
+    return grid
 
 
 def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:

@@ -25,10 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InvalidParameterError
-from .lmi import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
+from ..errors import InvalidParameterError
+from ..stability import flutter
+from ..wing import Wing
+from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
 from .lpvmodel import LPVModel, lpv
-from .wing import Wing
 
 __all__ = ["Envelope", "frozen_limits", "morphing_envelope", "pk_flutter_table", "pk_limits"]
 
@@ -69,8 +70,6 @@ def frozen_limits(model: LPVModel, spans: tuple[float, float] | None = None, dec
 
 def pk_flutter_table(family: Callable[[float], Wing], spans: NDArray, rates: NDArray) -> NDArray[np.float64]:
     """p-k flutter speed (m/s; NaN when none below the search limit) at each span and rate."""
-    from .stability import flutter
-
     V = np.full((len(spans), len(rates)), np.nan)
     for i, L in enumerate(spans):
         wing = family(float(L))

@@ -1,7 +1,7 @@
-"""Finite-element structure: mesh, shape functions, element matrices, assembly.
+"""Finite elements: mesh, shape functions, element matrices, assembly.
 
 Euler-Bernoulli bending with cubic Hermite shape functions and uncoupled St-Venant
-torsion with linear shape functions (MODEL.md section 2). Three degrees of freedom
+torsion with linear shape functions (docs/model.md section 2). Three degrees of freedom
 per node, ``[h, h' = dh/dX, alpha]``, plunge ``h`` positive down, pitch ``alpha``
 positive nose up. The root node is clamped (its three DOF removed), so global DOF
 ``3*(j-1) + c`` belongs to node ``j >= 1`` and component ``c``.
@@ -24,9 +24,10 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from .wing import Wing
+from ..wing import Wing
 
-__all__ = ["Mesh", "mesh", "shape_functions", "StructuralMatrices", "structural_matrices", "DOF_PER_NODE"]
+__all__ = ["DOF_PER_NODE", "GAUSS_W", "GAUSS_XI", "Mesh", "StructuralMatrices", "assemble", "assemble_vector", "integrate",
+           "mesh", "section_energy", "shape_functions", "structural_matrices", "to_reference"]
 
 DOF_PER_NODE = 3
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(4)

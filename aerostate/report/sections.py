@@ -13,12 +13,12 @@ from typing import Callable
 
 import numpy as np
 
+from ..model import DEFAULT_MODES, build_model
+from ..references import GOLAND, PATIL_HALE
+from ..stability import PKOptions, divergence, flutter
+from ..structure.modes import modes as compute_modes
+from ..wing import goland, patil_hale
 from . import plots
-from .model import DEFAULT_MODES, build_model
-from .modes import modes as compute_modes
-from .references import GOLAND, PATIL_HALE
-from .stability import PKOptions, divergence, flutter
-from .wing import goland, patil_hale
 
 __all__ = ["write_report", "SECTIONS"]
 
@@ -129,11 +129,12 @@ def hale_section(out: Path) -> list[str]:
 
 def morphing_section(out: Path) -> list[str]:
     """ASAPP morphing-rate study (frozen-time), its figures and the comparison with the paper."""
-    from .study import StudyConfig, run_study, summarize, write_outputs
+    from ..studies.frozen import StudyConfig, run_study, summarize
+    from .outputs import write_study_outputs
 
     study_dir = out / "study"
     res = run_study(study_dir, StudyConfig(), workers=2, progress=False)
-    write_outputs(res, study_dir)
+    write_study_outputs(res, study_dir)
     lines = ["## Morphing: the ASAPP wing and the morphing-rate study", "",
              f"Default study: {len(res.rows)} frozen-time flutter points in {res.wall_time:.1f} s "
              f"({res.computed} groups computed, {res.reused} reused from `study/cases`). "
@@ -160,9 +161,9 @@ REPORT_TIME_DOMAIN = {"outboard_ea": (0.13, 0.33), "spring_gj": (0.01, 1.0), "ma
 
 def time_varying_section(out: Path) -> list[str]:
     """Time-domain boundaries (simulated growth of the flutter mode) beside the frozen-time p-k curves."""
-    from .study import read_csv
-    from .timestudy import TimeDomainConfig, run_time_domain, summarize_time_domain
-    from .timestudy import write_time_domain_outputs as write_td
+    from ..studies.frozen import read_csv
+    from ..studies.timedomain import TimeDomainConfig, run_time_domain, summarize_time_domain
+    from .outputs import write_time_domain_outputs as write_td
 
     td_dir = out / "time_domain"
     cfg = TimeDomainConfig(**REPORT_TIME_DOMAIN)
@@ -200,10 +201,9 @@ def lpv_section(out: Path) -> list[str]:
     import json
     from functools import partial
 
-    from .envelope import morphing_envelope, sdp_pool
+    from ..lmi.envelope import morphing_envelope, sdp_pool
+    from ..wing import asapp
     from .plots import plot_envelope
-    from .stability import flutter
-    from .wing import asapp
 
     lpv_dir = out / "lpv"
     lpv_dir.mkdir(parents=True, exist_ok=True)

@@ -8,9 +8,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .envelope import Envelope
-    from .modes import Modes
-    from .stability.pk import FlutterResult
+    from ..lmi.envelope import Envelope
+    from ..stability.pk import FlutterResult
+    from ..structure.modes import Modes
 
 __all__ = ["plot_vg", "plot_modes", "plot_study", "plot_time_domain", "plot_envelope"]
 
@@ -121,7 +121,7 @@ def plot_study(rows: list[dict], span: float, path: str | Path | None = None, ti
 def plot_time_domain(rows: list[dict], frozen_study_rows: list[dict] | None = None, span: float | None = None,
                      path: str | Path | None = None, title: str | None = None) -> Any:
     """Flutter boundaries against morphing rate at one span: frozen-time p-k curves beside the
-    time-domain boundaries (rows of :func:`aerostate.timestudy.run_time_domain`).
+    time-domain boundaries (rows of :func:`aerostate.studies.timedomain.run_time_domain`).
 
     One column per spring GJ, one colour per outboard EA. Top row, the whole rate range: the
     frozen-time p-k flutter speed at the span (line; from ``frozen_study_rows`` when given,

@@ -1,7 +1,7 @@
 """Resumable runs of independent tasks on any ``concurrent.futures`` executor.
 
-The frozen-time study (:mod:`aerostate.study`) and the time-domain study
-(:mod:`aerostate.timestudy`) both split into independent cases, cache every finished case
+The frozen-time study (:mod:`aerostate.studies.frozen`) and the time-domain study
+(:mod:`aerostate.studies.timedomain`) both split into independent cases, cache every finished case
 as one JSON file (so an interrupted run resumes), and run the rest in this process, on a
 process pool, or on any executor (e.g. ``distributed.Client(...).get_executor()``).
 """

@@ -1,0 +1,23 @@
+"""LPV model and LMI certificates: the rate-bounded analysis of a morphing wing.
+
+What enters: a wing family ``span -> Wing`` at an airspeed. What leaves: the LPV model
+scheduled on span and rate, exact in the rate (:func:`lpv`, :class:`LPVModel`), Lyapunov
+certificates of decay and amplification over a rate box (:func:`certify`,
+:class:`Certificate`; the SDPs in :mod:`.solver`), certified extension and retraction rate
+limits per airspeed (:func:`rate_limits`, :class:`RateLimits`) and the morphing envelope
+beside the frozen-time limits (:func:`morphing_envelope`).
+
+The package is called ``lmi`` because ``aerostate.lpv`` is the function that builds the
+model (a subpackage of that name would shadow it).
+"""
+
+from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, certify, check_certificate, decay_rate
+from .envelope import Envelope, frozen_limits, morphing_envelope, pk_flutter_table, pk_limits, sdp_pool
+from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
+from .lpvmodel import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, LPVModel, lpv
+from .solver import SDPSolution, rate_vertices, solve_clarabel
+
+__all__ = ["DEFAULT_DECAY", "DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA", "DEFAULT_GAMMA_FACTOR", "DEFAULT_LPV_LAGS",
+           "DEFAULT_LPV_MODES", "Certificate", "Envelope", "LPVModel", "RateLimits", "SDPSolution", "certify",
+           "check_certificate", "decay_rate", "frozen_limits", "lpv", "morphing_envelope", "pk_flutter_table",
+           "pk_limits", "rate_limits", "rate_vertices", "sdp_pool", "solve_clarabel"]

@@ -1,0 +1,315 @@
+"""LMI certificates of a morphing wing's LPV model: decay rate and amplification over a rate box.
+
+Formulation (MODEL.md section 7, docs/lpv.md). With the LPV model
+``z' = A(L, r, a) z``, ``A = A0 + r A1 + r^2 A2 + a Aa`` (:mod:`aerostate.lmi.lpvmodel`) and
+``L' = r``, a span-dependent Lyapunov function ``V = z' P(L) z`` proves
+
+    |z(t)| <= sqrt(gamma) exp(-alpha t) |z(0)|
+
+for every maneuver that stays in the span range with ``r(t)`` in ``[r_lo, r_hi]`` and
+``|a(t)| <= a_max`` if
+
+    I <= P(L) <= gamma I,
+    A(L, r, a)' P(L) + P(L) A(L, r, a) + r dP/dL + 2 alpha P(L) <= 0
+
+for all such ``(L, r, a)``. The condition is affine in ``(v1, v2, a) = (r, r^2, a)``, so it
+suffices at the vertices of a polytope containing ``{(r, r^2)}`` x ``[-a_max, a_max]``: the
+triangle ``(r_lo, r_lo^2), (r_hi, r_hi^2), ((r_lo + r_hi)/2, r_lo r_hi)`` contains the arc
+(it lies below the chord and above both tangents). ``P`` is piecewise affine on a
+certificate grid of spans (hat functions: one matrix per grid span, ``dP/dL`` constant on
+each interval); the condition is imposed at every grid span with each neighbouring slope.
+Between grid spans it is *not* implied, so every feasible solution is re-checked by
+eigenvalues on a dense set of spans and rates (:attr:`Certificate.worst_margin`); where
+the check fails the grid is refined there and the problem solved again. A certificate is
+``"feasible"`` only after it passed that check.
+
+Numerics: the LPV states are energy coordinates and time is measured in units of
+``1 / omega_ref`` inside the solver (without such scaling Clarabel failed outright, MODEL.md
+section 7); ``P`` is invariant under the time scaling and ``alpha`` is converted back, so
+:meth:`Certificate.lyapunov` is in the coordinates and seconds of
+:meth:`aerostate.lmi.LPVModel.at`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InvalidParameterError
+from .lpvmodel import LPVModel
+from .solver import SDPSolution, rate_vertices, solve_clarabel
+
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "certificate_of", "certify", "check_certificate",
+           "decay_rate", "initial_grid", "rate_vertices", "solve_grid", "validate_box"]
+
+log = logging.getLogger(__name__)
+
+#: Default amplification bound of :func:`certify` (|z| at most sqrt(1000) ~ 32 times its start).
+DEFAULT_GAMMA = 1000.0
+#: Default required decay rate (1/s).
+DEFAULT_DECAY = 0.0
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Result of :func:`certify`.
+
+    Attributes
+    ----------
+    status : str
+        ``"feasible"`` (a verified certificate), ``"infeasible"`` (no piecewise-affine ``P``
+        on the grid proves it, or one that satisfied the grid conditions failed the dense
+        re-check after the last refinement: see ``message``) or ``"solver_failed"``.
+    message : str
+    rates, spans : (float, float)
+        The certified rate box (m/s) and span range (m).
+    acceleration : float
+        Bound on ``|Ldot_dot|`` (m/s^2) the certificate covers.
+    alpha, gamma : float
+        The proven decay rate (1/s) and amplification bound (``V``-ratio; amplitude
+        ``sqrt(gamma)``).
+    grid : ndarray
+        Spans of the piecewise-affine ``P`` (m).
+    gamma_proven : float
+        ``max lambda_max(P) / min lambda_min(P)`` over the span range (at most ``gamma``): the
+        amplification bound the Lyapunov matrix actually proves, ``|z(t)|^2 <= gamma_proven
+        exp(-2 alpha t) |z(0)|^2``.
+    worst_margin : float
+        Largest eigenvalue of ``(A'P + PA + r dP/dL + 2 alpha P) / omega_ref`` over the dense
+        re-check (negative: verified); NaN when there was nothing to check.
+    solver : dict
+        Solver name, status, solve time, problem size, refinements.
+    """
+
+    status: str
+    message: str
+    rates: tuple[float, float]
+    spans: tuple[float, float]
+    acceleration: float
+    alpha: float
+    gamma: float
+    grid: NDArray[np.float64]
+    worst_margin: float
+    solver: dict
+    _P: NDArray[np.float64] | None = field(default=None, repr=False)
+    gamma_proven: float = np.nan
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "feasible"
+
+    def lyapunov(self, span: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(P, dP/dspan)`` at ``span``, in the LPV model's coordinates (``dP`` per metre).
+
+        At a grid span the slope of the interval to its right is returned (the left one at
+        the upper end).
+        """
+        if self._P is None:
+            raise InvalidParameterError("certificate", self.status, "only a feasible certificate has a "
+                                        "Lyapunov matrix", "Certificate.lyapunov")
+        return _interp_P(self.grid, self._P, float(span))
+
+
+def _interp_P(grid: NDArray, P: NDArray, span: float) -> tuple[NDArray, NDArray]:
+    if not grid[0] - 1e-9 <= span <= grid[-1] + 1e-9:
+        raise InvalidParameterError("span", span, f"it must lie in the certified range [{grid[0]}, {grid[-1]}] m",
+                                    "Certificate.lyapunov")
+    k = int(np.clip(np.searchsorted(grid, span, side="right") - 1, 0, grid.size - 2))
+    h = grid[k + 1] - grid[k]
+    w = (span - grid[k]) / h
+    return (1 - w) * P[k] + w * P[k + 1], (P[k + 1] - P[k]) / h
+
+
+def validate_box(model: LPVModel, rates, spans, decay: float, gamma: float, acceleration: float):
+    """Check a certificate's inputs; returns ``(rates, spans)`` with the spans clipped to the model's range."""
+    if not all(hasattr(model, k) for k in ("coefficients_grid", "free_states", "omega_ref")):
+        raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.lpv.LPVModel (aerostate.lpv(...))",
+                                    "certify")
+    r_lo, r_hi = (float(x) for x in rates)
+    if not (np.isfinite(r_lo) and np.isfinite(r_hi) and r_lo <= r_hi):
+        raise InvalidParameterError("rates", rates, "need finite r_lo <= r_hi (m/s; extension positive)", "certify")
+    if spans is None:
+        spans = (model.spans[0], model.spans[-1])
+    L_lo, L_hi = (float(x) for x in spans)
+    if not (model.spans[0] - 1e-9 <= L_lo < L_hi <= model.spans[-1] + 1e-9):
+        raise InvalidParameterError("spans", spans, f"need L_lo < L_hi inside the model's range "
+                                    f"[{model.spans[0]}, {model.spans[-1]}] m", "certify")
+    if not (np.isfinite(decay) and decay >= 0):
+        raise InvalidParameterError("decay", decay, "it must be a finite decay rate >= 0 (1/s)", "certify")
+    if gamma is not None and not (np.isfinite(gamma) and gamma >= 1):
+        raise InvalidParameterError("gamma", gamma, "it must be a finite amplification bound >= 1, or None "
+                                    "(find the smallest)", "certify")
+    if not (np.isfinite(acceleration) and acceleration >= 0):
+        raise InvalidParameterError("acceleration", acceleration, "it must be a finite bound >= 0 (m/s^2)",
+                                    "certify")
+    return (r_lo, r_hi), (max(L_lo, float(model.spans[0])), min(L_hi, float(model.spans[-1])))
+
+
+def initial_grid(model: LPVModel, spans: tuple[float, float]) -> NDArray:
+    """The model's grid spans inside ``spans``, with its ends."""
+    inner = model.spans[(model.spans > spans[0] + 1e-9) & (model.spans < spans[1] - 1e-9)]
+    return np.concatenate([[spans[0]], inner, [spans[1]]])
+
+
+def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
+            decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
+            grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
+            dense_spans: int = 8, dense_rates: int = 11) -> Certificate:
+    """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
+
+    Parameters
+    ----------
+    model : LPVModel
+    rates : (float, float)
+        Morphing-rate box ``[r_lo, r_hi]`` (m/s, extension positive).
+    spans : (float, float), optional
+        Span range (default the model's).
+    decay : float
+        Required decay rate ``alpha`` (1/s) of ``|z|``.
+    gamma : float or None
+        Bound on ``P`` (``I <= P <= gamma I``): the amplitude grows at most ``sqrt(gamma)``.
+        None: find the smallest bound for which a ``P`` exists on the grid (then reported
+        in ``gamma``).
+    acceleration : float
+        Bound on the morphing acceleration (m/s^2); 0 covers constant-rate segments only (a
+        jump of the rate is an impulse of acceleration that moves the state: see docs/lpv.md).
+    grid : array, optional
+        Spans of ``P`` (default the model's grid inside ``spans``).
+    refinements : int
+        How many times intervals that fail the dense re-check are halved and the problem
+        solved again.
+    margin : float
+        Strictness of the grid conditions (``<= -margin I`` in the scaled problem).
+    dense_spans, dense_rates : int
+        Points per interval and rates of the dense re-check.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> from functools import partial
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 90.0, spans=(6.096, 6.858),
+    ...                   modes=2, lags=1)
+    >>> c = certify(m, rates=(0.0, 2.0), gamma=1e3)
+    >>> c.status, c.worst_margin < 0, c.gamma_proven <= 1e3
+    ('feasible', True, True)
+    >>> P, dP_dspan = c.lyapunov(6.5)
+    """
+    rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
+    g = initial_grid(model, spans) if grid is None else np.asarray(grid, dtype=float)
+    if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
+        raise InvalidParameterError("grid", grid, "need >= 2 increasing spans covering the span range", "certify")
+    total = 0.0
+    cert = None
+    for it in range(int(refinements) + 1):
+        t0 = time.perf_counter()
+        cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin)
+        total += time.perf_counter() - t0
+        cert.solver["refinements"] = it
+        cert.solver["total_time"] = total
+        if cert.status != "feasible":
+            return cert
+        worst, bad = check_certificate(model, cert, dense_spans, dense_rates, _raw=True)
+        ev = np.linalg.eigvalsh(cert._P)  # lambda_max is convex, lambda_min concave: extremes at nodes
+        cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()))
+        if worst < 0:
+            return cert
+        if it == int(refinements):
+            break
+        mids = 0.5 * (g[1:] + g[:-1])
+        g = np.sort(np.concatenate([g, mids[np.asarray(bad, dtype=int)]]))
+        log.info("certificate failed the dense check (margin %.3g); refining to %d spans", worst, g.size)
+    return _with(cert, status="infeasible", _P=None,
+                 message=f"the grid conditions were feasible but the dense re-check failed after {refinements} "
+                 f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
+
+
+def _with(cert: Certificate, **kw) -> Certificate:
+    return replace(cert, **kw)
+
+
+def solve_grid(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | None, acceleration: float,
+           margin: float) -> Certificate:
+    """One SDP solve on the grid ``g``, as a (not yet re-checked) :class:`Certificate`."""
+    sol = solve_clarabel(model, rates, g, decay, gamma, acceleration, margin)
+    return certificate_of(sol, rates, g, decay, acceleration)
+
+
+def certificate_of(sol: SDPSolution, rates, g: NDArray, decay: float, acceleration: float) -> Certificate:
+    """The :class:`Certificate` of an SDP solution (status and ``P`` as solved; not yet re-checked)."""
+    span = (float(g[0]), float(g[-1]))
+    return Certificate(sol.status, sol.message, rates, span, acceleration, decay, sol.gamma, g, sol.grid_margin,
+                       sol.info, sol.P)
+
+
+def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, dense_rates: int = 11,
+                      _raw: bool = False):
+    """Re-check a certificate by eigenvalues, independently of the solver.
+
+    On ``dense_spans`` points per grid interval (ends included), ``dense_rates`` rates in
+    the box and the acceleration bounds: the largest eigenvalue of ``(A'P + PA + r dP/dL +
+    2 alpha P) / omega_ref`` (with ``P`` and ``dP/dL`` of the interval), and that ``P > 0``
+    (infinite margin if not). Returns the worst margin (``< 0``: verified), and with ``_raw``
+    also the indices of the failing intervals. The amplification bound proven is
+    :attr:`Certificate.gamma_proven`.
+    """
+    if cert._P is None:
+        raise InvalidParameterError("certificate", cert.status, "only a solved certificate can be checked",
+                                    "check_certificate")
+    f = model.free_states
+    w = model.omega_ref
+    g, P = cert.grid, cert._P
+    rs = np.linspace(cert.rates[0], cert.rates[1], max(int(dense_rates), 2))
+    accs = (0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)
+    worst = -np.inf
+    bad = []
+    for k in range(g.size - 1):
+        S = (P[k + 1] - P[k]) / (g[k + 1] - g[k])
+        wk = -np.inf
+        for s in np.linspace(0.0, 1.0, max(int(dense_spans), 2)):
+            L = g[k] + s * (g[k + 1] - g[k])
+            Pk = (1 - s) * P[k] + s * P[k + 1]
+            if np.linalg.eigvalsh(Pk)[0] <= 0:
+                wk = max(wk, np.inf)
+            c = model.rate_polynomial(L)[:, :f, :f]
+            Ms = []
+            for r in rs:
+                for a in accs:
+                    A = c[0] + r * c[1] + r * r * c[2] + a * c[3]
+                    M = A.T @ Pk + Pk @ A + r * S + 2 * cert.alpha * Pk
+                    Ms.append(0.5 * (M + M.T) / w)
+            wk = max(wk, float(np.linalg.eigvalsh(np.asarray(Ms))[:, -1].max()))
+        if wk >= 0:
+            bad.append(k)
+        worst = max(worst, wk)
+    return (float(worst), bad) if _raw else float(worst)
+
+
+def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
+               gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0, tolerance: float = 0.02,
+               upper: float | None = None) -> tuple[float | None, Certificate | None]:
+    """Largest certified decay rate ``alpha`` (1/s) for a rate box, by bisection.
+
+    Returns ``(alpha, certificate)``; ``(None, last_result)`` when even ``alpha = 0`` is not
+    certified. ``tolerance`` is relative to ``upper`` (default: the largest frozen
+    ``-Re(lambda)`` bound, ``min over spans of -max Re`` of the frozen eigenvalues).
+    """
+    c0 = certify(model, rates, spans, 0.0, gamma, acceleration)
+    if not c0.feasible:
+        return None, c0
+    if upper is None:
+        lo_, hi_ = c0.spans
+        upper = min(-float(np.max(model.frozen_eigenvalues(L, 0.0).real)) for L in np.linspace(lo_, hi_, 9))
+        upper = max(upper, 1e-6) * 1.05
+    lo, hi, best = 0.0, float(upper), c0
+    while hi - lo > tolerance * upper:
+        mid = 0.5 * (lo + hi)
+        c = certify(model, rates, spans, mid, gamma, acceleration)
+        if c.feasible:
+            lo, best = mid, c
+        else:
+            hi = mid
+    return lo, best

@@ -1,0 +1,15 @@
+"""Frozen-time LTI models: the fixed modal basis, the input/output signals, the state-space realization.
+
+What enters: a wing (or a family of wings and a basis) at one airspeed, span and
+morphing rate. What leaves: plain ``control.StateSpace`` models with named signals
+(:func:`statespace`), the first-order matrices behind them (:func:`system_matrices`) and
+their exact rate polynomial ``A0 + r A1 + r^2 A2 + a Aa`` (:func:`rate_polynomial`), on which
+the stability, time-domain and LPV stages build.
+"""
+
+from .basis import ModalBasis, modal_basis, model_on_basis
+from .signals import load_vectors
+from .system import SystemMatrices, rate_polynomial, statespace, system_matrices
+
+__all__ = ["ModalBasis", "SystemMatrices", "load_vectors", "modal_basis", "model_on_basis", "rate_polynomial",
+           "statespace", "system_matrices"]

@@ -1,0 +1,249 @@
+"""Frozen-time LTI state-space models with named signals (docs/model.md section 6).
+
+``statespace(wing, speed, ...)`` returns a plain ``control.StateSpace``:
+
+- **states** ``q1..qn`` (modal coordinates of a fixed Ritz basis), ``qdot1..qdotn``, then
+  the aerodynamic states (Roger: ``lag{j}_q{i}``, one vector of ``n`` per lag root and chord
+  group; minimum-state: ``aero{j}``), then the gust states ``gust_lag{j}``;
+- **inputs** ``gust`` (vertical gust velocity, m/s, positive up, uniform over span and
+  chord) and ``torque`` (N m: a torque actuator across the spring joint between the
+  first and second section, +torque on the outboard side; for a one-section wing applied
+  at the first node outboard of the clamped root, reacted by the clamp);
+- **outputs** ``tip_plunge`` (m, down), ``tip_twist`` (rad, nose up), ``joint_twist`` (rad,
+  outboard minus inboard across the joint; jointed wings only), ``root_bending_moment``
+  (``EI h_XX(0)``, N m), ``root_shear`` (``-EI h_XXX(0)``, N), ``root_torque``
+  (``GJ alpha_X(0)``, N m): loads by the mode-displacement method from the root element.
+
+Aerodynamics: exact non-circulatory terms; the circulatory forces through a rational
+approximation of Theodorsen's function (Roger) or Karpel's minimum-state fit, driven by
+the full downwash, its ``qdot`` part and the moving-mesh ``E q`` part, so the morphing
+rate enters ``A`` linearly through ``E`` and through the structural ``C`` and ``K``
+(quadratically there). Gust: the gust velocity acts as a chordwise-uniform upwash
+(equivalent to a plunge velocity) through the same fitted ``C(k)``, with its own lag
+states; gust penetration (Kussner/Sears) and the gust's non-circulatory force are not
+modelled, which is exact for gust wavelengths long against the chord.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
+from ..errors import InvalidParameterError
+from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
+from ..wing import Wing
+from .basis import ModalBasis, modal_basis, model_on_basis
+from .signals import load_vectors
+
+__all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
+
+
+@dataclass(frozen=True)
+class SystemMatrices:
+    """First-order matrices and signal names of a frozen-time aeroelastic system."""
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    n_modes: int
+    aero_states: int
+
+
+def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: str = "roger",
+                    lags: int | None = None, k_max: float = DEFAULT_K_MAX,
+                    theodorsen_fit: TheodorsenFit | None = None, minimum_state=None,
+                    loads: dict | None = None) -> SystemMatrices:
+    """First-order matrices of the frozen-time model at one airspeed (see module docstring).
+
+    ``model`` needs ``mass, damping, stiffness, aero, rate, size`` (an AeroelasticModel or
+    any object with those, e.g. spline-interpolated matrices); ``loads`` (gust and torque
+    vectors, output rows) are computed from the model's mesh unless given.
+    """
+    if not (np.isfinite(speed) and speed > 0):
+        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "statespace")
+    if not (np.isfinite(density) and density > 0):
+        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)", "statespace")
+    if rfa not in ("roger", "minimum-state"):
+        raise InvalidParameterError("rfa", rfa, "choose 'roger' or 'minimum-state'", "statespace")
+    V, rho = float(speed), float(density)
+    if lags is None:
+        lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
+    n = model.size
+    ae = model.aero
+    tf = theodorsen_fit or fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
+    loads = loads if loads is not None else load_vectors(model)
+    # structural and non-circulatory terms: (M + rho M_nc) qdd + C_eff qd + K_eff q = circulatory + lag forces
+    Ma = model.mass + rho * ae.noncirc_mass
+    Ceff = model.damping + rho * V * ae.noncirc_damping
+    Keff = model.stiffness + rho * V * model.rate * ae.rate_noncirc
+    if rfa == "roger":
+        aero = _roger(ae, tf, V, rho, model.rate, n)
+    else:
+        aero = _minimum_state(ae, minimum_state, lags, k_max, V, rho, model.rate)
+    gust = _gust(ae, tf, loads, V, rho, n)
+    Ma, Ceff, Keff = Ma + aero["M"], Ceff + aero["C"], Keff + aero["K"]
+    n_aero, n_gust = aero["X_self"].shape[0], gust["E_self"].shape[0]
+    Mi = np.linalg.inv(Ma)
+    N = 2 * n + n_aero + n_gust
+    A = np.zeros((N, N))
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -Mi @ Keff
+    A[n:2 * n, n:2 * n] = -Mi @ Ceff
+    A[n:2 * n, 2 * n:2 * n + n_aero] = Mi @ aero["F_lag"]
+    A[n:2 * n, 2 * n + n_aero:] = Mi @ gust["F_eta"]
+    A[2 * n:2 * n + n_aero, n:2 * n] = aero["X_qdot"]
+    A[2 * n:2 * n + n_aero, 2 * n:2 * n + n_aero] = aero["X_self"]
+    A[2 * n + n_aero:, 2 * n + n_aero:] = gust["E_self"]
+    B = np.zeros((N, 2))
+    B[n:2 * n, 0] = Mi @ gust["F_w"]
+    B[2 * n + n_aero:, 0] = gust["E_in"]
+    B[n:2 * n, 1] = Mi @ loads["torque"]
+    out_names = tuple(loads["rows"])
+    C = np.zeros((len(out_names), N))
+    for i, key in enumerate(out_names):
+        C[i, :n] = loads["rows"][key]
+    D = np.zeros((len(out_names), 2))
+    states = tuple([f"q{i + 1}" for i in range(n)] + [f"qdot{i + 1}" for i in range(n)] + aero["names"]
+                   + gust["names"])
+    return SystemMatrices(A, B, C, D, states, ("gust", "torque"), out_names, n, n_aero)
+
+
+def _roger(ae, tf: TheodorsenFit, V: float, rho: float, r: float, n: int) -> dict:
+    """Circulatory terms of the Roger form: lag states ``x_gj' = qdot - beta_j (V/b_g) x_gj`` per chord group.
+
+    ``C(pbar) ~ 1 + sum_j a_j pbar/(pbar + beta_j)`` splits the circulatory force
+    ``rho V C (D qd + (V K + r D_E) q)`` into an instantaneous part (added to damping and
+    stiffness) and the lag forces ``rho V a_j ((V K + r D_E) - beta_j (V/b) D) x_j``.
+    """
+    a, beta = tf.coefficients, tf.lags
+    bs = ae.semichords
+    G, nl = bs.size, beta.size
+    n_aero = n * nl * G
+    C = np.zeros((n, n))
+    K = np.zeros((n, n))
+    F_lag = np.zeros((n, n_aero))
+    X_self = np.zeros((n_aero, n_aero))
+    X_qdot = np.zeros((n_aero, n))
+    names = []
+    for g in range(G):
+        Dg, Kg, DEg = ae.circ_damping[g], ae.circ_stiffness[g], ae.rate_circ[g]
+        C -= rho * V * (1.0 + a.sum()) * Dg
+        K -= rho * V * (V * Kg + r * DEg)
+        for j in range(nl):
+            sl = slice((g * nl + j) * n, (g * nl + j + 1) * n)
+            F_lag[:, sl] = rho * V * a[j] * ((V * Kg + r * DEg) - beta[j] * V / bs[g] * Dg)
+            X_self[sl, sl] = -beta[j] * V / bs[g] * np.eye(n)
+            X_qdot[sl, :] = np.eye(n)
+            names += [f"lag{j + 1}{'' if G == 1 else f'_g{g + 1}'}_q{i + 1}" for i in range(n)]
+    return {"M": np.zeros((n, n)), "C": C, "K": K, "F_lag": F_lag, "X_self": X_self, "X_qdot": X_qdot,
+            "names": names}
+
+
+def _minimum_state(ae, ms, lags, k_max: float, V: float, rho: float, r: float) -> dict:
+    """Circulatory terms of Karpel's minimum-state form ``A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p`` (one chord)."""
+    bs = ae.semichords
+    if bs.size != 1:
+        raise InvalidParameterError("rfa", "minimum-state", "minimum-state is implemented for wings of one chord; "
+                                    "use 'roger' for several chords", "statespace")
+    b = float(bs[0])
+    ms = ms or fit_minimum_state_gaf(ae, lags, k_max, b)
+    return {"M": -rho * b**2 * (ms.A2[0] + (r / V) * ms.A2[1]),
+            "C": -rho * V * b * (ms.A1[0] + (r / V) * ms.A1[1]),
+            "K": -rho * V**2 * (ms.A0[0] + (r / V) * ms.A0[1]),
+            "F_lag": rho * V**2 * ms.D, "X_self": (V / b) * ms.R, "X_qdot": ms.E[0] + (r / V) * ms.E[1],
+            "names": [f"aero{j + 1}" for j in range(ms.n_states)]}
+
+
+def _gust(ae, tf: TheodorsenFit, loads: dict, V: float, rho: float, n: int) -> dict:
+    """Gust states ``eta_gj' = beta_j V/b_g (w_g - eta_gj)``; force ``rho V g_g [(1 + sum a) w - sum a_j eta_gj]``."""
+    a, beta = tf.coefficients, tf.lags
+    bs = ae.semichords
+    G, nl = bs.size, beta.size
+    n_gust = nl * G
+    F_w = np.zeros(n)
+    F_eta = np.zeros((n, n_gust))
+    E_self = np.zeros((n_gust, n_gust))
+    E_in = np.zeros(n_gust)
+    for g in range(G):
+        gv = loads["gust"][g]
+        F_w += rho * V * (1.0 + a.sum()) * gv
+        for j in range(nl):
+            k = g * nl + j
+            F_eta[:, k] = -rho * V * a[j] * gv
+            E_self[k, k] = -beta[j] * V / bs[g]
+            E_in[k] = beta[j] * V / bs[g]
+    names = [f"gust_lag{j + 1}{'' if G == 1 else f'_g{g + 1}'}" for g in range(G) for j in range(nl)]
+    return {"F_w": F_w, "F_eta": F_eta, "E_self": E_self, "E_in": E_in, "names": names}
+
+
+def rate_polynomial(system_at) -> tuple[NDArray[np.float64], SystemMatrices]:
+    """Coefficients ``(A0, A1, A2, Aa)`` of ``A(r, a) = A0 + r A1 + r^2 A2 + a Aa``, and the rate-0 system.
+
+    ``system_at(rate, acceleration) -> SystemMatrices``. The first-order matrix is exactly
+    quadratic in the rate and linear in the acceleration (docs/statespace.md section 2), so
+    the assemblies at ``r = 0, +-1`` and ``a = 1`` determine it without truncation.
+    """
+    s0, sp, sm, sa = system_at(0.0, 0.0), system_at(1.0, 0.0), system_at(-1.0, 0.0), system_at(0.0, 1.0)
+    return np.stack([s0.A, 0.5 * (sp.A - sm.A), 0.5 * (sp.A + sm.A) - s0.A, sa.A - s0.A]), s0
+
+
+def statespace(wing: Wing, speed: float, density: float | None = None, rate: float = 0.0, modes: int = DEFAULT_MODES,
+               lags: int | None = None, rfa: str = "roger", basis: ModalBasis | None = None,
+               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX):
+    """Frozen-time LTI model of a wing at one airspeed as a ``control.StateSpace``.
+
+    Parameters
+    ----------
+    wing : Wing
+    speed : float
+        Airspeed (m/s).
+    density : float, optional
+        Air density (kg/m^3); default the wing's.
+    rate, acceleration : float
+        Frozen morphing rate (m/s) and acceleration (m/s^2).
+    modes : int
+        Size of the modal basis (ignored when ``basis`` is given).
+    lags : int, optional
+        Roger: lag terms of the Theodorsen fit (default 4, ``4 n`` lag states per chord);
+        minimum-state: aerodynamic states (default 12). The gust always uses the 4-lag
+        Theodorsen fit.
+    rfa : {"roger", "minimum-state"}
+    basis : ModalBasis, optional
+        Fixed basis (e.g. ``modal_basis(reference_wing)``) shared by a family of spans.
+    k_max : float
+        Upper end of the fitted reduced-frequency range.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> sys = aerostate.statespace(aerostate.goland(), 120.0, modes=6)
+    >>> sys.ninputs, sys.noutputs, sys.nstates
+    (2, 5, 40)
+    >>> sys.input_labels
+    ['gust', 'torque']
+    """
+    import control
+
+    rho = wing.density if density is None else float(density)
+    if basis is None:  # the wing's own modes: assemble once for basis and model
+        rm = rate_matrices(wing, slope_reference=wing.sections[0].length if wing.morphing else None)
+        basis = modal_basis(wing, modes, matrices=rm)
+        model = model_on_basis(wing, basis, rate, acceleration, matrices=rm)
+    else:
+        model = model_on_basis(wing, basis, rate, acceleration)
+    sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max)
+    return control.StateSpace(sm.A, sm.B, sm.C, sm.D, inputs=list(sm.inputs), outputs=list(sm.outputs),
+                              states=list(sm.states), name=system_name(wing, speed, rate))
+
+
+def system_name(wing: Wing, speed: float, rate: float) -> str:
+    """python-control forbids '.' in system names."""
+    text = f"{wing.name} V={speed:g} rate={rate:g}"
+    return "".join("_" if ch in ".()=, " else ch for ch in text).strip("_")

@@ -1,0 +1,177 @@
+"""Configuration of the time-domain study: which cases, rates, windows and numerics.
+
+What enters: user choices (spans, outboard EA, spring GJ, rates). What leaves: a validated
+:class:`TimeDomainConfig` whose :meth:`~TimeDomainConfig.cases` are the study's tasks, and
+the CSV columns of its rows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import InvalidParameterError
+from ...model import DEFAULT_MODES
+from ...schedule import MANEUVER_SPANS
+from ...wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY
+
+__all__ = ["TD_COLUMNS", "TD_VERSION", "TimeDomainConfig"]
+
+#: Format version of the cached cases: bump when the computation changes.
+TD_VERSION = 1
+
+TD_COLUMNS = ("span", "outboard_ea", "spring_gj", "measure", "rate", "status", "pk_flutter_speed",
+              "pk_rate0_flutter_speed", "td_boundary", "frozen_boundary", "td_change", "frozen_change",
+              "frequency", "window", "window_span_fraction", "start_span", "end_span", "duration",
+              "window_bias", "tip_twist_ratio", "root_moment_ratio", "min_mac", "evaluations",
+              "pk_start_span_speed", "pk_end_span_speed", "message")
+
+
+@dataclass(frozen=True)
+class TimeDomainConfig:
+    """Inputs of the time-domain study.
+
+    Attributes
+    ----------
+    spans : tuple of float
+        Spans (m) of the local measure and of the frozen p-k curves (default 6.111 m, 1 % of
+        the maneuver).
+    outboard_ea, spring_gj : tuple of float
+        Outboard elastic axes (chord fractions) and spring GJ (fractions of Goland's).
+    maneuver_rates : tuple of float
+        Rates (m/s) of whole maneuvers between ``maneuver_spans``: positive = extension
+        (6.096 -> 7.62 m), negative = retraction (7.62 -> 6.096 m). Non-zero.
+    local_rates : tuple of float
+        Constant rates (m/s) of the local windows around each span (0 allowed).
+    maneuver_spans : (float, float)
+        Shorter and longer span of the maneuver (m).
+    smoothing_fraction : float
+        Rise and fall time of the maneuver rate as a fraction of ``distance / |rate|``.
+    cycles : float
+        Length of the local window in cycles of the flutter mode.
+    max_window_fraction : float
+        Largest span change over a local window, as a fraction of the span, for which a
+        local result is reported (else status ``window_too_long``).
+    bracket : (float, float)
+        Initial root-finding bracket as fractions of the case's rate-0 p-k flutter speed;
+        widened up to ``(0.6, 1.6)`` when it does not bracket the boundary.
+    xtol : float
+        Absolute tolerance of the boundary speeds (m/s).
+    step, max_step : float
+        Magnus step (s) of a 10 m/s maneuver; a maneuver at rate ``r`` uses
+        ``step * 10 / |r|``, at most ``max_step`` (:func:`maneuver_step`).
+    local_step : float
+        Magnus step (s) of the local windows (slow rates).
+    frozen_points : int
+        Frozen-time eigen-solutions along a schedule (for ``exp(int sigma dt)``).
+    harmonics : int
+        Harmonics of the within-cycle oscillation of the action fitted with its trend
+        (0: a straight line, as :func:`aerostate.timedomain.maneuver_amplification`).
+    elements, modes, points, density, max_speed
+        Model: element counts, basis size, grid spans of the aerodynamic family, air
+        density (kg/m^3) and the highest p-k speed searched (m/s).
+    """
+
+    spans: tuple[float, ...] = (6.111,)
+    outboard_ea: tuple[float, ...] = (0.13, 0.33)
+    spring_gj: tuple[float, ...] = (0.01, 0.1, 1.0)
+    maneuver_rates: tuple[float, ...] = (-10.0, -5.0, -2.0, -1.0, 1.0, 2.0, 5.0, 10.0)
+    local_rates: tuple[float, ...] = (-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
+    maneuver_spans: tuple[float, float] = MANEUVER_SPANS
+    smoothing_fraction: float = 0.1
+    cycles: float = 6.0
+    max_window_fraction: float = 0.05
+    bracket: tuple[float, float] = (0.9, 1.1)
+    xtol: float = 0.02
+    step: float = 5e-4
+    max_step: float = 2e-3
+    local_step: float = 2e-3
+    frozen_points: int = 41
+    harmonics: int = 2
+    elements: tuple[int, int] = ASAPP_ELEMENTS
+    modes: int = DEFAULT_MODES
+    points: int = 16
+    density: float = SEA_LEVEL_DENSITY
+    max_speed: float = 340.0
+
+    def __post_init__(self) -> None:
+        where = "TimeDomainConfig"
+        for name in ("spans", "outboard_ea", "spring_gj", "maneuver_rates", "local_rates"):
+            raw = getattr(self, name)
+            try:
+                vals = tuple(float(v) for v in raw)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(name, raw, "give a sequence of numbers", where) from None
+            if not all(math.isfinite(v) for v in vals):
+                raise InvalidParameterError(name, raw, "all values must be finite", where)
+            object.__setattr__(self, name, tuple(sorted(set(vals))))
+        for name in ("spans", "outboard_ea", "spring_gj"):
+            if not getattr(self, name):
+                raise InvalidParameterError(name, getattr(self, name), "give at least one value", where)
+        if not self.maneuver_rates and not self.local_rates:
+            raise InvalidParameterError("maneuver_rates", self.maneuver_rates,
+                                        "give maneuver_rates or local_rates (or both)", where)
+        if 0.0 in self.maneuver_rates:
+            raise InvalidParameterError("maneuver_rates", self.maneuver_rates, "a whole maneuver needs a non-zero "
+                                        "rate (m/s; + extension, - retraction); rate 0 belongs in local_rates", where)
+        ms = tuple(float(v) for v in self.maneuver_spans)
+        if len(ms) != 2 or not (1.8288 < ms[0] < ms[1]):
+            raise InvalidParameterError("maneuver_spans", self.maneuver_spans,
+                                        "give (shorter, longer) spans, both > 1.8288 m (the fixed outboard part)", where)
+        object.__setattr__(self, "maneuver_spans", ms)
+        for s in self.spans:
+            if not s > 1.8288 * 1.05:
+                raise InvalidParameterError("spans", self.spans, "every span must exceed 1.92 m (the ASAPP "
+                                            "outboard part is 1.8288 m)", where)
+        for e in self.outboard_ea:
+            if not 0.0 <= e <= 1.0:
+                raise InvalidParameterError("outboard_ea", self.outboard_ea, "chord fractions in [0, 1]", where)
+        for g in self.spring_gj:
+            if not g > 0:
+                raise InvalidParameterError("spring_gj", self.spring_gj, "fractions of Goland's GJ, > 0", where)
+        checks: list[tuple[str, bool, str]] = [
+            ("smoothing_fraction", 0.0 <= self.smoothing_fraction <= 0.5, "in [0, 0.5]"),
+            ("cycles", math.isfinite(self.cycles) and self.cycles >= 1.0, ">= 1 cycle"),
+            ("max_window_fraction", 0.0 < self.max_window_fraction <= 0.5, "in (0, 0.5]"),
+            ("xtol", math.isfinite(self.xtol) and self.xtol > 0, "> 0 (m/s)"),
+            ("step", math.isfinite(self.step) and 0 < self.step <= 0.01, "in (0, 0.01] s"),
+            ("max_step", math.isfinite(self.max_step) and self.step <= self.max_step <= 0.01, "in [step, 0.01] s"),
+            ("local_step", math.isfinite(self.local_step) and 0 < self.local_step <= 0.01, "in (0, 0.01] s"),
+            ("frozen_points", int(self.frozen_points) >= 5, ">= 5"),
+            ("harmonics", 0 <= int(self.harmonics) <= 4, "an integer in [0, 4]"),
+            ("modes", int(self.modes) >= 2, ">= 2"),
+            ("points", int(self.points) >= 5, ">= 5 grid spans"),
+            ("density", math.isfinite(self.density) and self.density > 0, "> 0 (kg/m^3)"),
+            ("max_speed", math.isfinite(self.max_speed) and self.max_speed > 0, "> 0 (m/s)"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise InvalidParameterError(name, getattr(self, name), f"it must be {allowed}", where)
+        b = tuple(float(v) for v in self.bracket)
+        if len(b) != 2 or not (0.0 < b[0] < 1.0 < b[1]):
+            raise InvalidParameterError("bracket", self.bracket, "give (lo, hi) fractions of the p-k flutter "
+                                        "speed with 0 < lo < 1 < hi", where)
+        object.__setattr__(self, "bracket", b)
+        el = self.elements
+        el = (int(el), int(el)) if isinstance(el, (int, np.integer)) else tuple(int(e) for e in el)
+        if len(el) != 2 or min(el) < 1:
+            raise InvalidParameterError("elements", self.elements, "(inboard, outboard) counts >= 1", where)
+        object.__setattr__(self, "elements", el)
+        for name in ("frozen_points", "harmonics", "modes", "points"):
+            object.__setattr__(self, name, int(getattr(self, name)))
+
+    def cases(self) -> list[tuple[float, float, float]]:
+        """``(span, outboard_ea, spring_gj)`` of every case (one task each)."""
+        return [(s, e, g) for s in self.spans for g in self.spring_gj for e in self.outboard_ea]
+
+    def family_range(self, span: float) -> tuple[float, float]:
+        """Span range of the aerodynamic family of a case: the maneuver and the local windows (with margin)."""
+        lo = min(self.maneuver_spans[0], span * (1 - self.max_window_fraction)) if self.maneuver_rates else \
+            span * (1 - self.max_window_fraction)
+        hi = max(self.maneuver_spans[1], span * (1 + self.max_window_fraction)) if self.maneuver_rates else \
+            span * (1 + self.max_window_fraction)
+        if not self.maneuver_rates and self.local_rates == (0.0,):
+            lo, hi = span * 0.98, span * 1.02
+        return float(lo), float(hi)

@@ -1,0 +1,27 @@
+"""The time-varying truth: simulations of morphing maneuvers and what they measure.
+
+What enters: a wing family ``span -> Wing``, an airspeed and a span schedule
+(:mod:`aerostate.schedule`). What leaves: simulated maneuvers with named outputs, energy
+and action (:func:`simulate`, :class:`Simulation`; in vacuo :mod:`.invacuo`), their energy
+balance (:mod:`.energy`), the growth of the flutter mode simulated and frozen-time
+(:mod:`.measures`) and the airspeeds where it vanishes (:mod:`.boundary`). The family's
+matrices are precomputed on a span grid and splined (:mod:`.family`); the Magnus
+integrator is in :mod:`.integrators`.
+"""
+
+from .boundary import Boundary, local_boundary, maneuver_boundary, maneuver_step
+from .energy import EnergyBalance, energy_balance
+from .family import AeroFamily, SystemSplines, aero_family
+from .integrators import MagnusSolution, magnus4
+from .invacuo import MatrixFamily, StructuralSimulation, matrix_family, simulate_structure
+from .maneuver import Simulation, simulate, simulate_family
+from .measures import (LocalGrowth, ManeuverResult, TrackedGrowth, action_slope, flutter_reference, frozen_growth,
+                       frozen_mode, least_damped_mode, local_growth, local_growth_rate, local_window,
+                       maneuver_amplification, time_domain_boundary, tracked_growth)
+
+__all__ = ["AeroFamily", "Boundary", "EnergyBalance", "LocalGrowth", "MagnusSolution", "ManeuverResult",
+           "MatrixFamily", "Simulation", "StructuralSimulation", "SystemSplines", "TrackedGrowth", "action_slope",
+           "aero_family", "energy_balance", "flutter_reference", "frozen_growth", "frozen_mode", "least_damped_mode",
+           "local_boundary", "local_growth", "local_growth_rate", "local_window", "magnus4", "maneuver_amplification",
+           "maneuver_boundary", "maneuver_step", "matrix_family", "simulate", "simulate_family", "simulate_structure",
+           "time_domain_boundary", "tracked_growth"]
