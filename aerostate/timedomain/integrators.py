@@ -2,7 +2,10 @@
 
 What enters: a function ``A(t)`` (any of the time-domain systems: in vacuo, with
 aerodynamics, the LPV model along a schedule) and an initial state or matrix. What leaves:
-the solution on a fixed step (:func:`magnus4`), used by the maneuver simulations.
+the solution on a fixed step (:func:`magnus4`), used by the maneuver simulations, and the
+state-transition matrix ``Phi(T, 0)`` with the history of its norm (:func:`transition_matrix`),
+used for worst-case amplification over all initial states and for Floquet multipliers of
+periodic morphing (the monodromy matrix is ``Phi`` over one period).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 
-__all__ = ["MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "magnus4"]
+__all__ = ["MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "Transition", "magnus4", "transition_matrix"]
 
 
 @dataclass
@@ -70,3 +73,100 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
                                f"of the matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); "
                                "reduce the step", worst)
     return MagnusSolution(ts, ys, 2 * nsteps, max_commutator=worst)
+
+
+@dataclass(frozen=True)
+class Transition:
+    """The state-transition matrix of ``y' = A(t) y`` over ``[0, T]`` (:func:`transition_matrix`).
+
+    Attributes
+    ----------
+    status : int
+        0 on success; 1 when the Magnus commutator guard was exceeded (reduce the step).
+    message : str
+    matrix : ndarray (N, N)
+        ``Phi(T, 0)``: ``y(T) = Phi y(0)`` for every initial state.
+    t : ndarray (nsteps + 1,)
+        Step times (s).
+    norms : ndarray (nsteps + 1,)
+        Spectral norm ``|Phi(t, 0)|_2`` at each step time, or ``|W Phi(t, 0) W^-1|_2`` when a
+        weight ``W`` was given: the worst amplification over all initial states up to ``t``.
+    steps : int
+    max_commutator : float
+    """
+
+    status: int
+    message: str
+    matrix: NDArray[np.float64]
+    t: NDArray[np.float64]
+    norms: NDArray[np.float64]
+    steps: int
+    max_commutator: float
+
+    @property
+    def success(self) -> bool:
+        return self.status == 0
+
+    def worst_growth(self, decay: float = 0.0) -> tuple[float, float]:
+        """``(max_t |Phi(t)| e^{decay t}, t at the max)``: the smallest ``sqrt(gamma)`` that a bound
+        ``|y(t)| <= sqrt(gamma) e^{-decay t} |y(0)|`` over this interval can have (at the steps)."""
+        g = self.norms * np.exp(decay * self.t)
+        k = int(np.argmax(g))
+        return float(g[k]), float(self.t[k])
+
+
+def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
+                      weight: NDArray | None = None) -> Transition:
+    """``Phi(T, 0)`` of ``y' = A(t) y`` by fourth-order Magnus steps, with ``|Phi(t, 0)|`` at every step.
+
+    Parameters
+    ----------
+    system : callable
+        ``t -> A(t)`` (N, N).
+    T : float
+        End time (s), > 0.
+    step : float
+        Magnus step (s); the same guard as :func:`magnus4` applies (on the columns of ``Phi``).
+    weight : ndarray (N, N), optional
+        Norms are measured in the coordinates ``W y`` (``|W Phi W^-1|_2``), e.g. energy coordinates.
+
+    Examples
+    --------
+    A constant matrix gives ``expm(A T)``:
+
+    >>> from scipy.linalg import expm
+    >>> A = np.array([[0.0, 1.0], [-4.0, -0.1]])
+    >>> tr = transition_matrix(lambda t: A, 2.0, 0.01)
+    >>> bool(np.allclose(tr.matrix, expm(2.0 * A), atol=1e-12)), tr.success
+    (True, True)
+    """
+    from scipy.linalg import expm
+
+    if not (np.isfinite(T) and T > 0):
+        raise InvalidParameterError("T", T, "it must be a finite duration > 0 (s)", "transition_matrix")
+    if step is None or not (np.isfinite(step) and step > 0):
+        raise InvalidParameterError("step", step, "it must be a fixed step > 0 (s)", "transition_matrix")
+    nsteps = max(1, int(np.ceil(T / step)))
+    h = T / nsteps
+    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
+    ts = np.linspace(0.0, T, nsteps + 1)
+    A0 = np.asarray(system(0.0), dtype=float)
+    N = A0.shape[0]
+    Phi = np.eye(N)
+    W = None if weight is None else np.asarray(weight, dtype=float)
+    Wi = None if W is None else np.linalg.inv(W)
+    norms = np.empty(nsteps + 1)
+    norms[0] = 1.0
+    worst = 0.0
+    for k in range(nsteps):
+        t = ts[k]
+        A1, A2 = system(t + c1 * h), system(t + c2 * h)
+        comm = (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
+        worst = max(worst, float(np.linalg.norm(comm @ Phi, 2) / max(np.linalg.norm(Phi, 2), 1e-300)))
+        Phi = expm(0.5 * h * (A1 + A2) + comm) @ Phi
+        norms[k + 1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
+    if worst > MAGNUS_COMMUTATOR_LIMIT:
+        return Transition(1, f"transition_matrix: step {h:.3g} s too large for the rate of change of the "
+                          f"matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); reduce the step",
+                          Phi, ts, norms, nsteps, worst)
+    return Transition(0, "transition_matrix: reached the end of the interval", Phi, ts, norms, nsteps, worst)
