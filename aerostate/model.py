@@ -157,7 +157,7 @@ class AeroelasticModel:
     """Frozen-time second-order aeroelastic model in generalised coordinates ``q``.
 
     ``M qddot + C qdot + K q = Q_aero(q)`` at one span, morphing rate and acceleration,
-    with ``C = r C1`` and ``K = K_s + r^2 K2 + a Ka`` (MODEL.md section 3) and the
+    with ``C = r C1`` and ``K = K_s + r^2 K2 + a Ka`` (docs/model.md section 3) and the
     aerodynamic force of :class:`~aerostate.aero.theodorsen.AeroMatrices`, whose
     Eulerian rate terms are scaled by ``rate``.
 

@@ -1,6 +1,6 @@
 """Published and closed-form reference values used by the validation report.
 
-Every number here comes from outside this code (MODEL.md section 8 and the papers
+Every number here comes from outside this code (docs/model.md section 8 and the papers
 cited); the report prints them beside what aerostate computes.
 """
 
@@ -14,7 +14,7 @@ __all__ = ["GOLAND", "PATIL_HALE", "strip_divergence_speed"]
 def strip_divergence_speed(GJ: float, span: float, chord: float, elastic_axis: float, density: float) -> float:
     """Closed-form strip-theory divergence speed of a uniform cantilever (m/s).
 
-    ``q_D = (pi/2)^2 GJ / (L^2 c d 2 pi)`` with ``d = x_ea - c/4`` (MODEL.md section 8).
+    ``q_D = (pi/2)^2 GJ / (L^2 c d 2 pi)`` with ``d = x_ea - c/4`` (docs/model.md section 8).
     """
     d = (elastic_axis - 0.25) * chord
     q = (math.pi / 2) ** 2 * GJ / (span**2 * chord * d * 2 * math.pi)

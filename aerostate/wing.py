@@ -131,7 +131,7 @@ class Section:
                 where,
             )
 
-    # Derived section data (MODEL.md section 1) -------------------------------------
+    # Derived section data (docs/model.md section 1) -------------------------------------
     @property
     def semichord(self) -> float:
         """Semi-chord ``b`` (m)."""
@@ -160,7 +160,7 @@ class Section:
     def with_elastic_axis(self, elastic_axis: float) -> "Section":
         """Return a copy whose elastic axis moved, pitch inertia moved with it.
 
-        ``I_a(new) = I_cg + m e_new^2`` (MODEL.md section 1); the centre of gravity
+        ``I_a(new) = I_cg + m e_new^2`` (docs/model.md section 1); the centre of gravity
         and everything else stay.
 
         Examples
@@ -259,7 +259,7 @@ class Wing:
 # Presets
 # --------------------------------------------------------------------------------------
 
-#: Goland wing data (reference paper Table 1; MODEL.md section 8).
+#: Goland wing data (reference paper Table 1; docs/model.md section 8).
 GOLAND = dict(
     length=6.096, chord=1.8288, mass=35.71, pitch_inertia=8.64, elastic_axis=0.33,
     center_of_gravity=0.43, EI=9.77e6, GJ=9.87e5,
@@ -319,7 +319,7 @@ def asapp(span: float, outboard_ea: float = 0.33, spring_gj: float = 1.0,
     A telescoping inboard section of length ``span - 1.8288`` m, one 0.1 m torsional
     spring element with ``GJ = spring_gj * GJ_Goland``, and the passive outboard
     section (1.7288 m). Spring and outboard pitch about ``outboard_ea`` (chord
-    fraction), with their pitch inertia moved per MODEL.md section 1; mass, CG and EI
+    fraction), with their pitch inertia moved per docs/model.md section 1; mass, CG and EI
     are Goland's everywhere. At span 6.096 m, EA 0.33, spring 1.0 this is the Goland
     wing.
 

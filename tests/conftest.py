@@ -1,6 +1,6 @@
 """Shared fixtures and independent reference solvers for the validation suite.
 
-Everything here is written from the physics (MODEL.md sections 1-2), not from the
+Everything here is written from the physics (docs/model.md sections 1-2), not from the
 library's code, so that the tests compare aerostate against a second method:
 
 * :func:`exact_frequencies` solves the continuous coupled bending-torsion cantilever
@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 
 import aerostate
 
-# Goland wing (MODEL.md section 8, paper Table 1)
+# Goland wing (docs/model.md section 8, paper Table 1)
 GOLAND_DATA = dict(length=6.096, chord=1.8288, mass=35.71, pitch_inertia=8.64, elastic_axis=0.33,
                    center_of_gravity=0.43, EI=9.77e6, GJ=9.87e5)
 

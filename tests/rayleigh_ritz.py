@@ -1,7 +1,7 @@
 """Independent Rayleigh-Ritz model of a uniform cantilever extruded from a rigid sleeve.
 
 This module is a *second discretisation* of the variable-domain Lagrangian of
-MODEL.md section 3, written from the physics only. It imports nothing from
+docs/model.md section 3, written from the physics only. It imports nothing from
 ``aerostate`` (only numpy/scipy), so that ``test_rayleigh_ritz.py`` can compare the
 library's finite-element model against an independent method.
 
@@ -64,7 +64,7 @@ The damping ``v M0 = (v/L) M`` is exactly proportional to the mass, so to first 
 ``v`` every frozen-time eigenvalue has real part ``-v / (2 L)`` (``H0 - H0'`` is skew:
 gyroscopic, no first-order real part).
 
-Energy balance (MODEL.md section 3, check 2) of the continuous problem:
+Energy balance (docs/model.md section 3, check 2) of the continuous problem:
 ``dE/dt = -1/2 v [EI h_XX(0)^2 + (GJ - I_a v^2) alpha_X(0)^2]``, with
 ``h_XX(0) = phi''(0) a / L^2`` and ``alpha_X(0) = psi'(0) b / L`` here.
 

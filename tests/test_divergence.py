@@ -1,4 +1,4 @@
-"""Static divergence (MODEL.md sections 5, 8).
+"""Static divergence (docs/model.md sections 5, 8).
 
 Reference: the strip-theory closed form for a uniform clamped-free wing,
 q_D = (pi/2)^2 GJ / (L^2 c d 2 pi), d = x_ea - c/4, V_D = sqrt(2 q_D / rho)

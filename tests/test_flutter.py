@@ -1,9 +1,9 @@
-"""p-k flutter (MODEL.md sections 4, 5, 8).
+"""p-k flutter (docs/model.md sections 4, 5, 8).
 
 References: the exact continuous Goland flutter point 136.98 m/s / 70.03 rad/s, a
 public FE convergence study (8/16/32/64 elements: 137.31/137.07/137.00/136.99 m/s),
 the Patil-Hodges-Cesnik HALE wing (32.21 m/s, 22.61 rad/s, Peters inflow, so 1.5 %),
-the ASAPP numbers of an independent nodal-link code quoted in MODEL.md section 2, an
+the ASAPP numbers of an independent nodal-link code quoted in docs/model.md section 2, an
 independent solution of the harmonic flutter determinant (k-method, g = 0), and the
 full-order FE model as a second method for the reduced basis.
 """
@@ -120,7 +120,7 @@ def test_two_identical_halves_equal_goland(goland_flutter, goland_halves):
 @pytest.mark.parametrize("spring_gj,ea,ref", [(0.01, 0.33, 80.7), (0.01, 0.13, 96.2),
                                               (1.0, 0.33, 136.8), (1.0, 0.13, 136.4)])
 def test_asapp_against_independent_nodal_link_code(spring_gj, ea, ref):
-    """MODEL.md section 2: span 6.111 m (inboard 4.282 m, 0.1 m torsional-spring element,
+    """docs/model.md section 2: span 6.111 m (inboard 4.282 m, 0.1 m torsional-spring element,
     outboard to 1.8288 m in all), rate 0. The spring element and the outboard section
     share the outboard EA (pitch inertia moved with I_cg fixed); the spring element has
     a fraction of Goland's GJ. Quoted numbers from an independent code, 3 digits."""

@@ -1,4 +1,4 @@
-"""Minimum-state rational function approximation (Karpel), MODEL.md section 6.
+"""Minimum-state rational function approximation (Karpel), docs/model.md section 6.
 
 The references are independent of the module's code:
 

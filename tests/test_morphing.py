@@ -1,8 +1,8 @@
-"""Variable-domain (morphing) dynamics: MODEL.md section 3 oracles.
+"""Variable-domain (morphing) dynamics: docs/model.md section 3 oracles.
 
 References used here: the fixed-span model (rate 0), the Goland wing, the sleeve
 energy-flux law derived in docs/morphing.md, the adiabatic invariant of slow
-deployment, MODEL.md's independent-code ASAPP numbers and the closed-form frozen-time
+deployment, docs/model.md's independent-code ASAPP numbers and the closed-form frozen-time
 real part ``-v/(2L)``.
 """
 
@@ -66,7 +66,7 @@ def test_asapp_baseline_is_goland():
 @pytest.mark.parametrize("gj, ea, reference", [(0.01, 0.33, 80.7), (0.01, 0.13, 96.2),
                                                (1.0, 0.33, 136.8), (1.0, 0.13, 136.4)])
 def test_asapp_rate_zero_against_independent_code(gj, ea, reference):
-    """MODEL.md section 2: an independent code with the nodal rigid link, span 6.111 m."""
+    """docs/model.md section 2: an independent code with the nodal rigid link, span 6.111 m."""
     r = aerostate.flutter(aerostate.asapp(6.111, outboard_ea=ea, spring_gj=gj))
     assert r.flutter_speed == pytest.approx(reference, rel=5e-3)
 
@@ -108,7 +108,7 @@ def test_mass_rate_matches_finite_difference_of_mass():
 
 def test_extension_dissipates_retraction_feeds():
     """q' C q = r q' dM/dL q: the power of the damping term has the sign of the rate for the
-    lowest mode (extension damps, retraction destabilises: MODEL.md section 3)."""
+    lowest mode (extension damps, retraction destabilises: docs/model.md section 3)."""
     sec = uniform(8, cg=0.6)
     rm = rate_matrices(family_of(sec)(1.0))
     phi = aerostate.modes(family_of(sec)(1.0), count=1).shapes[:, 0]
@@ -119,14 +119,14 @@ def test_extension_dissipates_retraction_feeds():
 @pytest.mark.parametrize("v", [0.02, -0.02])
 def test_frozen_time_real_part_is_minus_v_over_2L(v):
     """Frozen-time eigenvalues: Re = -v/(2L) for bending and torsion modes of a uniform cantilever
-    (MODEL.md section 3; an independent FE code measured -0.0099 and -0.0100 at L=1, v=0.02)."""
+    (docs/model.md section 3; an independent FE code measured -0.0099 and -0.0100 at L=1, v=0.02)."""
     m = build_model(family_of(uniform(8))(1.0), modes=None, rate=v)
     lam = lowest(np.linalg.eigvals(first_order(m.mass, m.damping, m.stiffness)), 4)
     assert np.allclose(lam.real, -v / 2, rtol=0.03)
 
 
 def test_retraction_makes_frozen_asapp_unstable_at_low_speed():
-    """MODEL.md section 5: ASAPP 6.111 m at -10 m/s: the lowest modes have Re p of +0.15..+0.79 1/s
+    """docs/model.md section 5: ASAPP 6.111 m at -10 m/s: the lowest modes have Re p of +0.15..+0.79 1/s
     at 2 m/s and the fourth is still unstable at 10 m/s."""
     from aerostate.stability.pk import PKOptions, _PK
 
@@ -269,7 +269,7 @@ def _adiabatic_measures(elements: int, start: float, end: float, step: float) ->
 @pytest.mark.slow
 @pytest.mark.parametrize("start, end", [(1.0, 1.5), (1.5, 1.0)])
 def test_adiabatic_invariant_is_mesh_and_step_converged(start, end):
-    """MODEL.md section 3 checks 2-3, converged: 4 and 8 elements, Magnus steps 0.02 and 0.01 s (all
+    """docs/model.md section 3 checks 2-3, converged: 4 and 8 elements, Magnus steps 0.02 and 0.01 s (all
     within the commutator guard, which flags 0.04 s on 4 elements and 0.02 s on 8).
 
     Measured, extension / retraction, for (4 el, 0.02 s), (4 el, 0.01 s), (8 el, 0.01 s):

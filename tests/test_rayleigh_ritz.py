@@ -2,7 +2,7 @@
 
 The second discretisation lives in ``tests/rayleigh_ritz.py`` (assumed modes in
 ``xi = X/L(t)``, shifted-Legendre based polynomials, derivation in its docstring); it
-imports nothing from aerostate. Both discretise the same Lagrangian (MODEL.md section 3,
+imports nothing from aerostate. Both discretise the same Lagrangian (docs/model.md section 3,
 check 4): a uniform cantilever extruded at constant speed ``v`` from a rigid sleeve.
 
 Coordinates. aerostate's inboard nodes sit at fixed fractions ``xi_j = j/n`` of ``L(t)``,

@@ -1,4 +1,4 @@
-"""Rational aerodynamics and frozen-time state-space models (MODEL.md section 6).
+"""Rational aerodynamics and frozen-time state-space models (docs/model.md section 6).
 
 References: the p-k solution with exact Theodorsen aerodynamics (a second method), the
 exact generalised forces, the direct frequency-domain solution, closed-form static

@@ -1,4 +1,4 @@
-"""Finite-element structure and in-vacuo modes (MODEL.md sections 1, 2, 8).
+"""Finite-element structure and in-vacuo modes (docs/model.md sections 1, 2, 8).
 
 Independent references used here:
 * closed-form uniform-cantilever frequencies (bending beta_n L = 1.8751, 4.6941;
@@ -127,7 +127,7 @@ def test_goland_modes_converge_to_exact(exact_modes):
 
 
 def test_mode1_twist_sign_follows_static_unbalance():
-    """Sign of the S coupling (MODEL.md section 1: T' has + S hdot alphadot).
+    """Sign of the S coupling (docs/model.md section 1: T' has + S hdot alphadot).
 
     Harmonic torsion equation: -GJ alpha'' - omega^2 I alpha = omega^2 S h. Below the
     first uncoupled torsion frequency (Goland mode 1: 48 < 87 rad/s) the operator on the
@@ -156,7 +156,7 @@ def test_cg_ahead_same_frequencies(exact_modes):
 
 
 # --------------------------------------------------------------------------------------
-# Moving elastic axes and the nodal rigid link (MODEL.md section 2)
+# Moving elastic axes and the nodal rigid link (docs/model.md section 2)
 # --------------------------------------------------------------------------------------
 
 def test_single_section_ea_move_changes_frequencies(exact_modes):
@@ -181,7 +181,7 @@ def outboard_ea_wing():
 def test_outboard_ea_matches_exact_rigid_rib(exact_modes, outboard_ea_wing):
     """Two sections with different EAs joined by a rigid rib: FE -> exact continuous.
 
-    Guards the "EA changes nothing" bug of MODEL.md section 2 (pointwise map inside
+    Guards the "EA changes nothing" bug of docs/model.md section 2 (pointwise map inside
     the element): the exact answer differs from Goland by 4 % in mode 1.
     """
     ex = np.array(exact_modes(outboard_ea_wing, 400.0)[:4])

@@ -1,9 +1,9 @@
-"""Theodorsen's function and the strip-theory aerodynamic matrices (MODEL.md section 4).
+"""Theodorsen's function and the strip-theory aerodynamic matrices (docs/model.md section 4).
 
 References: tabulated C(k) = F + iG (Theodorsen 1935; Bisplinghoff, Ashley & Halfman
 table 5-1), the limits C(0) = 1 and C(inf) = 1/2, a second closed form through
 modified Bessel functions, C(k) = K1(ik) / (K0(ik) + K1(ik)), and the per-span load
-formulas of MODEL.md section 4 integrated in closed form for fields that the elements
+formulas of docs/model.md section 4 integrated in closed form for fields that the elements
 represent exactly.
 """
 
@@ -63,7 +63,7 @@ def test_shape_of_the_curve():
 
 
 # --------------------------------------------------------------------------------------
-# Strip-theory matrices against the load formulas of MODEL.md section 4
+# Strip-theory matrices against the load formulas of docs/model.md section 4
 # --------------------------------------------------------------------------------------
 
 def _fields(m):

@@ -127,7 +127,7 @@ def test_study_cli_rejects_time_domain_options_without_the_flag(capsys):
 
 
 def test_local_rate_effect_is_opposite_to_the_frozen_one():
-    """MODEL.md section 3: the frozen-time real part says extension stabilises; the simulated growth
+    """docs/model.md section 3: the frozen-time real part says extension stabilises; the simulated growth
     moves the other way (docs/time-varying.md, first measurements)."""
     cfg = ts.TimeDomainConfig(local_rates=(-0.5, 0.0, 0.5), maneuver_rates=(), **SMALL)
     rows = {r["rate"]: r for r in ts.run_case(6.111, 0.33, 1.0, cfg)}

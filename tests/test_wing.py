@@ -1,7 +1,7 @@
 """Wing description: Section / Wing data, derived quantities, validation, TOML files.
 
-References: MODEL.md section 1 (definitions of e, S, a, I_cg and the EA-move rule) and
-the Goland data of MODEL.md section 8; validation rules from the issue.
+References: docs/model.md section 1 (definitions of e, S, a, I_cg and the EA-move rule) and
+the Goland data of docs/model.md section 8; validation rules from the issue.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def section(**changes) -> Section:
 
 
 # --------------------------------------------------------------------------------------
-# Derived section data (MODEL.md section 1)
+# Derived section data (docs/model.md section 1)
 # --------------------------------------------------------------------------------------
 
 def test_goland_preset_matches_published_data():
@@ -68,7 +68,7 @@ def test_section_derived_quantities():
 def test_with_elastic_axis_keeps_cg_inertia():
     s = section()
     c, m = GOLAND["chord"], GOLAND["mass"]
-    I_cg = 8.64 - m * (0.1 * c) ** 2  # MODEL.md section 1
+    I_cg = 8.64 - m * (0.1 * c) ** 2  # docs/model.md section 1
     moved = s.with_elastic_axis(0.13)
     assert moved.elastic_axis == 0.13
     assert moved.center_of_gravity == s.center_of_gravity
@@ -187,7 +187,7 @@ def test_wing_validation():
     with pytest.raises(InvalidParameterError) as exc:
         Wing(sections=(t, t))
     assert exc.value.field == "telescoping" and "telescop" in str(exc.value)
-    # MODEL.md section 3: only the inboard (root) section changes length
+    # docs/model.md section 3: only the inboard (root) section changes length
     with pytest.raises(InvalidParameterError) as exc:
         Wing(sections=(s, t))
     assert exc.value.field == "telescoping"

@@ -1,4 +1,4 @@
-"""Minimum-state rational function approximation (Karpel's method), MODEL.md section 6.
+"""Minimum-state rational function approximation (Karpel's method), docs/model.md section 6.
 
 Several complex matrix functions ``F_s(ik)`` (``s = 1..S`` "data sets", each of
 shape ``(n, m_s)``) sampled at reduced frequencies ``k`` are fitted, in the
@@ -73,7 +73,7 @@ _ROUNDOFF = 100 * np.finfo(float).eps
 
 
 def default_lags(n_states: int, k_max: float) -> NDArray[np.float64]:
-    """Lag roots ``beta_j = 1.7 k_max (j / (N + 1))^2``, ``j = 1..N`` (MODEL.md section 6).
+    """Lag roots ``beta_j = 1.7 k_max (j / (N + 1))^2``, ``j = 1..N`` (docs/model.md section 6).
 
     Parameters
     ----------

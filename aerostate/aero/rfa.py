@@ -1,4 +1,4 @@
-"""Rational-function approximation of the unsteady aerodynamics (MODEL.md section 6).
+"""Rational-function approximation of the unsteady aerodynamics (docs/model.md section 6).
 
 Strip theory makes every circulatory generalised force the product of the scalar
 Theodorsen function and a polynomial in ``p``:
@@ -41,7 +41,7 @@ DEFAULT_MS_STATES = 12
 
 
 def default_lags(count: int, k_max: float = DEFAULT_K_MAX) -> NDArray[np.float64]:
-    """Lag roots ``beta_j = 1.7 k_max (j/(count+1))^2``, ``j = 1..count`` (MODEL.md section 6).
+    """Lag roots ``beta_j = 1.7 k_max (j/(count+1))^2``, ``j = 1..count`` (docs/model.md section 6).
 
     Examples
     --------
@@ -285,7 +285,7 @@ def fit_minimum_state_gaf(aero, lags: int | ArrayLike, k_max: float, b_ref: floa
 
     Data sets per unit ``rho V^2``: ``F1 = sum_g C (i k D_g / b_ref + K_g)`` and, for a morphing
     wing, ``F2 = sum_g C D_E,g`` (per unit ``r/V``). An integer ``lags`` places the roots by
-    ``1.7 (k_max/4) (j/(N+1))^2``: the MODEL.md rule evaluated at a quarter of the fitted
+    ``1.7 (k_max/4) (j/(N+1))^2``: the docs/model.md rule evaluated at a quarter of the fitted
     range, since ``C`` varies most at low ``k`` (measured on Goland, 12 states: GAF error
     0.9 % against 1.5 % with the rule at ``k_max``; flutter within 0.04 % of p-k).
     """

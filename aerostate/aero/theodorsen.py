@@ -1,4 +1,4 @@
-"""Theodorsen unsteady strip theory (MODEL.md section 4).
+"""Theodorsen unsteady strip theory (docs/model.md section 4).
 
 Per unit span, plunge ``h`` down, pitch ``alpha`` nose up, about the elastic axis::
 
@@ -133,7 +133,7 @@ def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
     eulerian : dict, optional
         Eulerian rate rows ``E_h``, ``E_a`` per unit morphing rate at the Gauss points
         (keys ``"h"``, ``"a"``, arrays (ne, nq, 6)); when given, the rate terms
-        ``rate_noncirc`` and ``rate_circ`` are assembled (MODEL.md section 4).
+        ``rate_noncirc`` and ``rate_circ`` are assembled (docs/model.md section 4).
 
     Examples
     --------

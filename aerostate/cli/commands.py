@@ -25,7 +25,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     model = build_model(wing, modes=args.modes)
     flutter_mode = None
     if args.rate:
-        # follow the mode that flutters at rate 0 (MODEL.md section 5)
+        # follow the mode that flutters at rate 0 (docs/model.md section 5)
         flutter_mode = flutter(model, wing.density, max_speed=args.max_speed).flutter_mode
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}

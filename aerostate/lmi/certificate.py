@@ -1,6 +1,6 @@
 """LMI certificates of a morphing wing's LPV model: decay rate and amplification over a rate box.
 
-Formulation (MODEL.md section 7, docs/lpv.md). With the LPV model
+Formulation (docs/model.md section 7, docs/lpv.md). With the LPV model
 ``z' = A(L, r, a) z``, ``A = A0 + r A1 + r^2 A2 + a Aa`` (:mod:`aerostate.lmi.lpvmodel`) and
 ``L' = r``, a span-dependent Lyapunov function ``V = z' P(L) z`` proves
 
@@ -24,7 +24,7 @@ the check fails the grid is refined there and the problem solved again. A certif
 ``"feasible"`` only after it passed that check.
 
 Numerics: the LPV states are energy coordinates and time is measured in units of
-``1 / omega_ref`` inside the solver (without such scaling Clarabel failed outright, MODEL.md
+``1 / omega_ref`` inside the solver (without such scaling Clarabel failed outright, docs/model.md
 section 7); ``P`` is invariant under the time scaling and ``alpha`` is converted back, so
 :meth:`Certificate.lyapunov` is in the coordinates and seconds of
 :meth:`aerostate.lmi.LPVModel.at`.

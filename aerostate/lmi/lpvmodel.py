@@ -20,7 +20,7 @@ span ``|z_struct|^2 / 2`` is the structural energy. Each aerodynamic state is sc
 the scaled state has the size of the velocity that drives it). ``LPVModel.transform``
 maps them to the coordinates of :func:`aerostate.lti.system_matrices` on the same
 basis (``x = T z``). Without this scaling (raw modal coordinates, lag states of other
-units, frequencies from 38 to 3179 rad/s) Clarabel failed outright (MODEL.md section 7).
+units, frequencies from 38 to 3179 rad/s) Clarabel failed outright (docs/model.md section 7).
 Span-wise energy coordinates (Cholesky factors at each span, with the exact extra rate
 term ``-r T^-1 dT/dL``) were tried and rejected: they made the matrices vary faster with
 the span (mid-point error of A 7.7 % against 0.06 %; docs/lpv.md).

@@ -174,7 +174,7 @@ def time_varying_section(out: Path) -> list[str]:
     c = cfg
     lines = ["## Time-varying: growth in time simulations against the frozen-time flutter speed", "",
              ("The flutter speeds above are frozen-time quantities; frozen-time eigenvalues are not growth rates of "
-              "the morphing wing (MODEL.md section 3). Here the flutter mode is simulated with the time-varying "
+              "the morphing wing (docs/model.md section 3). Here the flutter mode is simulated with the time-varying "
               "equations (unsteady aerodynamics by Roger lags on a fixed multi-span basis, fourth-order Magnus "
               "integrator; docs/time-varying.md) and its growth is measured directly."), "",
              (f"**Subset shown** (to keep the report short): span {c.spans[0]:g} m, EA "

@@ -1,4 +1,4 @@
-"""Static divergence (MODEL.md section 5).
+"""Static divergence (docs/model.md section 5).
 
 ``K q = q_dyn A_0 q`` with ``A_0`` the quasi-steady (``k -> 0``) aerodynamic stiffness
 per dynamic pressure; the divergence dynamic pressure is the smallest positive real

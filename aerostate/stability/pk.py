@@ -207,7 +207,7 @@ def pk_flutter(model: AeroelasticModel, density: float, max_speed: float | None 
         Only a damping crossing of this mode (index of the in-vacuo mode it starts from)
         counts as flutter; other modes' instabilities are still listed in
         ``unstable_ranges``. Used by morphing-rate sweeps to follow the mode that
-        flutters at rate 0 (MODEL.md section 5): under retraction the frozen-time
+        flutters at rate 0 (docs/model.md section 5): under retraction the frozen-time
         model has low-speed instabilities that are not the flutter point.
     solver : object, optional
         Root solver used by the tracker (default the p-k frequency iteration); the

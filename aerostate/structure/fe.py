@@ -243,7 +243,7 @@ def section_energy(mesh_: Mesh, left: dict[str, NDArray], right: dict[str, NDArr
                    length: NDArray | None = None) -> NDArray:
     """``int (m L_h'R_h + S (L_h'R_a + L_a'R_h) + I_a L_a'R_a) dX`` per element (element-EA frame).
 
-    The section kinetic-energy weight of MODEL.md section 1 between left rows ``L`` and right
+    The section kinetic-energy weight of docs/model.md section 1 between left rows ``L`` and right
     rows ``R`` (dicts with ``"h"``, ``"a"``); with both the shape rows it is the consistent mass,
     with material-rate rows the morphing couplings. ``length`` may be complex (complex step).
     """

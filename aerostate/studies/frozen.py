@@ -13,7 +13,7 @@ dask.distributed cluster via its executor). Each finished group is written to
 ``DIR/cases/<key>.json`` atomically, so an interrupted study resumes without
 recomputing finished groups and never leaves a half-written CSV.
 
-All results here are frozen-time quantities (MODEL.md section 3): see
+All results here are frozen-time quantities (docs/model.md section 3): see
 docs/morphing.md.
 """
 
@@ -281,7 +281,7 @@ def summarize(rows: list[dict[str, Any]]) -> list[str]:
     idx = {(r["span"], r["outboard_ea"], r["spring_gj"], r["rate"]): r for r in rows}
     lines = ["All flutter speeds here are **frozen-time** quantities: the eigenvalues of the equations "
              "frozen at one span and a constant rate, as the reference paper defines them. They are not "
-             "growth rates of the morphing wing (docs/morphing.md, MODEL.md section 3).", ""]
+             "growth rates of the morphing wing (docs/morphing.md, docs/model.md section 3).", ""]
     for s in spans:
         lines += [f"### Span {s:g} m", "",
                   f"| spring GJ | EA | V_F at rate 0 (m/s) | f at 0 (rad/s) | V_F at {lo:g} m/s | change | "

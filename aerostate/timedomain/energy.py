@@ -1,6 +1,6 @@
 """Energy balance of a simulated maneuver with aerodynamics: ``dE/dt = sleeve flux + aerodynamic power``.
 
-Along a solution of the time-varying equations of :mod:`aerostate.timedomain.maneuver` (MODEL.md
+Along a solution of the time-varying equations of :mod:`aerostate.timedomain.maneuver` (docs/model.md
 section 3, on the fixed basis ``q``)::
 
     M qdd + r C1 qd + (K_s + r^2 K2 + a Ka) q = Q_aero (+ Q_torque)

@@ -1,7 +1,7 @@
 """The time-domain morphing study: growth measured in time simulations, beside the frozen-time p-k curves.
 
 For each ASAPP case (span, outboard EA, spring GJ) two time-domain measures of the flutter
-boundary are computed against the morphing rate (MODEL.md section 3: frozen-time
+boundary are computed against the morphing rate (docs/model.md section 3: frozen-time
 eigenvalues are not growth rates; the physical effect of the rate shows in the growth of
 the action):
 

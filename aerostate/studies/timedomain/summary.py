@@ -22,7 +22,7 @@ def summarize_time_domain(rows: list[dict[str, Any]], config: TimeDomainConfig |
     """Markdown tables of the time-domain boundaries beside the frozen-time ones."""
     lines = [
         ("Time-domain boundaries: airspeeds where the flutter mode's action neither grows nor decays in a time "
-         "simulation of the morphing wing (MODEL.md section 3), beside frozen-time quantities defined the same way. "
+         "simulation of the morphing wing (docs/model.md section 3), beside frozen-time quantities defined the same way. "
          "*Local*: over a window of a few cycles at constant rate centred on the span (time domain: the growth rate "
          "of the action, i.e. of the amplitude relative to its adiabatic envelope, crosses 0; frozen: the mean "
          "frozen-time real part over the same window crosses 0). *Maneuver*: the whole 6.096 <-> 7.62 m maneuver "
