@@ -218,7 +218,7 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     density : float, optional
         Air density (kg/m^3); default that of the family's wings.
     modes : int
-        Size of the fixed modal basis (default 4; built from the modes at the ends and the
+        Size of the fixed modal basis (default 3; built from the modes at the ends and the
         middle of the range, shape coordinates: :func:`aerostate.lti.modal_basis`).
     lags : int
         Roger lag terms of the Theodorsen fit (default 2: ``2 * modes`` aerodynamic states).
