@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "AerostateError",
+    "Interrupted",
     "InvalidParameterError",
     "WingFileError",
     "ConvergenceError",
@@ -30,8 +31,45 @@ class InvalidParameterError(AerostateError, ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
+        self.where = where
         prefix = f"{where}: " if where else ""
-        super().__init__(f"{prefix}{field} = {value!r} is not allowed; {allowed}")
+        super().__init__(f"{prefix}{field} = {_show(value)} is not allowed; {allowed}")
+
+    def __reduce__(self):
+        # picklable with its fields, so that an error raised in a worker process reaches the parent intact
+        try:
+            import pickle
+
+            pickle.dumps(self.value)
+            value = self.value
+        except Exception:  # noqa: BLE001 - any unpicklable value travels as its text
+            value = _show(self.value)
+        return (type(self), (self.field, value, self.allowed, self.where))
+
+
+def _show(value: object) -> str:
+    """A short text of a value for a message (long arrays and strings are cut)."""
+    text = repr(value)
+    return text if len(text) <= 120 else text[:100] + " ... " + text[-12:]
+
+
+class Interrupted(KeyboardInterrupt):
+    """A long computation was interrupted (Ctrl-C); what finished was saved.
+
+    Attributes
+    ----------
+    saved, total : int
+        Finished units of work kept (e.g. study groups) and how many there were.
+    what : str
+        What the units are ("groups", "cases", "airspeeds").
+    """
+
+    def __init__(self, saved: int, total: int, what: str = "groups") -> None:
+        self.saved, self.total, self.what = saved, total, what
+        super().__init__(f"interrupted: {saved} of {total} {what} saved; rerun to resume")
+
+    def __reduce__(self):
+        return (type(self), (self.saved, self.total, self.what))
 
 
 class WingFileError(AerostateError, ValueError):

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .aero.theodorsen import AeroMatrices, aero_matrices
+from .checks import integer, real
 from .errors import InvalidParameterError
 from .structure.fe import Mesh, StructuralMatrices
 from .structure.modes import Modes, modal_analysis
@@ -229,8 +230,7 @@ class AeroelasticModel:
 def check_rate(wing: Wing, rate: float, acceleration: float) -> None:
     """Refuse a non-finite rate or acceleration, or a non-zero one on a wing that cannot morph."""
     for name, v in (("rate", rate), ("acceleration", acceleration)):
-        if not np.isfinite(v):
-            raise InvalidParameterError(name, v, "it must be finite", "morphing")
+        v = real(v, name, "morphing", unit="m/s" if name == "rate" else "m/s^2")
         if v != 0 and not wing.morphing:
             raise InvalidParameterError(
                 name, v, f"wing {wing.name!r} has no telescoping root section, so it cannot morph; use 0 or "
@@ -264,13 +264,15 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
     >>> build_model(aerostate.goland(), modes=6).size
     6
     """
+    if not isinstance(wing, Wing):
+        raise InvalidParameterError("wing", wing, "pass an aerostate.Wing (e.g. aerostate.goland())", "build_model")
     check_rate(wing, rate, acceleration)
     rm = rate_matrices(wing, slope_reference=slope_reference)
     n_dof = rm.mass.shape[0]
-    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))
-                              or not 1 <= modes <= n_dof):
-        raise InvalidParameterError("modes", modes, f"it must be None (full order) or an integer in [1, {n_dof}]",
-                                    "build_model")
+    if modes is not None:
+        modes = integer(modes, "modes", "build_model", low=1, high=n_dof, allowed=(
+            f"it must be None (full order) or an integer in [1, {n_dof}]: the wing has {wing.total_elements} "
+            f"element(s), {n_dof} degrees of freedom (3 per element); use fewer modes or more elements"))
     structure = StructuralMatrices(mesh=rm.mesh, mass=rm.mass, stiffness=rm.stiffness,
                                    bending_stiffness=rm.bending_stiffness, torsion_stiffness=rm.torsion_stiffness)
     vacuum = modal_analysis(structure, n_dof if modes is None else int(modes))

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from .checks import real, reals
 from .errors import InvalidParameterError
 
 __all__ = ["MANEUVER_SPANS", "Schedule", "from_callable", "maneuver_schedule", "periodic", "ramp", "round_trip",
@@ -72,13 +73,13 @@ def ramp(start: float, end: float, rate: float, smoothing: float = 0.0, t0: floa
     >>> round(s.duration, 4), s(0.05)
     (0.1524, (6.596, 10.0, 0.0))
     """
-    for name, v in (("start", start), ("end", end)):
-        if not (np.isfinite(v) and v > 0):
-            raise InvalidParameterError(name, v, "spans must be finite and > 0 (m)", "ramp")
-    if not (np.isfinite(rate) and rate != 0):
-        raise InvalidParameterError("rate", rate, "it must be finite and non-zero (m/s)", "ramp")
-    if smoothing < 0:
-        raise InvalidParameterError("smoothing", smoothing, "it must be >= 0 (s)", "ramp")
+    start = real(start, "start", "ramp", low=0.0, low_open=True, unit="m")
+    end = real(end, "end", "ramp", low=0.0, low_open=True, unit="m")
+    rate = real(rate, "rate", "ramp", allowed="it must be a finite, non-zero rate (m/s)")
+    if rate == 0:
+        raise InvalidParameterError("rate", rate, "it must be a finite, non-zero rate (m/s)", "ramp")
+    smoothing = real(smoothing, "smoothing", "ramp", low=0.0, unit="s")
+    t0 = real(t0, "t0", "ramp", unit="s")
     direction = np.sign(end - start) if end != start else 0.0
     v = abs(rate) * direction
     distance = abs(end - start)
@@ -136,8 +137,10 @@ def ramp(start: float, end: float, rate: float, smoothing: float = 0.0, t0: floa
 def from_callable(span: Callable[[float], float], duration: float, bounds: tuple[float, float],
                   step: float = 1e-5) -> Schedule:
     """A schedule from any smooth ``L(t)``; rate and acceleration by central differences of step ``step`` (s)."""
-    if duration <= 0:
-        raise InvalidParameterError("duration", duration, "it must be > 0 (s)", "from_callable")
+    duration = real(duration, "duration", "from_callable", low=0.0, low_open=True, unit="s")
+    bounds = reals(bounds, "bounds", "from_callable", size=2, low=0.0, low_open=True, unit="m")
+    if not callable(span):
+        raise InvalidParameterError("span", span, "give a function t -> L(t) (m)", "from_callable")
 
     def rate_f(t):
         return (np.vectorize(span)(np.asarray(t) + step) - np.vectorize(span)(np.asarray(t) - step)) / (2 * step)
@@ -164,7 +167,8 @@ def maneuver_schedule(rate: float, spans: tuple[float, float] = MANEUVER_SPANS,
     >>> s.bounds, round(float(s.span(0.0)), 3)
     ((6.096, 7.62), 7.62)
     """
-    if not (math.isfinite(rate) and rate != 0):
+    rate = real(rate, "rate", "maneuver_schedule", allowed="a maneuver needs a finite non-zero rate (m/s)")
+    if rate == 0:
         raise InvalidParameterError("rate", rate, "a maneuver needs a finite non-zero rate (m/s)", "maneuver_schedule")
     a, b = (spans[0], spans[1]) if rate > 0 else (spans[1], spans[0])
     ts = smoothing_fraction * abs(b - a) / abs(rate)
@@ -242,13 +246,10 @@ def sine(low: float, high: float, period: float, periods: int = 1, phase: float 
     >>> round(s.peak_rate, 4), round(float(s.span(0.25)), 3)
     (4.7878, 7.62)
     """
-    for name, v in (("low", low), ("high", high)):
-        if not (math.isfinite(v) and v > 0):
-            raise InvalidParameterError(name, v, "spans must be finite and > 0 (m)", "sine")
-    if not high > low:
-        raise InvalidParameterError("high", high, f"it must exceed low = {low} m", "sine")
-    if not (math.isfinite(period) and period > 0):
-        raise InvalidParameterError("period", period, "it must be a finite duration > 0 (s)", "sine")
+    low = real(low, "low", "sine", low=0.0, low_open=True, unit="m")
+    high = real(high, "high", "sine", low=low, low_open=True, unit="m")
+    period = real(period, "period", "sine", low=0.0, low_open=True, unit="s")
+    phase = real(phase, "phase", "sine", unit="rad")
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1:
         raise InvalidParameterError("periods", periods, "it must be an integer >= 1", "sine")
     mid, amp, w = 0.5 * (low + high), 0.5 * (high - low), 2 * math.pi / period

@@ -17,7 +17,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -25,6 +24,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .checks import integer, is_number, real
 from .errors import InvalidParameterError, WingFileError
 
 if sys.version_info >= (3, 11):
@@ -48,16 +48,13 @@ __all__ = [
 SEA_LEVEL_DENSITY = 1.225
 
 
-def _positive(where: str, name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise InvalidParameterError(name, value, "it must be a finite number > 0", where)
+def _positive(where: str, name: str, value: float) -> float:
+    return real(value, name, where, low=0.0, low_open=True, allowed="it must be a finite number > 0")
 
 
-def _fraction(where: str, name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and 0.0 <= value <= 1.0):
-        raise InvalidParameterError(
-            name, value, "it is a chord fraction from the leading edge and must lie in [0, 1]", where
-        )
+def _fraction(where: str, name: str, value: float) -> float:
+    return real(value, name, where, low=0.0, high=1.0,
+                allowed="it is a chord fraction from the leading edge and must lie in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -113,12 +110,10 @@ class Section:
     def __post_init__(self) -> None:
         where = "Section"
         for name in ("length", "chord", "mass", "pitch_inertia", "EI", "GJ"):
-            _positive(where, name, getattr(self, name))
-        if isinstance(self.elements, bool) or not isinstance(self.elements, (int, np.integer)) or self.elements < 1:
-            raise InvalidParameterError("elements", self.elements, "it must be an integer >= 1", where)
-        object.__setattr__(self, "elements", int(self.elements))
-        _fraction(where, "elastic_axis", self.elastic_axis)
-        _fraction(where, "center_of_gravity", self.center_of_gravity)
+            object.__setattr__(self, name, _positive(where, name, getattr(self, name)))
+        object.__setattr__(self, "elements", integer(self.elements, "elements", where, low=1))
+        object.__setattr__(self, "elastic_axis", _fraction(where, "elastic_axis", self.elastic_axis))
+        object.__setattr__(self, "center_of_gravity", _fraction(where, "center_of_gravity", self.center_of_gravity))
         if not isinstance(self.telescoping, bool):
             raise InvalidParameterError("telescoping", self.telescoping, "it must be true or false", where)
         m_e2 = self.mass * self.offset**2
@@ -209,7 +204,9 @@ class Wing:
                 raise InvalidParameterError(
                     f"sections[{i}]", type(s).__name__, "every section must be an aerostate.Section", "Wing"
                 )
-        _positive("Wing", "density", self.density)
+        object.__setattr__(self, "density", _positive("Wing", "density", self.density))
+        if not isinstance(self.name, str):
+            raise InvalidParameterError("name", self.name, "it must be a string", "Wing")
         flags = [s.telescoping for s in self.sections]
         if sum(flags) > 1 or (any(flags) and not flags[0]):
             raise InvalidParameterError(
@@ -343,11 +340,17 @@ def asapp(span: float, outboard_ea: float = 0.33, spring_gj: float = 1.0,
     >>> w.sections[1].GJ
     9870.0
     """
-    if not (isinstance(span, (int, float)) and math.isfinite(span) and span > ASAPP_OUTBOARD):
-        raise InvalidParameterError("span", span, f"the ASAPP half span must exceed the outboard length "
-                                    f"{ASAPP_OUTBOARD} m", "asapp")
-    _positive("asapp", "spring_gj", spring_gj)
-    n_in, n_out = (elements, elements) if isinstance(elements, int) else tuple(elements)
+    span = real(span, "span", "asapp", low=ASAPP_OUTBOARD, low_open=True,
+                allowed=f"the ASAPP half span must be a finite length above the outboard length {ASAPP_OUTBOARD} m")
+    spring_gj = _positive("asapp", "spring_gj", spring_gj)
+    outboard_ea = _fraction("asapp", "outboard_ea", outboard_ea)
+    if is_number(elements) or isinstance(elements, (bool, np.bool_)):
+        n_in = n_out = integer(elements, "elements", "asapp", low=1)
+    elif isinstance(elements, (tuple, list)) and len(elements) == 2:
+        n_in, n_out = (integer(e, "elements", "asapp", low=1) for e in elements)
+    else:
+        raise InvalidParameterError("elements", elements, "give an integer >= 1 or (inboard, outboard) integers",
+                                    "asapp")
     base = Section(elements=n_in, telescoping=True, **{**GOLAND, "length": span - ASAPP_OUTBOARD})
     spring = replace(base, length=ASAPP_SPRING, elements=1, telescoping=False,
                      GJ=spring_gj * GOLAND["GJ"]).with_elastic_axis(outboard_ea)
@@ -403,17 +406,20 @@ def wing_from_mapping(data: Mapping[str, Any], source: str = "wing file") -> Win
         if missing:
             raise WingFileError(f"{source}: section {i + 1}: missing key(s) {missing}")
         values = dict(raw)
-        for k in _SECTION_REQUIRED:
-            if k != "elements" and isinstance(values[k], int) and not isinstance(values[k], bool):
-                values[k] = float(values[k])
         try:
             sections.append(Section(**values))
         except InvalidParameterError as exc:
             raise InvalidParameterError(exc.field, exc.value, exc.allowed, f"{source}: section {i + 1}") from None
-    kwargs: dict[str, Any] = {"sections": tuple(sections), "name": str(data.get("name", "wing"))}
+    name = data.get("name", "wing")
+    if not isinstance(name, str):
+        raise WingFileError(f"{source}: name = {name!r} is not allowed; it must be a string")
+    kwargs: dict[str, Any] = {"sections": tuple(sections), "name": name}
     if "density" in data:
-        kwargs["density"] = float(data["density"]) if isinstance(data["density"], (int, float)) else data["density"]
-    return Wing(**kwargs)
+        kwargs["density"] = data["density"]
+    try:
+        return Wing(**kwargs)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(exc.field, exc.value, exc.allowed, source) from None
 
 
 def load_wing(path: str | Path) -> Wing:
@@ -443,18 +449,28 @@ def load_wing(path: str | Path) -> Wing:
         If a value is out of range.
     """
     path = Path(path)
+    if path.is_dir():
+        raise WingFileError(f"wing file {str(path)!r} is a directory; give a .toml file")
     try:
         with path.open("rb") as fh:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise WingFileError(f"wing file {str(path)!r} does not exist") from None
+    except PermissionError:
+        raise WingFileError(f"wing file {str(path)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError:
+        raise WingFileError(f"{path.name}: not a text file (TOML must be UTF-8)") from None
     except tomllib.TOMLDecodeError as exc:
         raise WingFileError(f"{path.name}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise WingFileError(f"wing file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     return wing_from_mapping(data, source=path.name)
 
 
 def resolve_wing(spec: str) -> Wing:
     """A preset name (``goland``, ``patil_hale``) or a path to a TOML wing file."""
+    if not isinstance(spec, str):
+        raise InvalidParameterError("wing", spec, f"give a preset name {sorted(PRESETS)} or a path to a .toml file")
     if spec in PRESETS:
         return PRESETS[spec]()
     if spec.endswith(".toml") or Path(spec).exists():

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import integer, interval, real, reals
 from ..errors import InvalidParameterError
 from .lpvmodel import LPVModel
 from .solver import SDPSolution, rate_vertices, solve_clarabel
@@ -129,23 +130,19 @@ def validate_box(model: LPVModel, rates, spans, decay: float, gamma: float, acce
     if not all(hasattr(model, k) for k in ("coefficients_grid", "free_states", "omega_ref")):
         raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.lpv.LPVModel (aerostate.lpv(...))",
                                     "certify")
-    r_lo, r_hi = (float(x) for x in rates)
-    if not (np.isfinite(r_lo) and np.isfinite(r_hi) and r_lo <= r_hi):
-        raise InvalidParameterError("rates", rates, "need finite r_lo <= r_hi (m/s; extension positive)", "certify")
+    r_lo, r_hi = interval(rates, "rates", "certify", strict=False, unit="m/s",
+                          allowed="give (r_lo, r_hi) finite rates (m/s; extension positive) with r_lo <= r_hi")
     if spans is None:
         spans = (model.spans[0], model.spans[-1])
-    L_lo, L_hi = (float(x) for x in spans)
+    L_lo, L_hi = interval(spans, "spans", "certify", unit="m", grid_hint="for a grid of certificate spans use grid=")
     if not (model.spans[0] - 1e-9 <= L_lo < L_hi <= model.spans[-1] + 1e-9):
         raise InvalidParameterError("spans", spans, f"need L_lo < L_hi inside the model's range "
                                     f"[{model.spans[0]}, {model.spans[-1]}] m", "certify")
-    if not (np.isfinite(decay) and decay >= 0):
-        raise InvalidParameterError("decay", decay, "it must be a finite decay rate >= 0 (1/s)", "certify")
-    if gamma is not None and not (np.isfinite(gamma) and gamma >= 1):
-        raise InvalidParameterError("gamma", gamma, "it must be a finite amplification bound >= 1, or None "
-                                    "(find the smallest)", "certify")
-    if not (np.isfinite(acceleration) and acceleration >= 0):
-        raise InvalidParameterError("acceleration", acceleration, "it must be a finite bound >= 0 (m/s^2)",
-                                    "certify")
+    real(decay, "decay", "certify", low=0.0, unit="1/s")
+    if gamma is not None:
+        real(gamma, "gamma", "certify", low=1.0, allowed="it must be a finite amplification bound >= 1, or None "
+             "(find the smallest)")
+    real(acceleration, "acceleration", "certify", low=0.0, unit="m/s^2")
     return (r_lo, r_hi), (max(L_lo, float(model.spans[0])), min(L_hi, float(model.spans[-1])))
 
 
@@ -199,7 +196,12 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     >>> P, dP_dspan = c.lyapunov(6.5)
     """
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
-    g = initial_grid(model, spans) if grid is None else np.asarray(grid, dtype=float)
+    refinements = integer(refinements, "refinements", "certify", low=0)
+    margin = real(margin, "margin", "certify", low=0.0, low_open=True)
+    dense_spans = integer(dense_spans, "dense_spans", "certify", low=2)
+    dense_rates = integer(dense_rates, "dense_rates", "certify", low=2)
+    g = initial_grid(model, spans) if grid is None else np.asarray(reals(grid, "grid", "certify", min_size=2,
+                                                                         increasing=True, unit="m"))
     if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
         raise InvalidParameterError("grid", grid, "need >= 2 increasing spans covering the span range", "certify")
     total = 0.0

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import interval, is_number, real, reals
 from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
 
@@ -208,14 +209,21 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
     """
     from .lpvmodel import lpv  # the family path builds one model per airspeed
 
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
-    if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise InvalidParameterError("speeds", speeds, "need one or more finite airspeeds > 0 (m/s)", "rate_limits")
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise InvalidParameterError("tolerance", tolerance, "it must be a rate > 0 (m/s)", "rate_limits")
-    if not (np.isfinite(search_limit) and search_limit > tolerance):
-        raise InvalidParameterError("search_limit", search_limit, "it must be a rate > tolerance (m/s)",
-                                    "rate_limits")
+    speeds = np.asarray([real(speeds, "speeds", "rate_limits", low=0.0, low_open=True, unit="m/s")]
+                        if is_number(speeds) else
+                        reals(speeds, "speeds", "rate_limits", low=0.0, low_open=True, unit="m/s"))
+    spans = interval(spans, "spans", "rate_limits", low=0.0, low_open=True, unit="m",
+                     grid_hint="for an LPV grid pass points= or grid= (lpv options)")
+    tolerance = real(tolerance, "tolerance", "rate_limits", low=0.0, low_open=True, unit="m/s")
+    search_limit = real(search_limit, "search_limit", "rate_limits", low=tolerance, low_open=True, unit="m/s",
+                        allowed=f"it must be a rate > tolerance = {tolerance:g} (m/s)")
+    if decay is not None:
+        decay = real(decay, "decay", "rate_limits", low=0.0, unit="1/s")
+    decay_fraction = real(decay_fraction, "decay_fraction", "rate_limits", low=0.0, high=1.0)
+    if gamma is not None:
+        gamma = real(gamma, "gamma", "rate_limits", low=1.0)
+    gamma_factor = real(gamma_factor, "gamma_factor", "rate_limits", low=1.0)
+    acceleration = real(acceleration, "acceleration", "rate_limits", low=0.0, unit="m/s^2")
     out = []
     for V in speeds:
         if hasattr(model_or_family, "coefficients_grid"):

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from ..aero.rfa import DEFAULT_K_MAX, fit_theodorsen
+from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.signals import load_vectors
@@ -241,19 +242,23 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     >>> bool(abs(A0 + 2.0 * A1 + 4.0 * A2 - m.A(6.5, 2.0)).max() < 1e-12)
     True
     """
-    if not (np.isfinite(speed) and speed > 0):
-        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "lpv")
-    if interpolation not in ("cubic", "linear"):
-        raise InvalidParameterError("interpolation", interpolation, "choose 'cubic' or 'linear'", "lpv")
+    if not callable(family):
+        raise InvalidParameterError("family", family, "give a wing family span -> Wing, e.g. "
+                                    "functools.partial(aerostate.asapp, outboard_ea=0.33)", "lpv")
+    speed = real(speed, "speed", "lpv", low=0.0, low_open=True, unit="m/s")
+    choice(interpolation, "interpolation", ("cubic", "linear"), "lpv")
+    modes = integer(modes, "modes", "lpv", low=1)
+    lags = integer(lags, "lags", "lpv", low=1, high=16)
+    k_max = real(k_max, "k_max", "lpv", low=0.0, low_open=True)
+    rate_scale = real(rate_scale, "rate_scale", "lpv", low=0.0, low_open=True, unit="m/s")
     grid = _grid(spans, points, grid)
     lo, hi = float(grid[0]), float(grid[-1])
     ref_span = 0.5 * (lo + hi)
     ref = family(ref_span)
     if not ref.morphing:
         raise InvalidParameterError("family", ref.name, "the family's wings must have a telescoping section", "lpv")
-    rho = ref.density if density is None else float(density)
-    if not (np.isfinite(rho) and rho > 0):
-        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)", "lpv")
+    rho = ref.density if density is None else real(density, "density", "lpv", low=0.0, low_open=True,
+                                                    unit="kg/m^3")
     if basis is None:
         basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
     tf = fit_theodorsen(int(lags), k_max)
@@ -286,16 +291,10 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
 def _grid(spans, points, grid) -> NDArray[np.float64]:
     """The LPV grid: ``points`` equal spans over ``spans``, or ``grid`` as given (validated)."""
     if grid is None:
-        lo, hi = (float(s) for s in spans)
-        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-            raise InvalidParameterError("spans", spans, "need 0 < lower < upper span (m)", "lpv")
-        if int(points) < 2:
-            raise InvalidParameterError("points", points, "need at least 2 grid spans", "lpv")
-        return np.linspace(lo, hi, int(points))
-    grid = np.asarray(grid, dtype=float)
-    if grid.ndim != 1 or grid.size < 2 or np.any(np.diff(grid) <= 0) or grid[0] <= 0:
-        raise InvalidParameterError("grid", grid, "need >= 2 increasing positive spans (m)", "lpv")
-    return grid
+        lo, hi = interval(spans, "spans", "lpv", low=0.0, low_open=True, unit="m",
+                          grid_hint="for a grid of spans use grid=")
+        return np.linspace(lo, hi, integer(points, "points", "lpv", low=2, allowed="need at least 2 grid spans"))
+    return np.asarray(reals(grid, "grid", "lpv", min_size=2, increasing=True, low=0.0, low_open=True, unit="m"))
 
 
 def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
+from ..checks import choice, integer, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
 from ..wing import Wing
@@ -66,13 +67,11 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     any object with those, e.g. spline-interpolated matrices); ``loads`` (gust and torque
     vectors, output rows) are computed from the model's mesh unless given.
     """
-    if not (np.isfinite(speed) and speed > 0):
-        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "statespace")
-    if not (np.isfinite(density) and density > 0):
-        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)", "statespace")
-    if rfa not in ("roger", "minimum-state"):
-        raise InvalidParameterError("rfa", rfa, "choose 'roger' or 'minimum-state'", "statespace")
-    V, rho = float(speed), float(density)
+    V = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
+    rho = real(density, "density", "statespace", low=0.0, low_open=True, unit="kg/m^3")
+    choice(rfa, "rfa", ("roger", "minimum-state"), "statespace")
+    if lags is not None:
+        lags = integer(lags, "lags", "statespace", low=1)
     if lags is None:
         lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
     n = model.size
@@ -231,8 +230,20 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     """
     import control
 
-    rho = wing.density if density is None else float(density)
-    if basis is None:  # the wing's own modes: assemble once for basis and model
+    if not isinstance(wing, Wing):
+        raise InvalidParameterError("wing", wing, "pass an aerostate.Wing (e.g. aerostate.goland())", "statespace")
+    speed = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
+    rho = wing.density if density is None else real(density, "density", "statespace", low=0.0, low_open=True,
+                                                     unit="kg/m^3")
+    rate = real(rate, "rate", "statespace", unit="m/s")
+    acceleration = real(acceleration, "acceleration", "statespace", unit="m/s^2")
+    choice(rfa, "rfa", ("roger", "minimum-state"), "statespace")
+    if lags is not None:
+        lags = integer(lags, "lags", "statespace", low=1, high=64, allowed=(
+            "it must be an integer in [1, 64]: Roger lag terms, or aerodynamic states of the minimum-state fit"))
+    k_max = real(k_max, "k_max", "statespace", low=0.0, low_open=True)
+    if basis is None:
+        modes = integer(modes, "modes", "statespace", low=1)  # the wing's own modes: assemble once for basis and model
         rm = rate_matrices(wing, slope_reference=wing.sections[0].length if wing.morphing else None)
         basis = modal_basis(wing, modes, matrices=rm)
         model = model_on_basis(wing, basis, rate, acceleration, matrices=rm)

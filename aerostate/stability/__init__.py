@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from ..checks import choice, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, build_model
 from ..wing import Wing
@@ -36,8 +37,8 @@ def _model(wing_or_model: Wing | AeroelasticModel, modes: int | None, rate: floa
         return wing_or_model.at_rate(rate, acceleration)
     if isinstance(wing_or_model, Wing):
         return build_model(wing_or_model, modes=modes, rate=rate or 0.0, acceleration=acceleration)
-    raise InvalidParameterError("wing", type(wing_or_model).__name__, "pass an aerostate.Wing or AeroelasticModel",
-                                "flutter")
+    raise InvalidParameterError("wing", wing_or_model, "pass an aerostate.Wing (e.g. aerostate.goland()) or an "
+                                "AeroelasticModel (aerostate.build_model)", "flutter")
 
 
 def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate: float | None = None,
@@ -79,10 +80,15 @@ def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate
     >>> r.status, round(r.flutter_speed, 1), round(r.flutter_frequency, 1), r.flutter_mode_label
     ('flutter', 137.0, 70.0, '1st torsion')
     """
-    if method not in METHODS:
-        raise InvalidParameterError("method", method, f"choose one of {sorted(METHODS)}", "flutter")
+    choice(method, "method", sorted(METHODS), "flutter")
+    if rate is not None:
+        rate = real(rate, "rate", "flutter", unit="m/s")
+    acceleration = real(acceleration, "acceleration", "flutter", unit="m/s^2")
+    if max_speed is not None:
+        max_speed = real(max_speed, "max_speed", "flutter", low=0.0, low_open=True, unit="m/s")
     model = _model(wing, modes, rate, acceleration)
-    rho = model.wing.density if density is None else density
+    rho = model.wing.density if density is None else real(density, "density", "flutter", low=0.0, low_open=True,
+                                                           unit="kg/m^3")
     return METHODS[method](model, rho, max_speed=max_speed, **options)
 
 
@@ -97,5 +103,6 @@ def divergence(wing: Wing | AeroelasticModel, density: float | None = None) -> D
     ('divergence', 252.3)
     """
     model = _model(wing, None)
-    rho = model.wing.density if density is None else density
+    rho = model.wing.density if density is None else real(density, "density", "divergence", low=0.0,
+                                                           low_open=True, unit="kg/m^3")
     return divergence_of_model(model, rho)

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, fit_minimum_state_gaf, fit_theodorsen
+from ..checks import choice, integer
 from ..lti.system import system_matrices
 from ..model import AeroelasticModel
 from .pk import pk_flutter
@@ -32,8 +33,11 @@ class _SS:
         self.model, self.rho, self.opt, self.rfa = model, density, opt, rfa
         self.n = model.size
         self.bmax = float(np.max(model.aero.semichords))
+        choice(rfa, "rfa", ("roger", "minimum-state"), "flutter")
         if lags is None:
             lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
+        lags = integer(lags, "lags", "flutter", low=1, allowed="it must be an integer >= 1: Roger lag terms, or "
+                       "aerodynamic states of the minimum-state fit")
         self.tf = fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
         self.ms = fit_minimum_state_gaf(model.aero, lags, k_max, self.bmax) if rfa == "minimum-state" else None
         self._system = system_matrices

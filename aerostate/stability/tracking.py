@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from ..checks import integer, real
 from ..errors import InvalidParameterError
 from ..model import AeroelasticModel
 from .result import DEFAULT_MAX_SPEED, FlutterResult, PKOptions
@@ -58,22 +59,25 @@ def track_flutter(model: AeroelasticModel, density: float, solver: RootSolver, m
     the roots at one speed (:class:`RootSolver`).
     """
     opt = options or PKOptions()
-    vmax = DEFAULT_MAX_SPEED if max_speed is None else float(max_speed)
-    if not (np.isfinite(vmax) and vmax > 0):
-        raise InvalidParameterError("max_speed", max_speed, "it must be a finite speed > 0 (m/s)", "flutter")
-    if continue_past < 0:
-        raise InvalidParameterError("continue_past", continue_past, "it must be >= 0", "flutter")
+    vmax = DEFAULT_MAX_SPEED if max_speed is None else real(max_speed, "max_speed", "flutter", low=0.0,
+                                                             low_open=True, unit="m/s")
+    continue_past = real(continue_past, "continue_past", "flutter", low=0.0)
     nm = tracked_modes if tracked_modes is not None else (model.size if model.basis is not None
                                                           else min(8, model.size))
-    if not 1 <= nm <= model.size:
-        raise InvalidParameterError("tracked_modes", tracked_modes, f"it must lie in [1, {model.size}]", "flutter")
+    nm = integer(nm, "tracked_modes", "flutter", low=1, high=model.size)
     if flutter_mode is not None and not (isinstance(flutter_mode, (int, np.integer)) and 0 <= flutter_mode < nm):
         raise InvalidParameterError("flutter_mode", flutter_mode, f"it must be a tracked mode index in [0, {nm})",
                                     "flutter")
     w_vac = model.vacuum.frequencies[:nm].copy()
-    v0 = start_speed if start_speed is not None else min(w_vac[0] * solver.bmax / 5.0, 0.05 * vmax)
-    if not 0 < v0 < vmax:
-        raise InvalidParameterError("start_speed", start_speed, f"it must lie in (0, max_speed = {vmax})", "flutter")
+    if start_speed is None:
+        v0 = min(w_vac[0] * solver.bmax / 5.0, 0.05 * vmax)
+        if not (np.isfinite(v0) and v0 > 0):
+            raise InvalidParameterError("wing", model.wing.name, f"its lowest in-vacuo frequency is {w_vac[0]:.3g} "
+                                        "rad/s, so the p-k search has no starting speed (reduced frequency 5 on "
+                                        "that mode); check the span, the stiffness and the element counts", "flutter")
+    else:
+        v0 = real(start_speed, "start_speed", "flutter", low=0.0, high=vmax, low_open=True, high_open=True,
+                  unit="m/s")
     tracker = _Tracker(model, density, solver, opt, nm, vmax, flutter_mode, continue_past)
     tracker.start(v0, w_vac)
     while tracker.V < tracker.v_stop * (1 - 1e-12) and tracker.alive.any():

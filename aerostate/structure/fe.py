@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import dense_memory
 from ..wing import Wing
 
 __all__ = ["DOF_PER_NODE", "GAUSS_W", "GAUSS_XI", "Mesh", "StructuralMatrices", "assemble", "assemble_vector", "integrate",
@@ -113,6 +114,7 @@ def mesh(wing: Wing) -> Mesh:
     >>> m.node_x.round(3).tolist()
     [0.0, 1.524, 3.048, 4.572, 6.096]
     """
+    dense_memory(DOF_PER_NODE * wing.total_elements, "elements", wing.total_elements, "mesh")
     x_ref = wing.sections[0].elastic_axis * wing.sections[0].chord
     cols: dict[str, list[float]] = {k: [] for k in (
         "length", "section", "mass", "static_moment", "pitch_inertia", "EI", "GJ",

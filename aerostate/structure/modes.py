@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from ..checks import integer
 from ..errors import InvalidParameterError
 from ..wing import Wing
 from .fe import DOF_PER_NODE, Mesh, StructuralMatrices, structural_matrices
@@ -74,8 +75,8 @@ def modal_analysis(structure: StructuralMatrices, count: int | None = None) -> M
     n = structure.mass.shape[0]
     if count is None:
         count = n
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 1 <= count <= n:
-        raise InvalidParameterError("count", count, f"it must be an integer in [1, {n}] (the free DOF)", "modes")
+    count = integer(count, "count", "modes", low=1, high=n, allowed=(
+        f"it must be an integer in [1, {n}]: the wing has {n} degrees of freedom (3 per element), so {n} modes"))
     w2, phi = scipy.linalg.eigh(structure.stiffness, structure.mass, subset_by_index=[0, int(count) - 1])
     # sign convention: largest nodal component positive, so shapes are reproducible
     big = np.argmax(np.abs(phi), axis=0)
@@ -99,7 +100,7 @@ def modes(wing: Wing, count: int | None = 10) -> Modes:
     ----------
     wing : Wing
     count : int or None
-        Number of lowest modes (None: all).
+        Number of lowest modes (None: all); more than the wing's degrees of freedom is an error.
 
     Examples
     --------
@@ -110,5 +111,6 @@ def modes(wing: Wing, count: int | None = 10) -> Modes:
     >>> m.labels[:2]
     ('1st bending', '1st torsion')
     """
-    structure = structural_matrices(wing)
-    return modal_analysis(structure, None if count is None else min(count, structure.mass.shape[0]))
+    if not isinstance(wing, Wing):
+        raise InvalidParameterError("wing", wing, "pass an aerostate.Wing (e.g. aerostate.goland())", "modes")
+    return modal_analysis(structural_matrices(wing), count)

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
+from ..checks import choice, integer, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
@@ -30,7 +31,10 @@ from ..wing import Wing
 from .family import AeroFamily, aero_family
 from .integrators import magnus4
 
-__all__ = ["Simulation", "simulate", "simulate_family"]
+__all__ = ["METHODS", "Simulation", "simulate", "simulate_family"]
+
+#: Integrators of :func:`simulate`: ``solve_ivp`` methods and the fixed-step Magnus method.
+METHODS = ("magnus4", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
 
 @dataclass(frozen=True)
@@ -101,8 +105,27 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         ``solve_ivp`` method, or ``"magnus4"`` (fixed ``step``; exact for frozen matrices,
         so not limited by stiff basis vectors; free responses only).
     """
-    if not (np.isfinite(speed) and speed > 0):
-        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "simulate")
+    speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
+    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
+    if not isinstance(schedule, Schedule):
+        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
+                                    "simulate")
+    if t_end is not None:
+        t_end = real(t_end, "t_end", "simulate", low=0.0, low_open=True, unit="s")
+    choice(method, "method", METHODS, "simulate")
+    if method == "magnus4":
+        step = real(step, "step", "simulate", low=0.0, low_open=True, unit="s",
+                    allowed="magnus4 needs a fixed step > 0 (s)")
+    elif step is not None:
+        raise InvalidParameterError("step", step, f"a fixed step applies to method='magnus4' only; {method} "
+                                    "chooses its own steps (use rtol, atol, max_step)", "simulate")
+    rtol = real(rtol, "rtol", "simulate", low=0.0, high=1.0, low_open=True, high_open=True)
+    atol = real(atol, "atol", "simulate", low=0.0, low_open=True)
+    lags = integer(lags, "lags", "simulate", low=1, high=64)
+    tracked_mode = integer(tracked_mode, "tracked_mode", "simulate", low=0, high=fam.size - 1)
+    for name, f in (("gust", gust), ("torque", torque)):
+        if f is not None and not callable(f):
+            raise InvalidParameterError(name, f, "give a function of time t (s) -> value", "simulate")
     lo, hi = schedule.bounds
     if lo < fam.spans[0] - 1e-9 or hi > fam.spans[-1] + 1e-9:
         raise InvalidParameterError("schedule", schedule.bounds, f"the spans must lie in the family's range "
