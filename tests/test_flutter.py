@@ -202,7 +202,7 @@ def test_branch_data(goland_flutter):
     assert r.frequencies[i, r.flutter_mode] == pytest.approx(r.flutter_frequency, rel=1e-9)
     assert np.all(ev[:i, r.flutter_mode].real < 0)
     # the reported unstable interval of the fluttering mode starts at the flutter point
-    starts = [lo for (mode, lo, hi) in r.unstable_ranges if mode == r.flutter_mode]
+    starts = [rng.start for rng in r.unstable_ranges if rng.mode == r.flutter_mode]
     assert starts and starts[0] == pytest.approx(r.flutter_speed, rel=1e-3)
 
 
@@ -213,7 +213,7 @@ def test_continue_past(goland_flutter):
     j = r.flutter_mode
     after = r.speeds > r.flutter_speed * (1 + 1e-6)
     assert after.any() and np.all(r.eigenvalues[after, j].real > 0)
-    starts = [lo for (mode, lo, hi) in r.unstable_ranges if mode == j]
+    starts = [rng.start for rng in r.unstable_ranges if rng.mode == j]
     assert starts and starts[0] == pytest.approx(r.flutter_speed, rel=1e-3)
 
 

@@ -20,7 +20,7 @@ ROOT = Path(aerostate.__file__).parent
 
 #: Stage of every top-level module or subpackage, in the order of the data flow.
 STAGES = {
-    "errors": 0, "references": 0, "threads": 0,
+    "errors": 0, "references": 0, "threads": 0, "checks": 0, "workers": 0,
     "wing": 1, "schedule": 1,
     "structure": 2,
     "aero": 3,

@@ -58,8 +58,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
               + (f", frozen-time morphing rate {args.rate:g} m/s" if args.rate else ""))
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
-        for j, a, b in result.unstable_ranges:
-            print(f"  mode {j} ({result.mode_labels[j]}) unstable from {a:.4g} to {b:.4g} m/s")
+        for rng in result.unstable_ranges:
+            print("  " + rng.describe(result.mode_labels[rng.mode]))
     return 0 if result.converged else 3
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
+from ..workers import process_pool
 from ..stability import flutter
 from ..wing import Wing
 from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
@@ -141,12 +142,10 @@ def sdp_pool(workers: int = 2) -> Executor:
     Clarabel's linear algebra runs on a thread pool; a process forked after the parent
     has solved an SDP inherits that pool's locks and can hang (seen here: a forked pool
     created after a solve in the parent never started its tasks). Spawned workers import
-    aerostate afresh (about 2 s each) and are safe whatever the parent did.
+    aerostate afresh (about 2 s each) and are safe whatever the parent did. Like every pool of
+    aerostate (:func:`aerostate.workers.process_pool`) they ignore Ctrl-C and exit with their parent.
     """
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    return ProcessPoolExecutor(max_workers=int(workers), mp_context=multiprocessing.get_context("spawn"))
+    return process_pool(workers, context="spawn")
 
 
 def _one_speed(args) -> tuple[RateLimits, dict]:

@@ -20,10 +20,10 @@ from ..model import DEFAULT_MODES, AeroelasticModel, build_model
 from ..wing import Wing
 from .divergence import DivergenceResult, divergence_of_model
 from .pk import pk_flutter
-from .result import FlutterResult, PKOptions
+from .result import FlutterResult, PKOptions, UnstableRange
 from .ss import ss_flutter
 
-__all__ = ["flutter", "divergence", "FlutterResult", "DivergenceResult", "PKOptions", "METHODS"]
+__all__ = ["DivergenceResult", "FlutterResult", "METHODS", "PKOptions", "UnstableRange", "divergence", "flutter"]
 
 #: Flutter solvers by name.
 METHODS: dict[str, Callable[..., FlutterResult]] = {"pk": pk_flutter, "ss": ss_flutter}

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 
-__all__ = ["DEFAULT_MAX_SPEED", "FlutterResult", "PKOptions"]
+__all__ = ["DEFAULT_MAX_SPEED", "FlutterResult", "PKOptions", "UnstableRange"]
 
 #: Above this speed incompressible strip theory is meaningless (sea-level speed of sound, m/s).
 DEFAULT_MAX_SPEED = 340.0
@@ -70,6 +70,39 @@ class PKOptions:
             raise InvalidParameterError("max_iterations", self.max_iterations, "it must be >= 1", "PKOptions")
 
 
+class UnstableRange(NamedTuple):
+    """A speed interval in which a tracked mode has positive damping (``Re p > 0``).
+
+    ``end`` is a property of the wing only when ``end_reason == "restabilised"`` (the mode's
+    damping crossed back below zero there). With ``"sweep_end"`` the search stopped at ``end``
+    (``max_speed``, or the requested distance past the flutter point) and with ``"mode_lost"``
+    the mode's tracking failed at ``end``: the mode is unstable from ``start`` *to at least*
+    ``end``.
+    """
+
+    mode: int
+    start: float
+    end: float
+    end_reason: str = "restabilised"
+
+    @property
+    def end_known(self) -> bool:
+        """Whether ``end`` is where the mode restabilises (not a limit of the search)."""
+        return self.end_reason == "restabilised"
+
+    def describe(self, label: str = "") -> str:
+        """One line for people: ``mode 1 (1st torsion) unstable from 137 to at least 144 m/s (the end of the sweep)``."""
+        who = f"mode {self.mode}" + (f" ({label})" if label else "")
+        if self.end_known:
+            return f"{who} unstable from {self.start:.4g} to {self.end:.4g} m/s"
+        why = "the end of the sweep" if self.end_reason == "sweep_end" else "where its tracking was lost"
+        return f"{who} unstable from {self.start:.4g} to at least {self.end:.4g} m/s ({why})"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"mode": self.mode, "from_speed": self.start, "to_speed": self.end, "end": self.end_reason,
+                "to_speed_is_a_bound": not self.end_known}
+
+
 @dataclass(frozen=True)
 class FlutterResult:
     """Outcome of a flutter search, with the tracked branches.
@@ -100,8 +133,10 @@ class FlutterResult:
     divergence_crossings : tuple of float
         Speeds where a non-oscillatory root crossed into the right half-plane
         (static divergence as seen by p-k; see :func:`aerostate.divergence`).
-    unstable_ranges : tuple of (int, float, float)
-        ``(mode, from_speed, to_speed)`` for every interval of positive damping.
+    unstable_ranges : tuple of UnstableRange
+        ``(mode, start, end, end_reason)`` for every interval of positive damping; an ``end``
+        that is the end of the sweep or the speed where tracking failed says so
+        (``end_reason``), since it is a limit of the search, not of the wing.
     lost_modes : tuple of (int, float)
         ``(mode, speed)`` where tracking of a mode failed.
     root_transitions : tuple of (int, float, str)
@@ -124,7 +159,7 @@ class FlutterResult:
     density: float
     max_speed: float
     divergence_crossings: tuple[float, ...] = ()
-    unstable_ranges: tuple[tuple[int, float, float], ...] = ()
+    unstable_ranges: tuple[UnstableRange, ...] = ()
     lost_modes: tuple[tuple[int, float], ...] = ()
     method: str = "pk"
     flutter_shape: NDArray[np.complex128] | None = field(default=None, repr=False)
@@ -167,7 +202,7 @@ class FlutterResult:
             "density": self.density,
             "max_speed": self.max_speed,
             "divergence_crossings": list(self.divergence_crossings),
-            "unstable_ranges": [list(r) for r in self.unstable_ranges],
+            "unstable_ranges": [r.to_dict() for r in self.unstable_ranges],
             "lost_modes": [list(r) for r in self.lost_modes],
             "root_transitions": [list(r) for r in self.root_transitions],
         }

@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from ..checks import integer, real
 from ..errors import InvalidParameterError
 from ..model import AeroelasticModel
-from .result import DEFAULT_MAX_SPEED, FlutterResult, PKOptions
+from .result import DEFAULT_MAX_SPEED, FlutterResult, PKOptions, UnstableRange
 
 __all__ = ["RootSolver", "modal_assurance", "track_flutter"]
 
@@ -257,8 +257,12 @@ def _refine(solver: RootSolver, Va: float, Vb: float, pa: complex, pb: complex, 
     return float(Vc), cache[Vc][0], cache[Vc][1]
 
 
-def _unstable_ranges(speeds: NDArray, roots: NDArray) -> tuple[tuple[int, float, float], ...]:
-    """Speed intervals of positive Re(p) per mode, ends interpolated linearly between samples."""
+def _unstable_ranges(speeds: NDArray, roots: NDArray) -> tuple[UnstableRange, ...]:
+    """Speed intervals of positive Re(p) per mode, ends interpolated linearly between samples.
+
+    An interval still open at the last speed searched ends with ``"sweep_end"``; one whose
+    mode was lost (NaN root) while unstable ends with ``"mode_lost"`` at its last tracked speed.
+    """
     out = []
     for j in range(roots.shape[1]):
         s = roots[:, j].real
@@ -272,11 +276,11 @@ def _unstable_ranges(speeds: NDArray, roots: NDArray) -> tuple[tuple[int, float,
                 else:
                     start = speeds[i]
             elif not unstable and start is not None:
-                end = speeds[i - 1]
+                end, reason = speeds[i - 1], "mode_lost"
                 if np.isfinite(x):
-                    end = speeds[i - 1] + (speeds[i] - speeds[i - 1]) * s[i - 1] / (s[i - 1] - x)
-                out.append((j, float(start), float(end)))
+                    end, reason = speeds[i - 1] + (speeds[i] - speeds[i - 1]) * s[i - 1] / (s[i - 1] - x), "restabilised"
+                out.append(UnstableRange(j, float(start), float(end), reason))
                 start = None
         if start is not None:
-            out.append((j, float(start), float(speeds[-1])))
+            out.append(UnstableRange(j, float(start), float(speeds[-1]), "sweep_end"))
     return tuple(out)

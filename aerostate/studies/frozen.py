@@ -35,8 +35,9 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, build_model
 from ..stability.pk import modal_assurance, pk_flutter
-from ..wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY, asapp
-from .runner import run_cached
+from ..checks import integer, is_number, real, reals
+from ..wing import ASAPP_ELEMENTS, ASAPP_OUTBOARD, SEA_LEVEL_DENSITY, asapp
+from .runner import Task, run_cached
 
 __all__ = ["CSV_COLUMNS", "StudyConfig", "StudyResult", "default_rates", "read_csv", "run_group", "run_study",
            "summarize", "write_csv"]
@@ -100,14 +101,24 @@ class StudyConfig:
     max_speed: float = 340.0
 
     def __post_init__(self) -> None:
-        for name in ("spans", "rates", "outboard_ea", "spring_gj"):
-            vals = tuple(float(v) for v in getattr(self, name))
-            if not vals:
-                raise InvalidParameterError(name, vals, "give at least one value", "StudyConfig")
-            object.__setattr__(self, name, vals)
-        object.__setattr__(self, "elements", tuple(int(e) for e in self.elements))
-        for s in self.spans:
-            asapp(s)  # validates the span
+        where = "StudyConfig"
+        checks = {"spans": dict(low=ASAPP_OUTBOARD, low_open=True, unit="m"), "rates": dict(unit="m/s"),
+                  "outboard_ea": dict(low=0.0, high=1.0), "spring_gj": dict(low=0.0, low_open=True)}
+        for name, kw in checks.items():
+            vals = reals(getattr(self, name), name, where, **kw)
+            object.__setattr__(self, name, tuple(sorted(set(vals))))
+        el = self.elements
+        if is_number(el):
+            el = (el, el)
+        if not (isinstance(el, (list, tuple)) and len(el) == 2):
+            raise InvalidParameterError("elements", self.elements, "give (inboard, outboard) element counts", where)
+        object.__setattr__(self, "elements", tuple(integer(e, "elements", where, low=1) for e in el))
+        n_dof = 3 * (self.elements[0] + 1 + self.elements[1])
+        object.__setattr__(self, "modes", integer(self.modes, "modes", where, low=1, high=n_dof))
+        object.__setattr__(self, "density", real(self.density, "density", where, low=0.0, low_open=True,
+                                                 unit="kg/m^3"))
+        object.__setattr__(self, "max_speed", real(self.max_speed, "max_speed", where, low=0.0, low_open=True,
+                                                   unit="m/s"))
         if 0.0 not in self.rates:
             object.__setattr__(self, "rates", tuple(sorted(self.rates + (0.0,))))
 
@@ -120,10 +131,14 @@ class StudyConfig:
         return len(self.groups()) * len(self.rates)
 
 
+def _group_identity(cfg: StudyConfig, span: float, ea: float, gj: float) -> dict:
+    """What a cached group must carry: the format version, the group and every setting that changes its rows."""
+    return {"v": STUDY_VERSION, "span": span, "ea": ea, "gj": gj, "rates": list(cfg.rates),
+            "elements": list(cfg.elements), "modes": cfg.modes, "density": cfg.density, "max_speed": cfg.max_speed}
+
+
 def _group_key(cfg: StudyConfig, span: float, ea: float, gj: float) -> str:
-    payload = json.dumps({"v": STUDY_VERSION, "span": span, "ea": ea, "gj": gj, "rates": cfg.rates,
-                          "elements": cfg.elements, "modes": cfg.modes, "density": cfg.density,
-                          "max_speed": cfg.max_speed}, sort_keys=True)
+    payload = json.dumps(_group_identity(cfg, span, ea, gj), sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
@@ -153,7 +168,9 @@ def run_group(span: float, outboard_ea: float, spring_gj: float, rates: Sequence
         others = [rng for rng in res.unstable_ranges
                   if not (rng[0] == res.flutter_mode and res.flutter_speed is not None
                           and abs(rng[1] - res.flutter_speed) <= 1e-6 * res.flutter_speed)]
-        low = [rng[2] for rng in others if res.flutter_speed is None or rng[2] < res.flutter_speed]
+        # ends that are limits of the search (mode lost, end of the sweep) are not where a mode restabilises
+        low = [rng.end for rng in others if rng.end_known and (res.flutter_speed is None
+                                                              or rng.end < res.flutter_speed)]
         v0 = base.flutter_speed
         results[r] = {
             "span": span, "outboard_ea": outboard_ea, "spring_gj": spring_gj, "rate": r, "status": res.status,
@@ -210,9 +227,11 @@ def run_study(out: str | Path, config: StudyConfig | None = None, executor: Exec
     t0 = time.perf_counter()
     kwargs = dict(rates=cfg.rates, elements=cfg.elements, modes=cfg.modes, density=cfg.density,
                   max_speed=cfg.max_speed)
-    tasks = [(_group_key(cfg, *g), (*g, kwargs, _config_json(cfg))) for g in cfg.groups()]
-    done, computed, reused = run_cached(tasks, _group_task, out / "cases", executor, workers, progress, "study")
-    rows = [row for key, _ in tasks for row in done[key]["rows"]]
+    tasks = [Task(_group_key(cfg, *g), (*g, kwargs, _config_json(cfg)), _group_identity(cfg, *g), len(cfg.rates))
+             for g in cfg.groups()]
+    done, computed, reused = run_cached(tasks, _group_task, out / "cases", executor, workers, progress, "study",
+                                        "groups")
+    rows = [row for t in tasks for row in done[t.key]["rows"]]
     csv_path = out / "study.csv"
     write_csv(rows, csv_path)
     return StudyResult(rows, csv_path, computed, reused, time.perf_counter() - t0, cfg)

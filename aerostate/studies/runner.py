@@ -1,9 +1,17 @@
 """Resumable runs of independent tasks on any ``concurrent.futures`` executor.
 
 The frozen-time study (:mod:`aerostate.studies.frozen`) and the time-domain study
-(:mod:`aerostate.studies.timedomain`) both split into independent cases, cache every finished case
-as one JSON file (so an interrupted run resumes), and run the rest in this process, on a
+(:mod:`aerostate.studies.timedomain`) both split into independent cases, cache every finished
+case as one JSON file (so an interrupted run resumes), and run the rest in this process, on a
 process pool, or on any executor (e.g. ``distributed.Client(...).get_executor()``).
+
+A cached case is trusted only when it is the case asked for: the record carries its key, its
+identity (the case and every setting that changes its rows) and its rows, and a record whose
+key or identity differs, or whose row count is not the expected one, is recomputed with a
+warning (a file copied from another case, a truncated file, a file of another version).
+
+Ctrl-C stops promptly: what has finished is saved, the rest is cancelled, the workers are
+stopped and :class:`~aerostate.errors.Interrupted` says how many units were saved.
 """
 
 from __future__ import annotations
@@ -13,12 +21,40 @@ import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_write", "run_cached"]
+from ..errors import Interrupted
+from ..workers import process_pool, stop_pool
+
+__all__ = ["Task", "atomic_write", "run_cached"]
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of a study: ``fn(*args)`` cached as ``key.json``.
+
+    Attributes
+    ----------
+    key : str
+        File name of the cached record (a hash of ``identity``).
+    args : tuple
+        Arguments of the task function.
+    identity : dict
+        JSON-serialisable description of the case and its settings; a cached record must
+        carry exactly this to be reused.
+    rows : int or None
+        Number of rows the record must hold (None: any).
+    """
+
+    key: str
+    args: tuple
+    identity: dict = field(default_factory=dict)
+    rows: int | None = None
 
 
 def atomic_write(path: Path, text: str) -> None:
@@ -28,62 +64,97 @@ def atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def run_cached(tasks: Sequence[tuple[str, tuple]], fn: Callable[..., dict], cache: Path,
-               executor: Executor | None = None, workers: int | None = 2, progress: bool | None = None,
-               desc: str = "study") -> tuple[dict[str, dict], int, int]:
-    """Run ``fn(*args)`` for every ``(key, args)`` not yet cached as ``cache/key.json``.
+def _normalised(obj: Any) -> Any:
+    return json.loads(json.dumps(obj))
 
-    ``fn`` returns a JSON-serialisable dict (it must hold ``"rows"``), stored as it is.
-    Returns ``(records by key, computed, reused)``. Unreadable cache files are recomputed
-    (with a warning). ``executor`` default: a ``ProcessPoolExecutor(workers)``; ``workers``
-    1 or 0: in this process. A tqdm progress bar on stderr when ``progress`` (default: when
-    stderr is a terminal).
+
+def _cached(task: Task, path: Path, desc: str) -> dict | None:
+    """The cached record of ``task`` if it is trustworthy, else None (with a warning saying why)."""
+    try:
+        rec = json.loads(path.read_text())
+        rows = rec["rows"]
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError):
+        log.warning("%s: cached case %s is unreadable; recomputing it", desc, path.name)
+        return None
+    if not isinstance(rec, dict) or not isinstance(rows, list):
+        log.warning("%s: cached case %s is not a case record; recomputing it", desc, path.name)
+        return None
+    if rec.get("key") != task.key:
+        log.warning("%s: cached case %s belongs to another case (key %r); recomputing it", desc, path.name,
+                    rec.get("key"))
+        return None
+    if rec.get("identity") != _normalised(task.identity):
+        log.warning("%s: cached case %s was computed with other settings; recomputing it", desc, path.name)
+        return None
+    if task.rows is not None and len(rows) != task.rows:
+        log.warning("%s: cached case %s holds %d rows instead of %d; recomputing it", desc, path.name, len(rows),
+                    task.rows)
+        return None
+    return rec
+
+
+def run_cached(tasks: Sequence[Task | tuple[str, tuple]], fn: Callable[..., dict], cache: Path,
+               executor: Executor | None = None, workers: int | None = 2, progress: bool | None = None,
+               desc: str = "study", what: str = "groups") -> tuple[dict[str, dict], int, int]:
+    """Run ``fn(*args)`` for every task not yet cached (and trustworthy) as ``cache/key.json``.
+
+    ``fn`` returns a JSON-serialisable dict holding ``"rows"``; it is stored with the task's key
+    and identity. Returns ``(records by key, computed, reused)``. ``executor`` default: a
+    process pool of ``workers`` (:func:`aerostate.workers.process_pool`); ``workers`` 1 or 0:
+    in this process. A tqdm progress bar on stderr when ``progress`` (default: when stderr is a
+    terminal). Ctrl-C raises :class:`~aerostate.errors.Interrupted` after saving what finished.
     """
+    tasks = [t if isinstance(t, Task) else Task(t[0], t[1]) for t in tasks]
     cache.mkdir(parents=True, exist_ok=True)
     done: dict[str, dict] = {}
     todo = []
-    for key, args in tasks:
-        path = cache / f"{key}.json"
-        if path.exists():
-            try:
-                rec = json.loads(path.read_text())
-                rec["rows"]
-                done[key] = rec
-                continue
-            except (json.JSONDecodeError, KeyError, TypeError):
-                log.warning("%s: discarding unreadable case file %s", desc, path.name)
-        todo.append((key, args))
+    for task in tasks:
+        path = cache / f"{task.key}.json"
+        rec = _cached(task, path, desc) if path.exists() else None
+        if rec is None:
+            todo.append(task)
+        else:
+            done[task.key] = rec
     reused = len(done)
     show = sys.stderr.isatty() if progress is None else progress
     bar = None
     if show and todo:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(todo), unit="case", desc=desc, file=sys.stderr)
+        bar = tqdm(total=len(todo), unit=what.rstrip("s") or "case", desc=desc, file=sys.stderr)
 
-    def store(key: str, rec: dict) -> None:
-        atomic_write(cache / f"{key}.json", json.dumps(rec))
-        done[key] = rec
+    def store(task: Task, rec: dict) -> None:
+        rec = {"key": task.key, "identity": _normalised(task.identity), **rec}
+        atomic_write(cache / f"{task.key}.json", json.dumps(rec))
+        done[task.key] = rec
         if bar is not None:
             bar.update(1)
 
     own = None
-    if todo:
-        if executor is None and (workers or 0) > 1:
-            executor = own = ProcessPoolExecutor(max_workers=min(int(workers), len(todo)))
-        try:
+    try:
+        if todo:
+            if executor is None and (workers or 0) > 1:
+                executor = own = process_pool(min(int(workers), len(todo)))
             if executor is None:
-                for key, args in todo:
-                    store(key, fn(*args))
+                for task in todo:
+                    store(task, fn(*task.args))
             else:
-                futures = {executor.submit(fn, *args): key for key, args in todo}
-                for fut in as_completed(futures):
-                    store(futures[fut], fut.result())
-        finally:
-            if own is not None:
-                own.shutdown()
-            if bar is not None:
-                bar.close()
+                futures = {executor.submit(fn, *task.args): task for task in todo}
+                try:
+                    for fut in as_completed(futures):
+                        store(futures[fut], fut.result())
+                except KeyboardInterrupt:
+                    for fut in futures:
+                        fut.cancel()
+                    raise
+    except KeyboardInterrupt:
+        if own is not None:
+            stop_pool(own)
+            own = None
+        raise Interrupted(len(done), len(tasks), what) from None
+    finally:
+        if own is not None:
+            own.shutdown()
+        if bar is not None:
+            bar.close()
     return done, len(todo), reused
-
-

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..runner import run_cached
-from .cases import case_key, run_case, timed_case
+from ..runner import Task, run_cached
+from .cases import case_identity, case_key, case_rows, run_case, timed_case
 from .config import TD_COLUMNS, TD_VERSION, TimeDomainConfig
 from .summary import describe, rate_effect, rate_effect_lines, summarize_time_domain
 
@@ -48,10 +48,10 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
     cfg = config or TimeDomainConfig()
     out = Path(out)
     t0 = time.perf_counter()
-    tasks = [(case_key(cfg, *c), (*c, cfg)) for c in cfg.cases()]
+    tasks = [Task(case_key(cfg, *c), (*c, cfg), case_identity(cfg, *c), case_rows(cfg)) for c in cfg.cases()]
     done, computed, reused = run_cached(tasks, timed_case, out / "time_domain_cases", executor, workers, progress,
-                                        "time-domain")
-    rows = [row for key, _ in tasks for row in done[key]["rows"]]
+                                        "time-domain", "cases")
+    rows = [row for t in tasks for row in done[t.key]["rows"]]
     csv_path = out / "time_domain.csv"
     tmp = csv_path.with_name(csv_path.name + f".tmp{os.getpid()}")
     with tmp.open("w", newline="") as fh:

@@ -65,7 +65,7 @@ from ...wing import asapp
 from ..frozen import run_group
 from .config import TD_COLUMNS, TD_VERSION, TimeDomainConfig
 
-__all__ = ["case_key", "run_case", "timed_case"]
+__all__ = ["case_identity", "case_key", "case_rows", "run_case", "timed_case"]
 
 
 def _pk(span: float, ea: float, gj: float, rates: Iterable[float], cfg: TimeDomainConfig) -> dict[float, dict]:
@@ -200,13 +200,23 @@ def timed_case(span: float, ea: float, gj: float, cfg: TimeDomainConfig) -> dict
             "seconds": {"wall": time.perf_counter() - t0, "cpu": time.process_time() - c0}}
 
 
-def case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
-    """Cache key of one case: a hash of the format version, the case and every setting that changes its rows."""
+def case_identity(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> dict:
+    """What a cached case must carry: the format version, the case and every setting that changes its rows."""
     d = _config_json(cfg)
     for k in ("spans", "outboard_ea", "spring_gj"):
         d.pop(k)
-    payload = json.dumps({"v": TD_VERSION, "span": span, "ea": ea, "gj": gj, **d}, sort_keys=True)
+    return {"v": TD_VERSION, "span": span, "ea": ea, "gj": gj, **d}
+
+
+def case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
+    """Cache key of one case: a hash of :func:`case_identity`."""
+    payload = json.dumps(case_identity(cfg, span, ea, gj), sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def case_rows(cfg: TimeDomainConfig) -> int:
+    """Rows of one case: one per local rate and one per maneuver rate."""
+    return len(cfg.local_rates) + len(cfg.maneuver_rates)
 
 
 def _config_json(cfg: TimeDomainConfig) -> dict:
