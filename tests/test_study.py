@@ -118,4 +118,4 @@ def test_cli_rejects_asapp_options_for_other_wings(capsys):
 
 def test_bad_rate_range(capsys):
     assert main(["study", "--out", "x", "--rates", "5:1:3"]) == 2
-    assert "HI > LO" in capsys.readouterr().err
+    assert "LO < HI" in capsys.readouterr().err

@@ -12,41 +12,114 @@ Examples
     aerostate study --out study --time-domain --workers 2
     aerostate rate-limits --wing asapp --outboard-ea 0.13 --speeds 100:120:5 --json --plot envelope.png
     aerostate report --out report
+
+Exit statuses (each has one meaning; README "Exit statuses" lists the same, checked by a test):
+
+====  ===================================================================================
+0     success: a definite answer (flutter found, or none up to the search limit; a study,
+      a simulation, rate limits computed)
+1     internal error: a bug in aerostate (one line; ``-v`` shows the traceback)
+2     bad input: a command-line value, a wing file or a parameter is not allowed (one line
+      naming it, the value and what is allowed)
+3     no definite answer: p-k tracking lost a mode before any flutter point, or an SDP
+      solver failed (what was found is printed)
+4     accuracy guard: a result was refused because a numerical guard tripped (e.g. the
+      Magnus step is too large for how fast the matrices change); rerun with other settings
+130   interrupted (Ctrl-C); finished work is kept and a rerun resumes
+141   the output pipe was closed (e.g. ``| head``); nothing is reported
+====  ===================================================================================
 """
 
 from __future__ import annotations
 
+import argparse
 import logging
+import os
 import sys
+import traceback
 from typing import Sequence
 
-from ..errors import AerostateError
-from .parser import build_parser
+from ..errors import AerostateError, Interrupted, InvalidParameterError
+from .commands import EXIT_ACCURACY, EXIT_NO_ANSWER, EXIT_OK
+from .parser import EXIT_INPUT, build_parser, glue_values
 
-__all__ = ["main", "build_parser"]
+__all__ = ["EXIT_ACCURACY", "EXIT_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_ANSWER", "EXIT_OK",
+           "EXIT_PIPE", "EXIT_STATUSES", "build_parser", "main"]
 
 log = logging.getLogger("aerostate")
 
+#: A bug in aerostate.
+EXIT_INTERNAL = 1
+#: Interrupted by Ctrl-C (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+#: The output pipe was closed (128 + SIGPIPE).
+EXIT_PIPE = 141
+#: Every exit status and its one meaning.
+EXIT_STATUSES = {EXIT_OK: "success", EXIT_INTERNAL: "internal error", EXIT_INPUT: "bad input",
+                 EXIT_NO_ANSWER: "no definite answer", EXIT_ACCURACY: "accuracy guard",
+                 EXIT_INTERRUPTED: "interrupted", EXIT_PIPE: "output pipe closed"}
+
+
+def _quiet_solvers(verbose: bool) -> None:
+    """Solver chatter (cvxpy's "Solution may be inaccurate", p-k "lost track" lines) stays in the logs.
+
+    Results carry their own status and message; the terminal shows warnings of aerostate's own
+    that ask the user to act (e.g. a discarded cache file) and, with ``-v``, everything.
+    """
+    import warnings
+
+    logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    for noisy in ("aerostate.stability", "cvxpy", "distributed", "matplotlib"):
+        logging.getLogger(noisy).setLevel(logging.DEBUG if verbose else logging.ERROR)
+    if not verbose:
+        warnings.filterwarnings("ignore", module="cvxpy")
+        warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+
+
+def _as_option(exc: AerostateError, parser, command: str) -> str:
+    """The message of an error, naming the command-line option when the field is one (``count`` -> ``--count``)."""
+    field = getattr(exc, "field", None)
+    if not isinstance(exc, InvalidParameterError) or not isinstance(field, str):
+        return str(exc)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    flag = "--" + field.replace("_", "-")
+    if field.startswith("--") or flag not in {o for a in sub._actions for o in a.option_strings}:
+        return str(exc)
+    return str(InvalidParameterError(flag, exc.value, exc.allowed))
+
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``aerostate`` console script; returns the exit status.
-
-    Exit status 0 on success, 2 on bad input (message on stderr), 3 when a flutter
-    search ended without a definite answer (tracking failed).
-    """
-    argv = list(sys.argv[1:] if argv is None else argv)
-    # "--rates -10:10:41" would read as an option: glue a negative range to its flag
-    for i in range(len(argv) - 1):
-        if argv[i] in ("--rates", "--rate", "--speeds", "--maneuver-rates", "--local-rates") and argv[i + 1].startswith("-") and argv[i + 1][1:2].isdigit():
-            argv[i:i + 2] = [f"{argv[i]}={argv[i + 1]}", ""]
-    args = build_parser().parse_args([a for a in argv if a != ""])
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s")
+    """Entry point of the ``aerostate`` console script; returns the exit status (see the module docstring)."""
+    parser = build_parser()
+    argv = glue_values(list(sys.argv[1:] if argv is None else argv), parser)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:                     # --help, --version (0) and one-line argument errors (2)
+        return int(exc.code or 0)
+    _quiet_solvers(args.verbose)
     try:
         return args.func(args)
     except AerostateError as exc:
-        print(f"aerostate: error: {exc}", file=sys.stderr)
-        return 2
+        print(f"aerostate {args.command}: error: {_as_option(exc, parser, args.command)}", file=sys.stderr)
+        return EXIT_INPUT
+    except (Interrupted, KeyboardInterrupt) as exc:
+        msg = str(exc) if isinstance(exc, Interrupted) else "interrupted"
+        print(f"aerostate {args.command}: {msg}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader went away (| head): stop quietly; point stdout at /dev/null so the exit flush is silent
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:  # pragma: no cover
+            pass
+        return EXIT_PIPE
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback with -v
+        if args.verbose:
+            traceback.print_exc()
+        print(f"aerostate {args.command}: internal error: {type(exc).__name__}: {exc} (this is a bug in aerostate; "
+              "rerun with -v for the traceback and report it)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

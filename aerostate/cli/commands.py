@@ -1,10 +1,19 @@
-"""The subcommands of ``aerostate``: each takes the parsed arguments and returns the exit status."""
+"""The subcommands of ``aerostate``: each takes the parsed arguments and returns the exit status.
+
+Every command checks its inputs before it computes, writes or prints its results before it
+draws figures (a figure that fails must not lose minutes of results), and returns one of the
+exit statuses of :mod:`aerostate.cli` (:data:`EXIT_OK`, :data:`EXIT_NO_ANSWER`,
+:data:`EXIT_ACCURACY`); bad input raises :class:`~aerostate.errors.AerostateError` (status 2).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -12,10 +21,30 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..model import build_model
 from ..wing import asapp
-from .options import clean, floats, json_default, rates, span_pair, speed_range, wing_from_args
+from .options import clean, json_default, wing_from_args
 
-__all__ = ["cmd_flutter", "cmd_modes", "cmd_rate_limits", "cmd_report", "cmd_simulate", "cmd_statespace",
-           "cmd_study"]
+__all__ = ["EXIT_ACCURACY", "EXIT_NO_ANSWER", "EXIT_OK", "cmd_flutter", "cmd_modes", "cmd_rate_limits", "cmd_report",
+           "cmd_simulate", "cmd_statespace", "cmd_study"]
+
+log = logging.getLogger(__name__)
+
+#: A definite answer was computed (flutter found or none up to the search limit, a study finished, ...).
+EXIT_OK = 0
+#: The analysis ended without a definite answer: p-k tracking lost a mode before any flutter point,
+#: or an SDP solver failed (the results printed say where).
+EXIT_NO_ANSWER = 3
+#: A numerical accuracy guard stopped a result (e.g. the Magnus step is too large for how fast the
+#: matrices change): change the numerical settings and rerun.
+EXIT_ACCURACY = 4
+
+
+def _family(args: argparse.Namespace):
+    from functools import partial
+
+    ea = 0.33 if args.outboard_ea is None else args.outboard_ea
+    gj = 1.0 if args.spring_gj is None else args.spring_gj
+    asapp(6.111, ea, gj)                       # checks the family's parameters before anything runs
+    return partial(asapp, outboard_ea=ea, spring_gj=gj), ea, gj
 
 
 def cmd_flutter(args: argparse.Namespace) -> int:
@@ -31,14 +60,12 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
         plot_opts.update(rfa=args.rfa, lags=args.lags)
+    elif args.lags is not None:
+        raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
     result = flutter(model, wing.density, max_speed=args.max_speed, flutter_mode=flutter_mode, method=args.method,
                      **plot_opts)
     full = build_model(wing, modes=None) if args.modes is not None else model
     div = divergence(full, wing.density)
-    if args.plot:
-        from ..report.plots import plot_vg
-
-        plot_vg(result, args.plot, title=f"{wing.name}: p-k V-g / V-f")
     if args.json:
         out = result.to_dict()
         out.update({
@@ -60,7 +87,12 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
             print("  " + rng.describe(result.mode_labels[rng.mode]))
-    return 0 if result.converged else 3
+    sys.stdout.flush()
+    if args.plot:
+        from ..report.plots import plot_vg
+
+        plot_vg(result, args.plot, title=f"{wing.name}: p-k V-g / V-f")
+    return EXIT_OK if result.converged else EXIT_NO_ANSWER
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
@@ -74,48 +106,46 @@ def cmd_modes(args: argparse.Namespace) -> int:
     else:
         for j, (w, lab) in enumerate(zip(m.frequencies, m.labels)):
             print(f"{j + 1:3d}  {w:12.4f} rad/s  {w / (2 * math.pi):10.4f} Hz  {lab}")
-    return 0
+    return EXIT_OK
+
+
+def _client(address: str, timeout: float = 10.0):
+    """A dask.distributed client of ``address``, or one line saying why not (within ``timeout`` seconds)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InvalidParameterError("--scheduler", address, "needs dask.distributed: "
+                                    "pip install 'aerostate[distributed]'") from None
+    try:
+        return Client(address, timeout=f"{timeout:g}s")
+    except (OSError, TimeoutError) as exc:
+        raise InvalidParameterError("--scheduler", address, f"no dask scheduler answered there within {timeout:g} s "
+                                    f"({type(exc).__name__}); start one (dask scheduler) or check the address") from None
 
 
 def cmd_study(args: argparse.Namespace) -> int:
     from ..report.outputs import write_study_outputs
     from ..studies.frozen import StudyConfig, run_study
 
-    kwargs: dict[str, Any] = {}
-    if args.spans:
-        kwargs["spans"] = floats(args.spans, "--spans")
-    if args.rates:
-        kwargs["rates"] = rates(args.rates)
-    if args.outboard_ea:
-        kwargs["outboard_ea"] = floats(args.outboard_ea, "--outboard-ea")
-    if args.spring_gj:
-        kwargs["spring_gj"] = floats(args.spring_gj, "--spring-gj")
-    if args.modes is not None:
-        kwargs["modes"] = args.modes
-    cfg = StudyConfig(**kwargs)
-    executor = None
-    client = None
-    if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise InvalidParameterError("--scheduler", args.scheduler, "needs dask.distributed: "
-                                        "pip install 'aerostate[distributed]'") from None
-        client = Client(args.scheduler)
-        executor = client.get_executor()
+    kwargs: dict[str, Any] = {k: getattr(args, k) for k in ("spans", "rates", "outboard_ea", "spring_gj", "modes")
+                              if getattr(args, k) is not None}
+    cfg = StudyConfig(**kwargs)                                # validated before anything runs
     td_cfg = None
     if args.time_domain:
         from ..studies.timedomain import TimeDomainConfig
 
         td_kwargs = {k: kwargs[k] for k in ("spans", "outboard_ea", "spring_gj", "modes") if k in kwargs}
-        if args.maneuver_rates:
-            td_kwargs["maneuver_rates"] = floats(args.maneuver_rates, "--maneuver-rates")
-        if args.local_rates:
-            td_kwargs["local_rates"] = floats(args.local_rates, "--local-rates")
-        td_cfg = TimeDomainConfig(**td_kwargs)          # validated before anything runs
-    elif args.maneuver_rates or args.local_rates:
-        raise InvalidParameterError("--maneuver-rates" if args.maneuver_rates else "--local-rates",
-                                    args.maneuver_rates or args.local_rates, "they apply with --time-domain only")
+        if args.maneuver_rates is not None:
+            td_kwargs["maneuver_rates"] = args.maneuver_rates
+        if args.local_rates is not None:
+            td_kwargs["local_rates"] = args.local_rates
+        td_cfg = TimeDomainConfig(**td_kwargs)
+    elif args.maneuver_rates is not None or args.local_rates is not None:
+        flag = "--maneuver-rates" if args.maneuver_rates is not None else "--local-rates"
+        raise InvalidParameterError(flag, args.maneuver_rates or args.local_rates, "it applies with --time-domain only")
+    args.out.mkdir(parents=True, exist_ok=True)
+    client = _client(args.scheduler) if args.scheduler else None
+    executor = client.get_executor() if client is not None else None
     td = None
     try:
         result = run_study(args.out, cfg, executor=executor, workers=args.workers,
@@ -128,16 +158,18 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         if client is not None:
             client.close()
-    paths = write_study_outputs(result, args.out)
     print(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
-          f"in {result.wall_time:.1f} s -> {result.csv_path}, " + ", ".join(p.name for p in paths))
+          f"in {result.wall_time:.1f} s -> {result.csv_path}", flush=True)
+    if td is not None:
+        print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
+              f"{td.wall_time:.1f} s -> {td.csv_path}", flush=True)
+    paths = write_study_outputs(result, args.out)
     if td is not None:
         from ..report.outputs import write_time_domain_outputs
 
-        td_paths = write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
-        print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
-              f"{td.wall_time:.1f} s -> {td.csv_path}, " + ", ".join(p.name for p in td_paths))
-    return 0
+        paths += write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
+    print("figures and summaries: " + ", ".join(p.name for p in paths))
+    return EXIT_OK
 
 
 def cmd_statespace(args: argparse.Namespace) -> int:
@@ -150,34 +182,27 @@ def cmd_statespace(args: argparse.Namespace) -> int:
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
             "rate": args.rate}
-    out = str(args.out)
-    if out.endswith(".npz"):
+    out = Path(args.out)
+    if out.suffix.lower() == ".npz":
         np.savez(out, **data)
-    elif out.endswith(".mat"):
+    else:
         import scipy.io
 
         scipy.io.savemat(out, data)
-    else:
-        raise InvalidParameterError("--out", out, "the file name must end in .npz or .mat")
     print(f"state-space model ({sys_.nstates} states, inputs {sys_.input_labels}, outputs {sys_.output_labels}) "
           f"written to {out}")
-    return 0
+    return EXIT_OK
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     import csv
-    from functools import partial
 
     from ..schedule import ramp
     from ..timedomain.maneuver import simulate_family
 
-    if args.wing != "asapp":
-        raise InvalidParameterError("--wing", args.wing, "simulate needs a morphing wing family: use --wing asapp")
-    fam = partial(asapp, outboard_ea=0.33 if args.outboard_ea is None else args.outboard_ea,
-                  spring_gj=1.0 if args.spring_gj is None else args.spring_gj)
+    fam, _, _ = _family(args)
     sched = ramp(args.start, args.end, args.rate, smoothing=args.smoothing)
-    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step,
-                          t_end=args.t_end if args.t_end else None)
+    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end)
     cols = ["t", "span", "rate", *res.outputs, "energy", "action"]
     with open(args.out, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -185,38 +210,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         for i in range(res.t.size):
             w.writerow([res.t[i], res.span[i], res.rate[i], *(res.outputs[k][i] for k in res.outputs),
                         res.energy[i], res.action[i]])
+    print(f"simulate: status {res.status} ({res.message}); {res.t.size} samples -> {args.out}", flush=True)
     if args.plot:
-        import matplotlib
+        from ..report.plots import plot_simulation
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-        axes[0].plot(res.t, res.span)
-        axes[0].set_ylabel("span (m)")
-        axes[1].plot(res.t, res.outputs["tip_twist"])
-        axes[1].set_ylabel("tip twist (rad)")
-        axes[2].semilogy(res.t, res.action)
-        axes[2].set_ylabel("action E/omega")
-        axes[2].set_xlabel("time (s)")
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=110)
-    print(f"simulate: status {res.status} ({res.message}); {res.t.size} samples -> {args.out}")
-    return 0 if res.success else 3
+        plot_simulation(res, args.plot)
+    if res.success:
+        return EXIT_OK
+    return EXIT_ACCURACY if res.status == 1 else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:
-    from functools import partial
-
     from ..lmi.envelope import morphing_envelope
 
-    if args.wing != "asapp":
-        raise InvalidParameterError("--wing", args.wing, "rate limits need a morphing wing family: use --wing asapp")
-    ea = 0.33 if args.outboard_ea is None else args.outboard_ea
-    gj = 1.0 if args.spring_gj is None else args.spring_gj
-    fam = partial(asapp, outboard_ea=ea, spring_gj=gj)
-    speeds = speed_range(args.speeds)
-    spans = span_pair(args.spans)
+    fam, ea, gj = _family(args)
+    speeds, spans = args.speeds, args.spans
+    if not args.tolerance < args.search_limit:
+        raise InvalidParameterError("--tolerance", args.tolerance, f"it must be below --search-limit "
+                                    f"({args.search_limit:g} m/s)")
     opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
     executor = None
     if args.workers > 1 and len(speeds) > 1:
@@ -225,41 +236,49 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
         executor = sdp_pool(args.workers)
     try:
         env = morphing_envelope(fam, speeds, spans=spans, decay=args.decay, decay_fraction=args.decay_fraction,
-                                gamma=args.gamma,
-                                gamma_factor=args.gamma_factor, acceleration=args.acceleration, tolerance=args.tolerance,
-                                search_limit=args.search_limit, pk=not args.no_pk, executor=executor,
-                                label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ", **opts)
+                                gamma=args.gamma, gamma_factor=args.gamma_factor, acceleration=args.acceleration,
+                                tolerance=args.tolerance, search_limit=args.search_limit, pk=not args.no_pk,
+                                executor=executor, label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ", **opts)
     finally:
         if executor is not None:
-            executor.shutdown()
+            executor.shutdown(cancel_futures=True)
     records = env.records()
+    if args.json:
+        print(json.dumps([{k: clean(v) for k, v in r.items()} for r in records], indent=2, default=json_default))
+    else:
+        _print_limits(records, args, ea, gj, spans)
+    sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_envelope
 
         plot_envelope(env, args.plot)
-    if args.json:
-        print(json.dumps([{k: clean(v) for k, v in r.items()} for r in records], indent=2, default=json_default))
-    else:
-        gam = f"{args.gamma:g}" if args.gamma else f"{args.gamma_factor:g} x frozen"
-        dec = f"{args.decay:g} 1/s" if args.decay is not None else f"{args.decay_fraction:g} x frozen"
-        print(f"rate limits, ASAPP EA {ea:g}c spring {100 * gj:g}% GJ, spans {spans[0]:g}-{spans[1]:g} m, "
-              f"decay {dec}, gamma {gam} (retraction as a positive rate)")
-        print(f"{'speed':>8} {'extension':>10} {'retraction':>11} {'frozen ss ext/ret':>19} {'frozen pk ext/ret':>19}"
-              "  status")
+    return EXIT_NO_ANSWER if any(r["status"] == "solver_failed" for r in records) else EXIT_OK
 
-        def fmt(x: float | None) -> str:  # ">=": nothing found up to the search limit (a lower bound)
-            return "-" if x is None else (">=" if x >= args.search_limit else "") + f"{x:.2f}"
 
-        for r in records:
-            print(f"{r['speed']:8.2f} {fmt(r['extension_limit']):>10} {fmt(r['retraction_limit']):>11} "
-                  f"{fmt(r['frozen_ss_extension']) + '/' + fmt(r['frozen_ss_retraction']):>19} "
-                  f"{fmt(r['frozen_pk_extension']) + '/' + fmt(r['frozen_pk_retraction']):>19}  {r['status']}")
-    return 3 if any(r["status"] == "solver_failed" for r in records) else 0
+def _print_limits(records: list[dict], args: argparse.Namespace, ea: float, gj: float, spans) -> None:
+    gam = f"{args.gamma:g}" if args.gamma is not None else f"{args.gamma_factor:g} x frozen"
+    dec = f"{args.decay:g} 1/s" if args.decay is not None else f"{args.decay_fraction:g} x frozen"
+    print(f"rate limits, ASAPP EA {ea:g}c spring {100 * gj:g}% GJ, spans {spans[0]:g}-{spans[1]:g} m, "
+          f"decay {dec}, gamma {gam} (retraction as a positive rate)")
+    print(f"{'speed':>8} {'extension':>10} {'retraction':>11} {'frozen ss ext/ret':>19} {'frozen pk ext/ret':>19}"
+          "  status")
+
+    def fmt(x: float | None) -> str:  # ">=": nothing found up to the search limit (a lower bound)
+        return "-" if x is None else (">=" if x >= args.search_limit else "") + f"{x:.2f}"
+
+    for r in records:
+        print(f"{r['speed']:8.2f} {fmt(r['extension_limit']):>10} {fmt(r['retraction_limit']):>11} "
+              f"{fmt(r['frozen_ss_extension']) + '/' + fmt(r['frozen_ss_retraction']):>19} "
+              f"{fmt(r['frozen_pk_extension']) + '/' + fmt(r['frozen_pk_retraction']):>19}  {r['status']}")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
     from ..report import write_report
 
-    path = write_report(args.out)
+    def progress(i: int, n: int, name: str) -> None:
+        if sys.stderr.isatty():
+            print(f"report: section {i} of {n}: {name} ...", file=sys.stderr, flush=True)
+
+    path = write_report(args.out, progress=progress)
     print(f"report written to {path}")
-    return 0
+    return EXIT_OK

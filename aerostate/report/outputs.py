@@ -15,7 +15,16 @@ from ..studies.runner import atomic_write
 from ..studies.timedomain import TimeDomainResult, describe, summarize_time_domain
 from .plots import plot_study, plot_time_domain
 
-__all__ = ["write_study_outputs", "write_time_domain_outputs"]
+__all__ = ["remove_stale", "write_study_outputs", "write_time_domain_outputs"]
+
+
+def remove_stale(out: Path, pattern: str, keep: list[Path]) -> list[Path]:
+    """Delete files of ``pattern`` in ``out`` that this run did not write (figures of an earlier configuration)."""
+    keep_set = {p.resolve() for p in keep}
+    gone = [p for p in out.glob(pattern) if p.resolve() not in keep_set]
+    for p in gone:
+        p.unlink()
+    return gone
 
 
 def write_study_outputs(result: StudyResult, out: str | Path) -> list[Path]:
@@ -35,6 +44,7 @@ def write_study_outputs(result: StudyResult, out: str | Path) -> list[Path]:
     md += summarize(result.rows)
     md += [f"![span {s:g}](study_span_{s:g}.png)" for s in result.config.spans]
     atomic_write(out / "summary.md", "\n".join(md) + "\n")
+    remove_stale(out, "study_span_*.png", paths)
     paths.append(out / "summary.md")
     return paths
 
@@ -53,5 +63,6 @@ def write_time_domain_outputs(result: TimeDomainResult, out: str | Path,
     md += summarize_time_domain(result.rows, c)
     md += [f"![span {s:g}](time_domain_span_{s:g}.png)" for s in c.spans]
     atomic_write(out / "time_domain.md", "\n".join(md) + "\n")
+    remove_stale(out, "time_domain_span_*.png", paths)
     paths.append(out / "time_domain.md")
     return paths

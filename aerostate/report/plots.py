@@ -12,7 +12,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..stability.pk import FlutterResult
     from ..structure.modes import Modes
 
-__all__ = ["plot_vg", "plot_modes", "plot_study", "plot_time_domain", "plot_envelope"]
+__all__ = ["plot_envelope", "plot_modes", "plot_simulation", "plot_study", "plot_time_domain", "plot_vg"]
 
 
 def _pyplot() -> Any:
@@ -240,3 +240,17 @@ def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: s
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     return _finish(fig, path, 120)
+
+
+def plot_simulation(sim: Any, path: str | Path | None = None) -> Any:
+    """A simulated maneuver (:class:`aerostate.timedomain.Simulation`): span, tip twist and action against time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    axes[0].plot(sim.t, sim.span)
+    axes[0].set_ylabel("span (m)")
+    axes[1].plot(sim.t, sim.outputs["tip_twist"])
+    axes[1].set_ylabel("tip twist (rad)")
+    axes[2].semilogy(sim.t, np.abs(sim.action))
+    axes[2].set_ylabel("action E/omega")
+    axes[2].set_xlabel("time (s)")
+    return _finish(fig, path, 110)
