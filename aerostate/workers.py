@@ -66,9 +66,28 @@ def process_pool(workers: int, context: str | None = None) -> ProcessPoolExecuto
 
 def stop_pool(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and terminate the workers now (after a Ctrl-C)."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in list(getattr(pool, "_processes", {}).values() or []):
-        try:
-            proc.terminate()
-        except (OSError, ValueError, AttributeError):  # pragma: no cover - already gone
-            pass
+    from concurrent.futures import InvalidStateError
+
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)
+    previous = threading.excepthook
+
+    def quiet(args: threading.ExceptHookArgs) -> None:
+        # CPython < 3.12: the pool's manager thread sets an exception on futures we cancelled
+        if not issubclass(args.exc_type, InvalidStateError):
+            previous(args)
+
+    threading.excepthook = quiet
+    try:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            try:
+                proc.terminate()
+            except (OSError, ValueError, AttributeError):  # pragma: no cover - already gone
+                pass
+        for proc in procs:
+            proc.join(timeout=5)
+        if manager is not None:
+            manager.join(timeout=5)
+    finally:
+        threading.excepthook = previous

@@ -20,13 +20,13 @@ Exit statuses (each has one meaning; README "Exit statuses" lists the same, chec
       a simulation, rate limits computed)
 1     internal error: a bug in aerostate (one line; ``-v`` shows the traceback)
 2     bad input: a command-line value, a wing file or a parameter is not allowed (one line
-      naming it, the value and what is allowed)
+      naming it, the value and what is allowed), or a file cannot be read or written
 3     no definite answer: p-k tracking lost a mode before any flutter point, or an SDP
       solver failed (what was found is printed)
 4     accuracy guard: a result was refused because a numerical guard tripped (e.g. the
       Magnus step is too large for how fast the matrices change); rerun with other settings
 130   interrupted (Ctrl-C); finished work is kept and a rerun resumes
-141   the output pipe was closed (e.g. ``| head``); nothing is reported
+141   output pipe closed: the reader went away (e.g. ``| head``); nothing more is printed
 ====  ===================================================================================
 """
 
@@ -108,18 +108,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"aerostate {args.command}: {msg}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
-        # the reader went away (| head): stop quietly; point stdout at /dev/null so the exit flush is silent
-        try:
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        except OSError:  # pragma: no cover
-            pass
-        return EXIT_PIPE
+        return _closed_pipe()
+    except OSError as exc:                        # an output that cannot be written, a file that cannot be read
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"aerostate {args.command}: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_INPUT
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback with -v
         if args.verbose:
             traceback.print_exc()
         print(f"aerostate {args.command}: internal error: {type(exc).__name__}: {exc} (this is a bug in aerostate; "
               "rerun with -v for the traceback and report it)", file=sys.stderr)
         return EXIT_INTERNAL
+
+
+def _closed_pipe() -> int:
+    """The reader went away (``| head``): stop quietly; stdout goes to /dev/null so the exit flush is silent."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except OSError:  # pragma: no cover
+        pass
+    return EXIT_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,60 @@
+"""A cached case is reused only when it is the case asked for: key, identity and row count are checked."""
+
+import json
+import logging
+
+import pytest
+
+from aerostate.studies.frozen import StudyConfig, run_study
+from aerostate.studies.runner import Task, run_cached
+
+CFG = StudyConfig(spans=(6.111,), rates=(-1.0, 0.0, 1.0), outboard_ea=(0.13, 0.33), spring_gj=(1.0,),
+                  elements=(4, 2))
+
+
+def _task(i, rows=2):
+    return Task(f"k{i}", (i, rows), {"case": i, "settings": [1, 2]}, rows)
+
+
+def _fn(i, rows):
+    return {"rows": [{"case": i, "row": r} for r in range(rows)]}
+
+
+def test_trustworthy_records_are_reused(tmp_path):
+    tasks = [_task(i) for i in range(3)]
+    _, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+    assert (computed, reused) == (3, 0)
+    _, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+    assert (computed, reused) == (0, 3)
+
+
+@pytest.mark.parametrize("damage", ["fewer_rows", "other_case", "other_settings", "not_json", "no_rows", "list"])
+def test_damaged_or_foreign_records_are_recomputed_with_a_warning(tmp_path, damage, caplog):
+    tasks = [_task(0), _task(1)]
+    run_cached(tasks, _fn, tmp_path, workers=1)
+    path = tmp_path / "k0.json"
+    rec = json.loads(path.read_text())
+    if damage == "fewer_rows":
+        rec["rows"] = rec["rows"][:1]
+    elif damage == "other_case":
+        rec = json.loads((tmp_path / "k1.json").read_text())      # another case's file copied over it
+    elif damage == "other_settings":
+        rec["identity"]["settings"] = [1, 3]
+    path.write_text({"not_json": "{not json", "no_rows": json.dumps({"key": "k0"}),
+                     "list": json.dumps([1, 2])}.get(damage) or json.dumps(rec))
+    with caplog.at_level(logging.WARNING, logger="aerostate.studies.runner"):
+        done, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+    assert (computed, reused) == (1, 1)
+    assert done["k0"]["rows"] == _fn(0, 2)["rows"]
+    assert any("k0.json" in r.message and "recomputing" in r.message for r in caplog.records)
+
+
+def test_a_study_does_not_trust_a_group_file_copied_from_another_group(tmp_path):
+    first = run_study(tmp_path, CFG, workers=1, progress=False)
+    files = sorted((tmp_path / "cases").glob("*.json"))
+    files[0].write_text(files[1].read_text())                     # 41 duplicated rows and one group missing, before
+    again = run_study(tmp_path, CFG, workers=1, progress=False)
+    assert (again.computed, again.reused) == (1, 1)
+    key = lambda r: (r["outboard_ea"], r["rate"])  # noqa: E731
+    assert sorted(map(key, again.rows)) == sorted(map(key, first.rows))
+    assert len({key(r) for r in again.rows}) == len(again.rows) == 6
