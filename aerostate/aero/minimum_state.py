@@ -480,7 +480,7 @@ def fit_minimum_state(k: ArrayLike, data: Sequence[ArrayLike], lags: ArrayLike,
 
     D, E, J, full, converged, it = _alternate(_initial_D(beta, p, sets, n, rng), sets, rng, max_iter, tol)
     if not full:
-        log.warning("minimum-state fit: rank-deficient least squares (more unknowns than the "
+        log.info("minimum-state fit: rank-deficient least squares (more unknowns than the "
                     "data determine); the minimum-norm solution is used")
     A0_out, A1_out, A2_out, errors, max_errors = _fitted(D, E, sets, F_sets, A0_pin, p, g, n)
     status = "converged" if converged else "max_iterations"

@@ -11,6 +11,7 @@ or bound, solver diagnostics). The conditions are those of
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -150,7 +151,10 @@ def solve_clarabel(model: LPVModel, rates, g: NDArray, decay: float, gamma: floa
             "variables": n_g * m + 1}
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings(record=True) as caught:   # kept in the result, not printed
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.CLARABEL)
+        info["warnings"] = [str(w.message) for w in caught]
     except cp.error.SolverError as exc:
         info.update(status="SolverError", solve_time=time.perf_counter() - t0, grid_margin=None)
         return SDPSolution("solver_failed", f"Clarabel raised: {exc}", gamma, np.nan, info)

@@ -139,7 +139,7 @@ class _Tracker:
                 return
             for j in idx[~ok]:
                 self.lost.append((int(j), V_try))
-                log.warning("p-k: lost track of mode %d (%s) at %.6g m/s", j, self.labels[j], V_try)
+                log.debug("p-k: lost track of mode %d (%s) at %.6g m/s", j, self.labels[j], V_try)   # in the result
             self.alive[idx[~ok]] = False
             idx, pn, vn, p_prev = idx[ok], pn[ok], vn[:, ok], p_prev[ok]
             step_mac, jump, kind_change = step_mac[ok], jump[ok], kind_change[ok]
