@@ -12,12 +12,13 @@ model (a subpackage of that name would shadow it).
 """
 
 from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, certify, check_certificate, decay_rate
+from .feedback import DynamicFeedback, StateFeedback, with_feedback
 from .envelope import Envelope, frozen_limits, morphing_envelope, pk_flutter_table, pk_limits, sdp_pool
 from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
 from .lpvmodel import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, LPVModel, lpv
 from .solver import SDPSolution, rate_vertices, solve_clarabel
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA", "DEFAULT_GAMMA_FACTOR", "DEFAULT_LPV_LAGS",
-           "DEFAULT_LPV_MODES", "Certificate", "Envelope", "LPVModel", "RateLimits", "SDPSolution", "certify",
+           "DEFAULT_LPV_MODES", "Certificate", "DynamicFeedback", "Envelope", "LPVModel", "RateLimits", "SDPSolution", "StateFeedback", "certify",
            "check_certificate", "decay_rate", "frozen_limits", "lpv", "morphing_envelope", "pk_flutter_table",
-           "pk_limits", "rate_limits", "rate_vertices", "sdp_pool", "solve_clarabel"]
+           "pk_limits", "rate_limits", "rate_vertices", "sdp_pool", "solve_clarabel", "with_feedback"]

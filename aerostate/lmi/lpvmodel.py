@@ -31,6 +31,8 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -42,7 +44,7 @@ from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.signals import load_vectors
-from ..lti.system import rate_polynomial, system_matrices, system_name
+from ..lti.system import rate_polynomial, system_matrices
 from ..model import rate_matrices
 from ..wing import Wing
 
@@ -59,6 +61,12 @@ DEFAULT_LPV_LAGS = 2
 class LPVModel:
     """Rate-polynomial LPV model on a span grid (see the module docstring).
 
+    ``z' = A(L, r, a) z + B(L) u``, ``y = C(L) z + D u`` with ``A = A0 + r A1 + r^2 A2 + a Aa``:
+    :meth:`A`, :meth:`B` and :meth:`C` are functions of the span (interpolated between grid
+    spans, exact at them); the grids are :attr:`coefficients_grid`, :attr:`B_grid`,
+    :attr:`C_grid`. A closed loop (:meth:`with_feedback`) is an ``LPVModel`` too, whose every
+    matrix is the closed loop's, exact between grid spans as well.
+
     Attributes
     ----------
     spans : ndarray (K,)
@@ -67,15 +75,15 @@ class LPVModel:
         Airspeed (m/s) and air density (kg/m^3).
     coefficients_grid : ndarray (K, 4, N, N)
         ``A0, A1, A2, Aa`` at the grid spans, in the LPV state coordinates.
-    B, C, D : ndarray (K, N, m), (K, p, N), (p, m)
+    B_grid, C_grid, D : ndarray (K, N, m), (K, p, N), (p, m)
         Input and output matrices at the grid spans (they do not depend on the rate).
     states, inputs, outputs : tuple of str
     transform_matrix : ndarray (N, N)
         ``x_statespace = T z`` (the same at every span; :meth:`transform`).
     free_states : int
-        Number of leading states of the aeroelastic free response (structure and
-        aerodynamic lags); the trailing gust-filter states are driven by the gust input
-        only and are not fed back.
+        Number of leading states of the free response (structure, aerodynamic lags, and the
+        states of a dynamic controller); the trailing gust-filter states are driven by the
+        gust input only and are not fed back.
     omega_ref : float
         Lowest in-vacuo frequency of the reference span on the basis (rad/s), the time
         scale used inside the LMI solver.
@@ -89,14 +97,16 @@ class LPVModel:
     family : callable
         ``span -> Wing`` the model was built from.
     basis : ModalBasis
+    feedback : object or None
+        The feedback of a closed loop (:mod:`aerostate.lmi.feedback`); None for the open loop.
     """
 
     spans: NDArray[np.float64]
     speed: float
     density: float
     coefficients_grid: NDArray[np.float64]
-    B: NDArray[np.float64]
-    C: NDArray[np.float64]
+    B_grid: NDArray[np.float64]
+    C_grid: NDArray[np.float64]
     D: NDArray[np.float64]
     states: tuple[str, ...]
     inputs: tuple[str, ...]
@@ -110,12 +120,24 @@ class LPVModel:
     basis: ModalBasis = field(repr=False)
     rfa: str = "roger"
     lags: int = DEFAULT_LPV_LAGS
-    _splines: tuple = field(repr=False, default=())
+    feedback: Any = field(default=None, repr=False)
 
     @property
     def size(self) -> int:
         """Number of states ``N``."""
         return int(self.coefficients_grid.shape[-1])
+
+    @property
+    def A_grid(self) -> NDArray[np.float64]:
+        """``coefficients_grid``: ``A0, A1, A2, Aa`` at the grid spans (K, 4, N, N)."""
+        return self.coefficients_grid
+
+    @cached_property
+    def _interp(self) -> tuple:
+        """Splines of the grids (built from the fields, so ``dataclasses.replace`` stays consistent)."""
+        if self.interpolation != "cubic":
+            return ()
+        return tuple(CubicSpline(self.spans, x, axis=0) for x in (self.coefficients_grid, self.B_grid, self.C_grid))
 
     def _check(self, span: float) -> float:
         lo, hi = self.spans[0], self.spans[-1]
@@ -125,14 +147,17 @@ class LPVModel:
                                         "LPVModel")
         return min(max(span, lo), hi)
 
+    def _grid_value(self, index: int, grid: NDArray, span: float) -> NDArray[np.float64]:
+        if self.interpolation == "cubic":
+            return self._interp[index](span)
+        return _lerp(self.spans, grid, span)
+
     def rate_polynomial(self, span: float) -> NDArray[np.float64]:
         """``(A0, A1, A2, Aa)`` at ``span``, stacked (4, N, N): ``A(L, r, a) = A0 + r A1 + r^2 A2 + a Aa``."""
         span = self._check(span)
-        if self.interpolation == "cubic":
-            return self._splines[0](span)
-        k = int(np.clip(np.searchsorted(self.spans, span) - 1, 0, self.spans.size - 2))
-        w = (span - self.spans[k]) / (self.spans[k + 1] - self.spans[k])
-        return (1 - w) * self.coefficients_grid[k] + w * self.coefficients_grid[k + 1]
+        if self.feedback is not None:
+            return self.feedback.rate_polynomial(span)
+        return self._grid_value(0, self.coefficients_grid, span)
 
     def coefficients(self, span: float) -> tuple[NDArray, NDArray, NDArray]:
         """``(A0, A1, A2)`` at ``span`` with ``A(L, r) = A0 + r A1 + r^2 A2`` (constant rate)."""
@@ -148,23 +173,39 @@ class LPVModel:
         c = self.rate_polynomial(span)
         return c[0] + rate * c[1] + rate * rate * c[2] + acceleration * c[3]
 
-    def input_matrix(self, span: float) -> NDArray[np.float64]:
+    def B(self, span: float) -> NDArray[np.float64]:
+        """Input matrix ``B(L)`` (columns :attr:`inputs`)."""
         span = self._check(span)
-        return self._splines[1](span) if self.interpolation == "cubic" else _lerp(self.spans, self.B, span)
+        if self.feedback is not None:
+            return self.feedback.B(span)
+        return self._grid_value(1, self.B_grid, span)
+
+    def C(self, span: float) -> NDArray[np.float64]:
+        """Output matrix ``C(L)`` (rows :attr:`outputs`)."""
+        span = self._check(span)
+        if self.feedback is not None:
+            return self.feedback.C(span)
+        return self._grid_value(2, self.C_grid, span)
+
+    def input_matrix(self, span: float) -> NDArray[np.float64]:
+        """:meth:`B` (the earlier name)."""
+        return self.B(span)
 
     def output_matrix(self, span: float) -> NDArray[np.float64]:
-        span = self._check(span)
-        return self._splines[2](span) if self.interpolation == "cubic" else _lerp(self.spans, self.C, span)
+        """:meth:`C` (the earlier name)."""
+        return self.C(span)
 
     def at(self, span: float, rate: float = 0.0, acceleration: float = 0.0):
         """Frozen-time ``control.StateSpace`` at ``(span, rate)``, named signals, LPV coordinates."""
         import control
 
-        wing = self.family(float(span))
-        return control.StateSpace(self.A(span, rate, acceleration), self.input_matrix(span),
-                                  self.output_matrix(span), self.D, inputs=list(self.inputs),
-                                  outputs=list(self.outputs), states=list(self.states),
-                                  name=system_name(wing, self.speed, rate) + "_lpv")
+        sys = control.StateSpace(self.A(span, rate, acceleration), self.B(span), self.C(span), self.D,
+                                 inputs=list(self.inputs), outputs=list(self.outputs), states=list(self.states),
+                                 name="lpv" if self.feedback is None else "lpv_closed_loop")
+        sys.aerostate = {"span": float(span), "rate": float(rate), "acceleration": float(acceleration),
+                         "speed": self.speed, "density": self.density, "wing": self.family(float(span)).name,
+                         "coordinates": "LPV energy coordinates", "closed_loop": self.feedback is not None}
+        return sys
 
     def transform(self, span: float) -> NDArray[np.float64]:
         """``T`` with ``x_statespace = T z`` at ``span`` (the coordinates are the same at every span)."""
@@ -175,6 +216,14 @@ class LPVModel:
         """Eigenvalues of the free-response block of ``A(L, r)``."""
         f = self.free_states
         return np.linalg.eigvals(self.A(span, rate)[:f, :f])
+
+    def with_feedback(self, controller, input: str | tuple[str, ...] = "torque",
+                      measurements: tuple[str, ...] | None = None) -> "LPVModel":
+        """The closed loop with state feedback ``u = -K(L) z`` or a dynamic controller (see
+        :func:`aerostate.lmi.feedback.with_feedback`)."""
+        from .feedback import with_feedback
+
+        return with_feedback(self, controller, input=input, measurements=measurements)
 
 
 def _lerp(x: NDArray, y: NDArray, xi: float) -> NDArray:
@@ -277,11 +326,8 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     n = basis.size
     names = tuple(f"z_{s}" for s in s0.states)
     free = 2 * n + s0.aero_states
-    splines = ()
-    if interpolation == "cubic":
-        splines = tuple(CubicSpline(grid, x, axis=0) for x in (coz, Bz, Cz))
     model = LPVModel(grid, float(speed), rho, coz, Bz, Cz, s0.D, names, s0.inputs, s0.outputs, T, free,
-                     omega_ref, interpolation, {}, family, basis, "roger", int(lags), splines)
+                     omega_ref, interpolation, {}, family, basis, "roger", int(lags))
     err = _interpolation_error(model, tf, rate_scale)
     log.info("LPV model: %d states on %d spans, mid-point error A %.2e, eig %.2e", model.size, grid.size,
              err["A"], err["eig"])

@@ -1,0 +1,266 @@
+"""Closed loops of an LPV model: state feedback ``u = -K(L) z`` and dynamic output feedback.
+
+What enters: an open-loop :class:`~aerostate.lmi.lpvmodel.LPVModel` and a controller. What
+leaves: the closed loop as an ``LPVModel`` whose every derived quantity (the rate polynomial,
+:meth:`~LPVModel.A`, :meth:`~LPVModel.B`, :meth:`~LPVModel.C`, :meth:`~LPVModel.at`, the
+grids) is the closed loop's, evaluated *exactly* from the open loop at any span:
+``A_cl(L, r, a) = A(L, r, a) - B_u(L) K(L)`` (the feedback does not depend on the rate, so
+only ``A0`` changes and the rate polynomial stays exact). Certificates, rate limits and the
+envelope take the closed loop unchanged.
+
+Controllers
+-----------
+- state feedback ``K``: a constant array ``(m, N)`` or ``(m, f)`` (``f`` = free states: the
+  gust-filter states are not fed back), gains on the grid spans ``(K, m, N|f)`` (linear
+  between grid spans), or a callable ``span -> (m, N|f)``; ``u = -K(L) z`` in the LPV
+  coordinates ``z``. The closed loop gains outputs ``u_<input>`` (the commands).
+- dynamic output feedback: a ``control.StateSpace`` controller (or one per grid span, same
+  state dimension, interpolated linearly) from the measured outputs ``measurements`` to the
+  inputs, with negative feedback as ``control.feedback``: ``u = -y_c``. Its states join the
+  free states (state order ``[z_free, controller, z_gust]``).
+
+Examples
+--------
+>>> import aerostate, numpy as np
+>>> from functools import partial
+>>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 110.0, spans=(6.096, 6.858), modes=2, lags=1,
+...                   points=3)
+>>> K = np.zeros((1, m.free_states)); K[0, 2] = 50.0          # torque from the first modal velocity
+>>> cl = m.with_feedback(K, input="torque")
+>>> L = 6.5
+>>> bool(np.allclose(cl.A(L, 3.0), m.A(L, 3.0) - m.B(L)[:, [1]] @ np.pad(K, ((0, 0), (0, m.size - m.free_states)))))
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InvalidParameterError
+from .lpvmodel import LPVModel
+
+__all__ = ["DynamicFeedback", "StateFeedback", "with_feedback"]
+
+
+def _input_columns(model: LPVModel, input: str | Sequence[str]) -> tuple[int, ...]:
+    names = (input,) if isinstance(input, str) else tuple(input)
+    bad = [n for n in names if n not in model.inputs]
+    if bad or not names:
+        raise InvalidParameterError("input", input, f"choose from the model's inputs {list(model.inputs)}",
+                                    "with_feedback")
+    return tuple(model.inputs.index(n) for n in names)
+
+
+@dataclass(frozen=True)
+class StateFeedback:
+    """``u = -K(L) z`` on the inputs ``columns`` of an open-loop model (see the module docstring)."""
+
+    open_loop: LPVModel = field(repr=False)
+    columns: tuple[int, ...]
+    gain: Callable[[float], NDArray[np.float64]] = field(repr=False)
+    description: str = ""
+
+    def K(self, span: float) -> NDArray[np.float64]:
+        """The gain ``(m, N)`` at ``span`` in the LPV coordinates (zeros on the gust-filter states)."""
+        return self.gain(span)
+
+    def simulation_gain(self, span: float) -> NDArray[np.float64]:
+        """The gain in the coordinates of :func:`aerostate.lti.system_matrices` on the model's basis,
+        ``K T^-1`` (``x = T z``): what :func:`aerostate.simulate` takes as ``controller``."""
+        return self.gain(span) @ np.linalg.inv(self.open_loop.transform_matrix)
+
+    def rate_polynomial(self, span: float) -> NDArray[np.float64]:
+        c = self.open_loop.rate_polynomial(span).copy()
+        c[0] = c[0] - self.open_loop.B(span)[:, self.columns] @ self.gain(span)
+        return c
+
+    def B(self, span: float) -> NDArray[np.float64]:
+        return self.open_loop.B(span)
+
+    def C(self, span: float) -> NDArray[np.float64]:
+        return np.vstack([self.open_loop.C(span), -self.gain(span)])
+
+
+@dataclass(frozen=True)
+class DynamicFeedback:
+    """A dynamic controller ``xc' = Ac xc + Bc y``, ``u = -(Cc xc + Dc y)``, ``y`` the measured outputs."""
+
+    open_loop: LPVModel = field(repr=False)
+    columns: tuple[int, ...]
+    rows: tuple[int, ...]
+    matrices: Callable[[float], tuple[NDArray, NDArray, NDArray, NDArray]] = field(repr=False)
+    order: int
+    description: str = ""
+
+    def _perm(self) -> NDArray[np.int64]:
+        """Closed-loop state order ``[z_free, xc, z_gust]`` as indices into ``[z, xc]``."""
+        N, f, nc = self.open_loop.size, self.open_loop.free_states, self.order
+        return np.concatenate([np.arange(f), N + np.arange(nc), np.arange(f, N)])
+
+    def rate_polynomial(self, span: float) -> NDArray[np.float64]:
+        ol = self.open_loop
+        N, nc = ol.size, self.order
+        c = ol.rate_polynomial(span)
+        Ac, Bc, Cc, Dc = self.matrices(span)
+        Bu, Cy = ol.B(span)[:, self.columns], ol.C(span)[list(self.rows)]
+        out = np.zeros((4, N + nc, N + nc))
+        out[:, :N, :N] = c
+        out[0, :N, :N] -= Bu @ Dc @ Cy
+        out[0, :N, N:] = -Bu @ Cc
+        out[0, N:, :N] = Bc @ Cy
+        out[0, N:, N:] = Ac
+        p = self._perm()
+        return out[:, p][:, :, p]
+
+    def B(self, span: float) -> NDArray[np.float64]:
+        B = np.vstack([self.open_loop.B(span), np.zeros((self.order, len(self.open_loop.inputs)))])
+        return B[self._perm()]
+
+    def C(self, span: float) -> NDArray[np.float64]:
+        ol = self.open_loop
+        _, _, Cc, Dc = self.matrices(span)
+        Cy = ol.C(span)[list(self.rows)]
+        C = np.hstack([ol.C(span), np.zeros((len(ol.outputs), self.order))])
+        U = -np.hstack([Dc @ Cy, Cc])
+        return np.vstack([C, U])[:, self._perm()]
+
+
+def _state_gain(model: LPVModel, controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
+    """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f)."""
+    N, f = model.size, model.free_states
+
+    def pad(K: NDArray, where: str) -> NDArray:
+        K = np.atleast_2d(np.asarray(K, dtype=float))
+        if K.shape == (m, f):
+            K = np.hstack([K, np.zeros((m, N - f))])
+        if K.shape != (m, N) or not np.all(np.isfinite(K)):
+            raise InvalidParameterError("controller", f"shape {K.shape}", f"a state-feedback gain must be finite with "
+                                        f"shape ({m}, {f}) (free states) or ({m}, {N}) {where}", "with_feedback")
+        return K
+
+    if callable(controller):
+        pad(controller(float(model.spans[0])), "at every span")
+        return (lambda L: pad(controller(float(L)), "at every span")), "K(span) given as a function"
+    K = np.asarray(controller, dtype=float)
+    grid_of_rows = K.ndim == 2 and m == 1 and K.shape[0] == model.spans.size > 1     # (K spans, N) for one input
+    if K.ndim == 3 or grid_of_rows:
+        if grid_of_rows:
+            K = K[:, None, :]
+        if K.shape[0] != model.spans.size:
+            raise InvalidParameterError("controller", f"shape {K.shape}", f"gains on the grid need one per grid span "
+                                        f"({model.spans.size})", "with_feedback")
+        grid = np.stack([pad(k, "per grid span") for k in K])
+        spans = model.spans
+
+        def on_grid(L: float) -> NDArray:
+            j = int(np.clip(np.searchsorted(spans, L) - 1, 0, spans.size - 2))
+            w = (L - spans[j]) / (spans[j + 1] - spans[j])
+            return (1 - w) * grid[j] + w * grid[j + 1]
+
+        return on_grid, f"gains on the {spans.size} grid spans, linear between them"
+    Kc = pad(K, "")
+    return (lambda L: Kc), "a constant gain"
+
+
+def _dynamic(model: LPVModel, controller: Any, m: int, p: int):
+    import control
+
+    ctrls = list(controller) if isinstance(controller, (list, tuple)) else [controller]
+    if not all(isinstance(c, control.StateSpace) for c in ctrls):
+        raise InvalidParameterError("controller", type(controller).__name__, "give a control.StateSpace (or one per "
+                                    "grid span)", "with_feedback")
+    if len(ctrls) not in (1, model.spans.size):
+        raise InvalidParameterError("controller", f"{len(ctrls)} systems", f"give one controller or one per grid span "
+                                    f"({model.spans.size})", "with_feedback")
+    mats = []
+    for c in ctrls:
+        if c.isdtime(strict=True):
+            raise InvalidParameterError("controller", "discrete time", "a continuous-time controller is needed",
+                                        "with_feedback")
+        if (c.ninputs, c.noutputs) != (p, m):
+            raise InvalidParameterError("controller", f"{c.ninputs} inputs, {c.noutputs} outputs", f"it must take the "
+                                        f"{p} measurements and drive the {m} inputs", "with_feedback")
+        mats.append(tuple(np.asarray(x, dtype=float) for x in (c.A, c.B, c.C, c.D)))
+    if len({mm[0].shape for mm in mats}) != 1:
+        raise InvalidParameterError("controller", "state dimensions differ", "controllers per grid span must have "
+                                    "the same state dimension (and coordinates)", "with_feedback")
+    spans = model.spans
+    if len(mats) == 1:
+        return (lambda L: mats[0]), mats[0][0].shape[0], "one LTI controller"
+
+    def at(L: float):
+        j = int(np.clip(np.searchsorted(spans, L) - 1, 0, spans.size - 2))
+        w = (L - spans[j]) / (spans[j + 1] - spans[j])
+        return tuple((1 - w) * a + w * b for a, b in zip(mats[j], mats[j + 1]))
+
+    return at, mats[0][0].shape[0], f"controllers on the {spans.size} grid spans, linear between them"
+
+
+def with_feedback(model: LPVModel, controller: Any, input: str | Sequence[str] = "torque",
+                  measurements: Sequence[str] | None = None) -> LPVModel:
+    """The closed loop of ``model`` with a controller on ``input`` (see the module docstring).
+
+    Parameters
+    ----------
+    model : LPVModel
+        The open loop.
+    controller : array, callable or control.StateSpace
+        State feedback ``K`` (``u = -K z``) as a constant, gains on the grid spans or
+        ``span -> K``; or a ``control.StateSpace`` controller (one, or one per grid span) with
+        ``measurements`` as its inputs.
+    input : str or tuple of str
+        The model inputs the controller drives (default ``"torque"``).
+    measurements : tuple of str, optional
+        Outputs of ``model`` the dynamic controller reads (required for a ``StateSpace``).
+
+    Returns
+    -------
+    LPVModel
+        The closed loop; its ``feedback`` holds the controller. Outputs gain ``u_<input>``.
+    """
+    if not isinstance(model, LPVModel):
+        raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.LPVModel", "with_feedback")
+    if model.feedback is not None:
+        raise InvalidParameterError("model", "a closed loop", "close the loop on the open-loop model (combine the "
+                                    "controllers into one)", "with_feedback")
+    cols = _input_columns(model, input)
+    m = len(cols)
+    u_names = tuple(f"u_{model.inputs[c]}" for c in cols)
+    import control
+
+    is_dynamic = isinstance(controller, control.StateSpace) or (
+        isinstance(controller, (list, tuple)) and controller and isinstance(controller[0], control.StateSpace))
+    if is_dynamic:
+        if not measurements:
+            raise InvalidParameterError("measurements", measurements, f"name the outputs the controller reads, from "
+                                        f"{list(model.outputs)}", "with_feedback")
+        bad = [y for y in measurements if y not in model.outputs]
+        if bad:
+            raise InvalidParameterError("measurements", bad, f"choose from {list(model.outputs)}", "with_feedback")
+        rows = tuple(model.outputs.index(y) for y in measurements)
+        mats, nc, desc = _dynamic(model, controller, m, len(rows))
+        fb = DynamicFeedback(model, cols, rows, mats, nc, desc)
+        states = tuple(model.states[:model.free_states]) + tuple(f"xc{i + 1}" for i in range(nc)) + \
+            tuple(model.states[model.free_states:])
+        T = np.eye(model.size + nc)
+        T[np.ix_(fb._perm(), fb._perm())] = np.block([[model.transform_matrix, np.zeros((model.size, nc))],
+                                                      [np.zeros((nc, model.size)), np.eye(nc)]])
+        free = model.free_states + nc
+    else:
+        if measurements:
+            raise InvalidParameterError("measurements", measurements, "state feedback reads the whole state; "
+                                        "measurements apply to a StateSpace controller", "with_feedback")
+        gain, desc = _state_gain(model, controller, m)
+        fb = StateFeedback(model, cols, gain, desc)
+        states, T, free = model.states, model.transform_matrix, model.free_states
+    A_grid = np.stack([fb.rate_polynomial(float(L)) for L in model.spans])
+    B_grid = np.stack([fb.B(float(L)) for L in model.spans])
+    C_grid = np.stack([fb.C(float(L)) for L in model.spans])
+    D = np.vstack([model.D, np.zeros((m, model.D.shape[1]))])
+    return replace(model, coefficients_grid=A_grid, B_grid=B_grid, C_grid=C_grid, D=D, states=states,
+                   outputs=tuple(model.outputs) + u_names, transform_matrix=T, free_states=free, feedback=fb)
