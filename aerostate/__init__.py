@@ -13,8 +13,8 @@ The public API is re-exported here.
 
 from . import schedule, structure  # noqa: F401  (aerostate.schedule.ramp, aerostate.structure.mesh, ...)
 from .aero import rfa
-from .lmi import (Certificate, LPVModel, RateLimits, certify, lpv, morphing_envelope,  # noqa: F401
-                  rate_limits)
+from .lmi import (Certificate, LPVModel, RateLimits, Synthesis, certify, lpv, morphing_envelope,  # noqa: F401
+                  rate_limits, synthesize)
 from .lti import modal_basis, statespace
 from .model import AeroelasticModel, build_model
 from .stability import DivergenceResult, FlutterResult, PKOptions, divergence, flutter
@@ -25,6 +25,6 @@ from .wing import Section, Wing, asapp, goland, load_wing, patil_hale
 
 __version__ = "0.1.0"
 __all__ = ["AeroelasticModel", "Certificate", "DivergenceResult", "FlutterResult", "LPVModel", "Modes", "PKOptions",
-           "RateLimits", "Section", "Simulation", "Wing", "aero_family", "asapp", "build_model", "certify",
+           "RateLimits", "Section", "Simulation", "Synthesis", "Wing", "aero_family", "asapp", "build_model", "certify",
            "divergence", "flutter", "goland", "load_wing", "lpv", "modal_basis", "modes", "morphing_envelope",
-           "patil_hale", "rate_limits", "rfa", "schedule", "simulate", "statespace"]
+           "patil_hale", "rate_limits", "rfa", "schedule", "simulate", "statespace", "synthesize"]

@@ -17,8 +17,9 @@ from .envelope import Envelope, frozen_limits, morphing_envelope, pk_flutter_tab
 from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
 from .lpvmodel import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, LPVModel, lpv
 from .solver import SDPSolution, rate_vertices, solve_clarabel
+from .synthesis import Synthesis, synthesize
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA", "DEFAULT_GAMMA_FACTOR", "DEFAULT_LPV_LAGS",
-           "DEFAULT_LPV_MODES", "Certificate", "DynamicFeedback", "Envelope", "LPVModel", "RateLimits", "SDPSolution", "StateFeedback", "certify",
+           "DEFAULT_LPV_MODES", "Certificate", "DynamicFeedback", "Envelope", "LPVModel", "RateLimits", "SDPSolution", "StateFeedback", "Synthesis", "certify",
            "check_certificate", "decay_rate", "frozen_limits", "lpv", "morphing_envelope", "pk_flutter_table",
-           "pk_limits", "rate_limits", "rate_vertices", "sdp_pool", "solve_clarabel", "with_feedback"]
+           "pk_limits", "rate_limits", "rate_vertices", "sdp_pool", "solve_clarabel", "synthesize", "with_feedback"]

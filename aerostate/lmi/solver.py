@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from .lpvmodel import LPVModel
 
-__all__ = ["SDPSolution", "rate_vertices", "solve_clarabel"]
+__all__ = ["SDPSolution", "rate_vertices", "sample_points", "solve_clarabel"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,28 @@ def _lyap_map(A: NDArray, S: NDArray) -> NDArray:
     return (np.kron(A.T, I) + np.kron(I, A.T)) @ S
 
 
+def sample_points(g: NDArray, interior: int = 1) -> list[tuple[float, int, float, list[tuple[int, int]]]]:
+    """Where the LMIs of a piecewise-affine Lyapunov matrix on the grid ``g`` are imposed.
+
+    Every grid span with each neighbouring slope, and ``interior`` points inside each interval
+    (the matrix there is the affine combination of its two ends). Returns
+    ``(span, k, t, slopes)``: the matrix is ``(1 - t) X_k + t X_{k+1}`` and ``slopes`` lists the
+    ``(i, j)`` pairs whose ``(X_j - X_i) / (g_j - g_i)`` is ``dX/dL`` there.
+
+    >>> [(L, k, t, sl) for L, k, t, sl in sample_points(np.array([0.0, 1.0]))]
+    [(0.0, 0, 0.0, [(0, 1)]), (1.0, 1, 0.0, [(0, 1)]), (0.5, 0, 0.5, [(0, 1)])]
+    """
+    n_g = g.size
+    samples = []
+    for k in range(n_g):
+        sl = ([(k - 1, k)] if k > 0 else []) + ([(k, k + 1)] if k < n_g - 1 else [])
+        samples.append((float(g[k]), k, 0.0, sl))
+    for k in range(n_g - 1):
+        for t in np.arange(1, interior + 1) / (interior + 1):
+            samples.append((float(g[k] + t * (g[k + 1] - g[k])), k, float(t), [(k, k + 1)]))
+    return samples
+
+
 def solve_clarabel(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | None, acceleration: float,
                    margin: float, interior: int = 1, floor: float = 1.0) -> SDPSolution:
     """One SDP on the sample points (grid spans with each neighbouring slope, ``interior`` points per interval).
@@ -126,16 +148,7 @@ def solve_clarabel(model: LPVModel, rates, g: NDArray, decay: float, gamma: floa
         Pk = mat(S @ p[k])
         cons += [Pk >> I, Pk << (gamma * I if minimise else s * I)]
     count = 0
-    # sample points: every grid span with each neighbouring slope, and `interior` points
-    # inside each interval (P there is the affine combination of its two ends)
-    samples = []  # (span, k_left, weight of P_{k+1}, slopes as (k_lo, k_hi) pairs)
-    for k in range(n_g):
-        sl = ([(k - 1, k)] if k > 0 else []) + ([(k, k + 1)] if k < n_g - 1 else [])
-        samples.append((g[k], k, 0.0, sl))
-    for k in range(n_g - 1):
-        for t in np.arange(1, interior + 1) / (interior + 1):
-            samples.append((g[k] + t * (g[k + 1] - g[k]), k, float(t), [(k, k + 1)]))
-    for L, k, t, sl in samples:
+    for L, k, t, sl in sample_points(g, interior):
         c = model.rate_polynomial(L)[:, :f, :f] / w
         pk = p[k] if t == 0 else (1 - t) * p[k] + t * p[k + 1]
         slopes = [S @ (p[j] - p[i]) / (g[j] - g[i]) for i, j in sl]

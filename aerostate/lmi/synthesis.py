@@ -1,0 +1,243 @@
+"""Gain-scheduled state-feedback synthesis for a morphing wing, certified under bounded morphing rates.
+
+What enters: an open-loop :class:`~aerostate.lmi.lpvmodel.LPVModel`, a rate box, a required
+decay rate and amplification bound, the input to drive, optionally an effort bound. What
+leaves: a :class:`Synthesis` with the gains ``K(L)`` at the grid spans (linear between them),
+the closed loop (:meth:`~aerostate.lmi.LPVModel.with_feedback`) and its certificate, proven
+by :func:`aerostate.certify` on that closed loop and re-checked densely like every certificate.
+
+Formulation (docs/control.md). With ``Y(L) = P(L)^-1`` and ``W(L) = K(L) Y(L)``, the
+closed-loop condition ``A_cl' P + P A_cl + r dP/dL + 2 alpha P < 0`` for ``A_cl = A - B K``,
+multiplied by ``Y`` on both sides (``Y (dP/dL) Y = -dY/dL``), becomes the LMI
+
+    A Y + Y A' - B W - W' B' - r dY/dL + 2 alpha Y < 0,     I / gamma <= Y <= I,
+
+affine in ``(Y, W)`` and in ``(r, r^2, a)``: it is imposed at the vertices of the rate triangle
+(:func:`~aerostate.lmi.solver.rate_vertices`), the accelerations ``+-a_max`` and the sample
+points of a piecewise-affine ``(Y, W)`` on the grid. The gains are ``K_k = W_k Y_k^-1`` at the
+grid spans. Between grid spans ``W Y^-1`` is not linear, so the synthesis LMIs alone prove
+nothing about the implemented (linearly interpolated) ``K``: the closed loop is certified
+afresh by :func:`aerostate.certify` (a piecewise-affine ``P``, dense re-check). That
+certificate is the result's proof.
+
+Effort: with ``[[Y, W'], [W, c I]] >= 0`` (convex, so the grid spans suffice) the command
+obeys ``|u(t)|^2 <= c z(t)' P z(t) <= c z(0)' P z(0) <= c gamma |z(0)|^2``. The energy
+coordinates measure the structural energy at the reference span as ``|z|^2 / 2``, so for
+initial states of energy ``E0`` (structural states, any lag states within the same norm)
+``|u(t)| <= sqrt(2 c gamma E0)``. ``effort`` fixes that bound for ``E0 = 1 J``; without it the
+synthesis minimises it (which also keeps the gains moderate).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..checks import integer, interval, real
+from ..errors import InvalidParameterError
+from .certificate import Certificate, certify, initial_grid, validate_box
+from .feedback import _input_columns
+from .lpvmodel import LPVModel
+from .solver import rate_vertices, sample_points
+
+__all__ = ["Synthesis", "synthesize"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Synthesis:
+    """Result of :func:`synthesize`.
+
+    Attributes
+    ----------
+    status : str
+        ``"certified"`` (the synthesis LMIs were feasible and the closed loop with the
+        interpolated gains passed :func:`aerostate.certify`), ``"not certified"`` (the
+        synthesis was feasible, the closed-loop certificate was not: see ``certificate``),
+        ``"infeasible"`` (no gain of this form meets the specification) or ``"solver_failed"``.
+    message : str
+    gains : ndarray (K, m, N)
+        ``K`` at the grid spans (``u = -K z``, LPV coordinates; zeros on the gust-filter states).
+    spans : ndarray (K,)
+        The grid spans of the gains.
+    inputs : tuple of str
+    closed_loop : LPVModel or None
+    certificate : Certificate or None
+        The closed loop's certificate (its ``alpha``, ``gamma_proven``, dense-check margin).
+    effort_bound : float or None
+        Proven bound on ``|u(t)|`` (input units, e.g. N m) for every maneuver in the box from
+        initial states of unit energy (1 J), from the synthesis LMIs.
+    rates, decay, gamma, acceleration : the specification.
+    solver : dict
+    """
+
+    status: str
+    message: str
+    gains: NDArray[np.float64]
+    spans: NDArray[np.float64]
+    inputs: tuple[str, ...]
+    closed_loop: LPVModel | None = field(repr=False)
+    certificate: Certificate | None = field(repr=False)
+    effort_bound: float | None
+    rates: tuple[float, float]
+    decay: float
+    gamma: float
+    acceleration: float
+    solver: dict = field(default_factory=dict)
+
+    @property
+    def certified(self) -> bool:
+        return self.status == "certified"
+
+    def gain(self, span: float) -> NDArray[np.float64]:
+        """``K(span)``, linear between the grid spans (what the closed loop implements)."""
+        return self.closed_loop.feedback.K(span) if self.closed_loop is not None else np.nan * self.gains[0]
+
+
+def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.float64]:
+    """Scale of each input so that ``B_u s`` is comparable to the free-response matrix (well-posed LMIs)."""
+    L = 0.5 * (model.spans[0] + model.spans[-1])
+    A = model.A(L)[:f, :f]
+    B = model.B(L)[:f][:, cols]
+    return np.linalg.norm(A, 2) / np.maximum(np.linalg.norm(B, axis=0), 1e-300) / model.omega_ref
+
+
+def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
+               decay: float = 0.0, gamma: float = 1000.0, input: str | tuple[str, ...] = "torque",
+               effort: float | None = None, acceleration: float = 0.0, margin: float = 1e-6,
+               certify_options: dict | None = None) -> Synthesis:
+    """Gain-scheduled state feedback ``u = -K(L) z`` proven for every maneuver in the rate box.
+
+    Parameters
+    ----------
+    model : LPVModel
+        The open loop (e.g. ``aerostate.lpv(family, speed)``).
+    rates : (float, float)
+        Morphing-rate box ``[r_lo, r_hi]`` (m/s, extension positive).
+    spans : (float, float), optional
+        Span range (default the model's).
+    decay : float
+        Required decay rate ``alpha`` (1/s) of the closed loop.
+    gamma : float
+        Amplification bound (``I <= P <= gamma I``; ``|z(t)| <= sqrt(gamma) e^{-alpha t} |z(0)|``).
+    input : str or tuple of str
+        Inputs the controller drives (default ``"torque"``).
+    effort : float, optional
+        Bound on ``|u(t)|`` (input units) for initial states of 1 J; default: minimised.
+    acceleration : float
+        Bound on ``|Ldot_dot|`` (m/s^2) covered (0: constant-rate segments only).
+    margin : float
+        Strictness of the synthesis LMIs (scaled problem).
+    certify_options : dict, optional
+        Passed to the closed-loop :func:`aerostate.certify`.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> from functools import partial
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 150.0, spans=(6.096, 6.858), modes=2, lags=1,
+    ...                   points=3)
+    >>> bool(max(m.frozen_eigenvalues(L).real.max() for L in (6.096, 6.5, 6.858)) > 0)   # past flutter: unstable
+    True
+    >>> s = synthesize(m, rates=(-2.0, 2.0), decay=0.5, gamma=1e3)
+    >>> s.status, s.certificate.worst_margin < 0
+    ('certified', True)
+    """
+    import cvxpy as cp
+
+    rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
+    decay = real(decay, "decay", "synthesize", low=0.0, unit="1/s")
+    gamma = real(gamma, "gamma", "synthesize", low=1.0)
+    if effort is not None:
+        effort = real(effort, "effort", "synthesize", low=0.0, low_open=True)
+    if model.feedback is not None:
+        raise InvalidParameterError("model", "a closed loop", "synthesise on the open-loop model", "synthesize")
+    cols = _input_columns(model, input)
+    f, N, w = model.free_states, model.size, model.omega_ref
+    g = initial_grid(model, spans)
+    su = _input_scale(model, cols, f)
+    t0 = time.perf_counter()
+    Y = [cp.Variable((f, f), symmetric=True) for _ in g]
+    W = [cp.Variable((len(cols), f)) for _ in g]
+    c = cp.Variable(nonneg=True)
+    I = np.eye(f)
+    cons = []
+    for Yk, Wk in zip(Y, W):
+        cons += [Yk >> I / gamma, Yk << I, cp.bmat([[Yk, Wk.T], [Wk, c * np.eye(len(cols))]]) >> 0]
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    count = 0
+    for L, k, t, sl in sample_points(g):
+        co = model.rate_polynomial(L)[:, :f, :f] / w
+        Bu = model.B(L)[:f][:, cols] * su / w
+        Ys = Y[k] if t == 0 else (1 - t) * Y[k] + t * Y[k + 1]
+        Ws = W[k] if t == 0 else (1 - t) * W[k] + t * W[k + 1]
+        slopes = [(Y[j] - Y[i]) / (g[j] - g[i]) for i, j in sl]
+        for v1, v2 in rate_vertices(*rates):
+            for a in accs:
+                A = co[0] + v1 * co[1] + v2 * co[2] + a * co[3]
+                base = A @ Ys + Ys @ A.T - Bu @ Ws - Ws.T @ Bu.T + (2 * decay / w) * Ys
+                for dY in (slopes if v1 != 0 else slopes[:1]):
+                    M = base - (v1 / w) * dY
+                    cons.append(0.5 * (M + M.T) << -margin * I)
+                    count += 1
+    # c bounds |u|^2 / (z'Pz) for the scaled input (u = su * u_scaled): effort^2 = 2 gamma c su^2 (E0 = 1 J)
+    if effort is not None:
+        cons.append(c <= float(np.min(effort**2 / (2 * gamma * su**2))))
+    prob = cp.Problem(cp.Minimize(c), cons)
+    info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": f, "input_scale": su.tolist()}
+    spec = dict(rates=rates, decay=decay, gamma=gamma, acceleration=acceleration)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.CLARABEL)
+        info["warnings"] = [str(x.message) for x in caught]
+    except cp.error.SolverError as exc:
+        info.update(status="SolverError", solve_time=time.perf_counter() - t0)
+        return Synthesis("solver_failed", f"Clarabel raised: {exc}", np.full((g.size, len(cols), N), np.nan), g,
+                         tuple(model.inputs[i] for i in cols), None, None, None, solver=info, **spec)
+    info.update(status=str(prob.status), solve_time=time.perf_counter() - t0)
+    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) or c.value is None or Y[0].value is None:
+        st = "infeasible" if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) else "solver_failed"
+        return Synthesis(st, f"no gain of this form meets the specification (solver status {prob.status})",
+                         np.full((g.size, len(cols), N), np.nan), g, tuple(model.inputs[i] for i in cols), None, None,
+                         None, solver=info, **spec)
+    K = np.zeros((g.size, len(cols), N))
+    for k in range(g.size):
+        K[k, :, :f] = su[:, None] * np.linalg.solve(Y[k].value.T, W[k].value.T).T    # K = su W Y^-1
+    bound = float(np.max(np.sqrt(2 * gamma * float(c.value)) * su))
+    return _certified(model, K, g, cols, bound, info, spec, certify_options or {})
+
+
+def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info: dict, spec: dict,
+               options: dict) -> Synthesis:
+    """Close the loop with the gains on ``g`` and certify it independently of the synthesis LMIs."""
+    from dataclasses import replace
+
+    names = tuple(model.inputs[i] for i in cols)
+    if g.size == model.spans.size and np.allclose(g, model.spans):
+        closed = model.with_feedback(K, input=names)
+    else:   # a sub-range of the model: gains on the synthesis grid, linear between (held outside)
+        def gain(L: float, K=K, g=g) -> NDArray:
+            j = int(np.clip(np.searchsorted(g, L) - 1, 0, g.size - 2))
+            t = float(np.clip((L - g[j]) / (g[j + 1] - g[j]), 0.0, 1.0))
+            return (1 - t) * K[j] + t * K[j + 1]
+
+        closed = model.with_feedback(gain, input=names)
+    opts = dict(options)
+    opts.setdefault("spans", (float(g[0]), float(g[-1])))
+    cert = certify(closed, rates=spec["rates"], decay=spec["decay"], gamma=spec["gamma"],
+                   acceleration=spec["acceleration"], **opts)
+    if cert.feasible:
+        st, msg = "certified", ""
+    else:
+        st = "not certified"
+        msg = (f"the synthesis LMIs were feasible but the closed loop with the interpolated gains was not certified "
+               f"({cert.status}: {cert.message}); refine the LPV grid (points=) or relax the specification")
+    log.info("synthesis: %s, effort bound %.4g, %d LMIs", st, bound, info["lmis"])
+    return replace(Synthesis(st, msg, K, g, names, closed, cert, bound, solver=info, **spec))
