@@ -1,0 +1,315 @@
+"""Rate-bounded L2 gain of an LPV model: a proven bound on gust -> load over all maneuvers in a box.
+
+What enters: an LPV model (open or closed loop), a rate box, the performance input and outputs
+(e.g. ``("gust", "root_bending_moment")``). What leaves: a :class:`GainCertificate` with a
+proven bound ``gamma_l2`` such that ``||y||_2 <= gamma_l2 ||w||_2`` from rest, for every
+maneuver in the span range with ``r(t)`` in the box (and ``|a| <= a_max``), beside the frozen
+H-infinity norms at the grid spans (each a lower bound of the rate-0 gain).
+
+Formulation (bounded-real lemma with a span-dependent ``P``; docs/control.md). With
+``V = x' P(L) x`` on the *whole* state (the gust-filter states carry the input), ``dV/dt + |y|^2 -
+g^2 |w|^2 <= 0`` for all ``x, w`` if
+
+    [[A'P + PA + r dP/dL + C'C/g,   P B],
+     [B'P,                        -g I]]  <= 0,
+
+equivalently (Schur) the LMI ``[[A'P + PA + r dP/dL, PB, C'], [B'P, -g I, D'], [C, D, -g I]] <= 0``,
+affine in ``(P, g)`` and in ``(r, r^2, a)``; integrating from rest gives ``||y|| <= g ||w||``.
+``P`` is piecewise affine on the grid, the LMI is imposed at the sample points and the rate
+vertices, the smallest ``g`` certified on the grid is found by bisection on the always-feasible margin
+form (to ``rtol``), and the solution is re-checked densely (spans between grid
+spans, rates inside the box) by eigenvalues; where it fails the grid is refined, as for
+:func:`aerostate.certify`. Time is scaled by ``omega_ref`` and the outputs by the largest
+frozen norm (both leave the gain's value unchanged after undoing them).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..checks import integer
+from ..errors import InvalidParameterError
+from .certificate import initial_grid, validate_box
+from .lpvmodel import LPVModel
+from .solver import rate_vertices, sample_points
+
+__all__ = ["GainCertificate", "hinf_norm", "l2_gain"]
+
+log = logging.getLogger(__name__)
+
+
+def hinf_norm(A: NDArray, B: NDArray, C: NDArray, D: NDArray | None = None, rtol: float = 1e-6) -> float:
+    """H-infinity norm of a stable ``(A, B, C, D)``: bisection on the Hamiltonian's imaginary eigenvalues.
+
+    ``inf`` when ``A`` has an eigenvalue with ``Re >= 0``. (Boyd, Balakrishnan & Kabamba 1989: ``g``
+    exceeds the norm iff the Hamiltonian of ``g`` has no eigenvalue on the imaginary axis.)
+
+    Examples
+    --------
+    >>> round(hinf_norm(np.array([[-1.0]]), np.array([[1.0]]), np.array([[2.0]])), 6)   # 2/(s+1): peak 2 at 0
+    2.0
+    """
+    A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C))
+    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, dtype=float))
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return float("inf")
+    # a lower bound from a frequency sweep, an upper bound by doubling
+    poles = np.linalg.eigvals(A)
+    ws = np.unique(np.concatenate([[0.0], np.abs(poles.imag), np.geomspace(1e-3, 10 * np.abs(poles).max(), 200)]))
+    n = A.shape[0]
+
+    def sigma(wf: float) -> float:
+        return float(np.linalg.svd(C @ np.linalg.solve(1j * wf * np.eye(n) - A, B) + D, compute_uv=False)[0])
+
+    lo = max(sigma(wf) for wf in ws)
+    dmax = np.linalg.svd(D, compute_uv=False)[0] if D.size else 0.0
+    lo = max(lo, dmax)
+
+    def crosses(g: float) -> bool:
+        R = g * g * np.eye(D.shape[1]) - D.T @ D
+        Ri = np.linalg.inv(R)
+        H = np.block([[A + B @ Ri @ D.T @ C, B @ Ri @ B.T],
+                      [-C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C, -(A + B @ Ri @ D.T @ C).T]])
+        ev = np.linalg.eigvals(H)
+        return bool(np.any(np.abs(ev.real) <= 1e-8 * max(1.0, np.abs(ev).max())))
+
+    hi = 2.0 * lo if lo > 0 else 1.0
+    while crosses(hi):
+        hi *= 2.0
+    lo = max(lo, dmax * (1 + 1e-12))
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if crosses(mid):
+            lo = mid
+        else:
+            hi = mid
+    return float(hi)
+
+
+@dataclass(frozen=True)
+class GainCertificate:
+    """Result of :func:`l2_gain`.
+
+    Attributes
+    ----------
+    status : str
+        ``"feasible"`` (a verified bound), ``"infeasible"`` (no bound on this grid, e.g. the
+        model is not stable over the box) or ``"solver_failed"``.
+    message : str
+    gamma_l2 : float or None
+        The proven bound ``||y||_2 / ||w||_2`` (output units per input unit, e.g. N m per m/s of
+        gust), over every maneuver in the box from rest.
+    frozen_hinf : ndarray (K,)
+        H-infinity norms of the frozen systems at the grid spans, rate 0 (lower bounds of the
+        rate-0 gain; ``inf`` where a frozen system is unstable).
+    inputs, outputs : tuple of str
+    rates, spans : (float, float)
+    acceleration : float
+    grid : ndarray
+    worst_margin : float
+        Largest eigenvalue of the (scaled) bounded-real matrix over the dense re-check
+        (negative: verified).
+    solver : dict
+    """
+
+    status: str
+    message: str
+    gamma_l2: float | None
+    frozen_hinf: NDArray[np.float64]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    rates: tuple[float, float]
+    spans: tuple[float, float]
+    acceleration: float
+    grid: NDArray[np.float64]
+    worst_margin: float
+    solver: dict = field(default_factory=dict)
+    _P: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "feasible"
+
+
+def _performance(model: LPVModel, performance) -> tuple[list[int], list[int]]:
+    if not (isinstance(performance, (tuple, list)) and len(performance) == 2):
+        raise InvalidParameterError("performance", performance, "give (inputs, outputs), e.g. "
+                                    "('gust', 'root_bending_moment')", "l2_gain")
+    ins, outs = ((p,) if isinstance(p, str) else tuple(p) for p in performance)
+    bad = [i for i in ins if i not in model.inputs] + [o for o in outs if o not in model.outputs]
+    if bad or not ins or not outs:
+        raise InvalidParameterError("performance", performance, f"inputs from {list(model.inputs)}, outputs from "
+                                    f"{list(model.outputs)}", "l2_gain")
+    return [model.inputs.index(i) for i in ins], [model.outputs.index(o) for o in outs]
+
+
+def _blocks(model: LPVModel, L: float, cols, rows):
+    return model.B(L)[:, cols], model.C(L)[rows], model.D[np.ix_(rows, cols)]
+
+
+def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performance=("gust", "root_bending_moment"),
+            spans: tuple[float, float] | None = None, acceleration: float = 0.0, grid: NDArray | None = None,
+            refinements: int = 2, margin: float = 1e-7, dense_spans: int = 6, dense_rates: int = 7,
+            rtol: float = 2e-3) -> GainCertificate:
+    """Proven L2-gain bound from ``performance[0]`` to ``performance[1]`` over every maneuver in the box.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> from functools import partial
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 90.0, spans=(6.096, 6.858), modes=2, lags=1,
+    ...                   points=3)
+    >>> g = l2_gain(m, rates=(-1.0, 1.0))
+    >>> g.status, bool(g.gamma_l2 >= g.frozen_hinf.max())
+    ('feasible', True)
+    """
+    rates, spans = validate_box(model, rates, spans, 0.0, None, acceleration)
+    refinements = integer(refinements, "refinements", "l2_gain", low=0)
+    cols, rows = _performance(model, performance)
+    g = initial_grid(model, spans) if grid is None else np.asarray(grid, dtype=float)
+    frozen = np.array([hinf_norm(model.A(L), *_blocks(model, L, cols, rows)) for L in model.spans
+                       if spans[0] - 1e-9 <= L <= spans[1] + 1e-9])
+    scale = float(np.max(frozen[np.isfinite(frozen)], initial=0.0)) or 1.0
+    names = (tuple(model.inputs[c] for c in cols), tuple(model.outputs[r] for r in rows))
+    if not np.all(np.isfinite(frozen)):
+        return GainCertificate("infeasible", "a frozen system in the span range is unstable: no finite L2 gain",
+                               None, frozen, *names, rates, spans, acceleration, g, np.nan)
+    total = 0.0
+    for it in range(refinements + 1):
+        t0 = time.perf_counter()
+        res = _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol)
+        total += time.perf_counter() - t0
+        if res[0] != "feasible":
+            return GainCertificate(res[0], res[1], None, frozen, *names, rates, spans, acceleration, g, np.nan,
+                                   {**res[3], "total_time": total, "refinements": it})
+        _, _, (P, gam), info = res
+        worst, bad = _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates)
+        if worst < 0:
+            info.update(total_time=total, refinements=it)
+            return GainCertificate("feasible", "", gam * scale, frozen, *names, rates, spans, acceleration, g, worst,
+                                   info, P)
+        mids = 0.5 * (g[1:] + g[:-1])
+        g = np.sort(np.concatenate([g, mids[bad]]))
+        log.info("L2-gain certificate failed the dense check (%.3g); refining to %d spans", worst, g.size)
+    return GainCertificate("infeasible", f"the grid conditions were feasible but the dense re-check failed after "
+                           f"{refinements} refinements (worst {worst:.3g}): no bound proven", None, frozen, *names,
+                           rates, spans, acceleration, g, worst, info)
+
+
+def _brl(A, Bw, Cz, Dz, P, dP, v1, gam, w, scale):
+    """The scaled bounded-real matrix (numpy or cvxpy expressions)."""
+    import cvxpy as cp
+
+    mod = cp if any(isinstance(x, cp.Expression) for x in (P, dP, gam)) else np
+    top = A.T @ P + P @ A + (v1 / w) * dP
+    blk = mod.bmat([[top, P @ (Bw / w), (Cz / scale).T],
+                    [(Bw / w).T @ P, -gam * np.eye(Bw.shape[1]), (Dz / scale).T],
+                    [Cz / scale, Dz / scale, -gam * np.eye(Cz.shape[0])]])
+    return blk
+
+
+def _margin(model, rates, g, acceleration, cols, rows, scale, gam, p_max):
+    """The margin form at a fixed bound: minimise ``s`` with every bounded-real matrix ``<= s I`` (always feasible).
+
+    ``gam`` is certified on the grid iff ``s < 0`` (by a margin). Returns ``(status, s, P, info)``.
+    """
+    import cvxpy as cp
+
+    N, w = model.size, model.omega_ref
+    P = [cp.Variable((N, N), symmetric=True) for _ in g]
+    s = cp.Variable()
+    cons = [c for Pk in P for c in (Pk >> np.eye(N) / p_max, Pk << np.eye(N))] + [s >= -1.0]
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    count = 0
+    for L, k, t, sl in sample_points(g):
+        co = model.rate_polynomial(L) / w
+        Bw, Cz, Dz = _blocks(model, L, cols, rows)
+        Ps = P[k] if t == 0 else (1 - t) * P[k] + t * P[k + 1]
+        slopes = [(P[j] - P[i]) / (g[j] - g[i]) for i, j in sl]
+        for v1, v2 in rate_vertices(*rates):
+            for a in accs:
+                A = co[0] + v1 * co[1] + v2 * co[2] + a * co[3]
+                for dP in (slopes if v1 != 0 else slopes[:1]):
+                    M = _brl(A, Bw, Cz, Dz, Ps, dP, v1, gam, 1.0, scale)
+                    cons.append(0.5 * (M + M.T) << s * np.eye(M.shape[0]))
+                    count += 1
+    prob = cp.Problem(cp.Minimize(s), cons)
+    info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": N}
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.CLARABEL)
+        info["warnings"] = [str(x.message) for x in caught]
+    except cp.error.SolverError as exc:
+        return "solver_failed", np.nan, None, {**info, "status": "SolverError", "message": str(exc)}
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or s.value is None:
+        return "solver_failed", np.nan, None, {**info, "status": str(prob.status)}
+    return "ok", float(s.value), np.asarray([Pk.value for Pk in P]), {**info, "status": str(prob.status)}
+
+
+def _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol=2e-3, p_max=1e6):
+    """The smallest bound certified on the grid, by bisection (in log) on the margin form.
+
+    Minimising the bound directly ended in numerical errors whenever the grid was too coarse
+    for it (measured: 3 grid spans), so every solve here is the always-feasible margin form.
+    Returns ``(status, message, (P, bound), info)`` with the bound in scaled units.
+    """
+    t0 = time.perf_counter()
+    solves, hi, found = 0, 1.0, None
+    while found is None and hi < 1e6:          # bracket: double until certified
+        st, sv, P, info = _margin(model, rates, g, acceleration, cols, rows, scale, hi, p_max)
+        solves += 1
+        if st != "ok":
+            return "solver_failed", f"Clarabel failed at bound {hi * scale:.4g}: {info.get('message', '')}", None, info
+        if sv < -margin:
+            found = (P, hi)
+        else:
+            hi *= 2.0
+    if found is None:
+        return "infeasible", f"no bound below {1e6 * scale:.3g} is certified on this grid", None, \
+            {"solves": solves, "solve_time": time.perf_counter() - t0}
+    lo = hi / 2.0 if solves > 1 else 0.25
+    while hi / lo - 1 > rtol:
+        mid = float(np.sqrt(lo * hi))
+        st, sv, P, info = _margin(model, rates, g, acceleration, cols, rows, scale, mid, p_max)
+        solves += 1
+        if st == "ok" and sv < -margin:
+            hi, found = mid, (P, mid)
+        else:
+            lo = mid
+    info.update(solves=solves, solve_time=time.perf_counter() - t0, bisection_rtol=rtol)
+    return "feasible", "", found, info
+
+
+def _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates):
+    """Largest eigenvalue of the bounded-real matrix on dense spans and rates (negative: verified)."""
+    w = model.omega_ref
+    rs = np.linspace(rates[0], rates[1], max(dense_rates, 2))
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    worst, bad = -np.inf, []
+    for k in range(g.size - 1):
+        dP = (P[k + 1] - P[k]) / (g[k + 1] - g[k])
+        wk = -np.inf
+        for s in np.linspace(0.0, 1.0, max(dense_spans, 2)):
+            L = g[k] + s * (g[k + 1] - g[k])
+            Ps = (1 - s) * P[k] + s * P[k + 1]
+            if np.linalg.eigvalsh(Ps)[0] <= 0:
+                wk = np.inf
+                continue
+            co = model.rate_polynomial(L) / w
+            Bw, Cz, Dz = _blocks(model, L, cols, rows)
+            for r in rs:
+                for a in accs:
+                    A = co[0] + r * co[1] + r * r * co[2] + a * co[3]
+                    M = _brl(A, Bw, Cz, Dz, Ps, dP, r, gam, 1.0, scale)
+                    wk = max(wk, float(np.linalg.eigvalsh(0.5 * (M + M.T))[-1]))
+        if wk >= 0:
+            bad.append(k)
+        worst = max(worst, wk)
+    return float(worst), bad
