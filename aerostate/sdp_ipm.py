@@ -33,6 +33,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dtrtrs as _trtrs
+
 from aerostate.errors import InvalidParameterError
 from aerostate.threads import blas_threads
 
@@ -679,13 +682,9 @@ class _Kernel:
                 self.targets.append((int(keys[start, 0]), int(keys[start, 1]), slice(start, i)))
                 start = i
         self.tridiagonal = all(c - r <= 1 for r, c, _ in self.targets)
-        # gather indices of S'(X (x) Y)S from G[(c, c'), (r, r')] = sum X[c, c'] Y[r, r'] (see _schur)
+        # flat indices (i, j) and (j, i) of the svec entries, and the svec weights (see schur)
         i, j = self.iu, self.ju
-        k, l = self.iu, self.ju
-        self.R1 = j[:, None] * f + l[None, :]
-        self.C1 = i[:, None] * f + k[None, :]
-        self.R2 = j[:, None] * f + k[None, :]
-        self.C2 = i[:, None] * f + l[None, :]
+        self.ij, self.ji = i * f + j, j * f + i
         cvec = np.where(i == j, 0.5, 1.0 / _SQRT2)
         self.cc2 = 2.0 * cvec[:, None] * cvec[None, :]
         self.c = np.zeros(self.n)
@@ -729,10 +728,13 @@ class _Kernel:
         ``P -> B1 Y + Y B1'`` with ``Y = V (B2' P + P B2) V`` is, on column-major ``vec``,
         ``V (x) U + U (x) V + Q2' (x) Q1 + Q1 (x) Q2'`` with ``Q1 = B1 V``, ``Q2' = V B2'``,
         ``U = B1 V B2'``; on the symmetric subspace ``S' (X (x) Y) S = S' (Y (x) X) S``, so
-        the (q, q') block of ``M`` is ``2 S' (sum V (x) U + Q1 (x) Q2') S``. The Kronecker
-        sums over all the pairs of a (q, q') target are one matrix product
-        ``G = sum_t vec(X_t) vec(Y_t)'`` of (f^2 x pairs) by (pairs x f^2), and ``S' . S``
-        gathers four entries of ``G`` per entry of ``M`` (two of ``G + G'``).
+        the (q, q') block of ``M`` is ``2 S' (sum V (x) U + Q1 (x) Q2') S``, entry
+        ``((i,j), (k,l))`` of ``S' (X (x) Y) S`` being
+        ``c_ij c_kl (Y_ik X_jl + Y_il X_jk + Y_jk X_il + Y_jl X_ik)``. The sums over all pairs
+        of a (q, q') target are one matrix product ``T = sum_t vec(Y_t) vec(X_t)'``
+        ((f^2 x pairs) by (pairs x f^2), entries ``T[(i,k), (j,l)]``); one transposed copy
+        puts it in the order ``[(i,j), (k,l)]``, and the four terms are two column and two
+        row selections.
         """
         f, m, g = self.f, self.m, self.g
         Vp = V[self.pair_block]
@@ -741,11 +743,13 @@ class _Kernel:
         U = Q1 @ self.B2T
         ff = f * f
         Vr, Ur, Q1r, Q2r = (a.reshape(-1, ff) for a in (Vp, U, Q1, Q2t))
+        ij, ji = self.ij, self.ji
         M = np.zeros((self.n, self.n))
         for r, c, sl in self.targets:
-            Gm = Vr[sl].T @ Ur[sl] + Q1r[sl].T @ Q2r[sl]
-            H = Gm + Gm.T
-            blk = self.cc2 * (H[self.R1, self.C1] + H[self.R2, self.C2])
+            T = Ur[sl].T @ Vr[sl] + Q2r[sl].T @ Q1r[sl]
+            W1 = T.reshape(f, f, f, f).transpose(0, 2, 1, 3).reshape(ff, ff)
+            C1 = np.take(W1, ij, axis=1) + np.take(W1, ji, axis=1)
+            blk = self.cc2 * (np.take(C1, ij, axis=0) + np.take(C1, ji, axis=0))
             M[r * m:(r + 1) * m, c * m:(c + 1) * m] += blk
             if r != c:
                 M[c * m:(c + 1) * m, r * m:(r + 1) * m] += blk.T
@@ -769,30 +773,33 @@ class _Factor:
     the block recursion ``L_kk L_kk' = A_kk - L_k,k-1 L_k,k-1'``, ``L_k,k-1 = A_k,k-1 L_k-1,k-1^-T``,
     then ``l = L^-1 b``, ``delta = d - l' l``. Raises ``numpy.linalg.LinAlgError`` when ``M`` is
     not numerically positive definite. A problem with other coupling uses a dense Cholesky.
+    LAPACK is called directly (``potrf``, ``trtrs``): the checks of the scipy wrappers cost
+    more than the small triangular solves themselves.
     """
 
     def __init__(self, M: NDArray, g: int, m: int, tridiagonal: bool) -> None:
         self.g, self.m, self.tri = g, m, tridiagonal
         self.n = M.shape[0]
         if not tridiagonal:
-            try:
-                self.cf = scipy.linalg.cho_factor(M, lower=True, check_finite=False)
-            except scipy.linalg.LinAlgError as exc:
-                raise np.linalg.LinAlgError(str(exc)) from exc
+            L, info = _potrf(M, lower=1, clean=1, overwrite_a=0)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"dense Cholesky: leading minor {info} not positive")
+            self.L = L
             return
         Ld, Lo = [], []
         for k in range(g):
             sk = slice(k * m, (k + 1) * m)
             Akk = M[sk, sk].copy()
             if k:
-                Lk = scipy.linalg.solve_triangular(Ld[-1], M[sk, (k - 1) * m:k * m].T, lower=True,
-                                                   check_finite=False).T
+                # L_k,k-1 = A_k,k-1 L_k-1^-T, i.e. L_k-1 L_k,k-1' = A_k,k-1'
+                X, info = _trtrs(Ld[-1], np.asfortranarray(M[sk, (k - 1) * m:k * m].T), lower=1)
+                Lk = X.T
                 Lo.append(Lk)
                 Akk -= Lk @ Lk.T
-            try:
-                Ld.append(scipy.linalg.cholesky(Akk, lower=True, check_finite=False))
-            except scipy.linalg.LinAlgError as exc:
-                raise np.linalg.LinAlgError(f"block {k}: {exc}") from exc
+            L, info = _potrf(Akk, lower=1, clean=1, overwrite_a=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"block {k}: leading minor {info} not positive")
+            Ld.append(L)
         self.Ld, self.Lo = Ld, Lo
         self.l = self._fwd(M[:-1, -1].copy())
         delta = M[-1, -1] - self.l @ self.l
@@ -806,7 +813,7 @@ class _Factor:
             sk = slice(k * m, (k + 1) * m)
             if k:
                 y[sk] -= self.Lo[k - 1] @ y[(k - 1) * m:k * m]
-            y[sk] = scipy.linalg.solve_triangular(self.Ld[k], y[sk], lower=True, check_finite=False)
+            y[sk] = _trtrs(self.Ld[k], y[sk], lower=1)[0]
         return y
 
     def _bwd(self, y: NDArray) -> NDArray:
@@ -815,12 +822,13 @@ class _Factor:
             sk = slice(k * m, (k + 1) * m)
             if k < self.g - 1:
                 y[sk] -= self.Lo[k].T @ y[(k + 1) * m:(k + 2) * m]
-            y[sk] = scipy.linalg.solve_triangular(self.Ld[k], y[sk], lower=True, trans="T", check_finite=False)
+            y[sk] = _trtrs(self.Ld[k], y[sk], lower=1, trans=1)[0]
         return y
 
     def solve(self, rhs: NDArray) -> NDArray:
         if not self.tri:
-            return scipy.linalg.cho_solve(self.cf, rhs, check_finite=False)
+            y = _trtrs(self.L, rhs, lower=1)[0]
+            return _trtrs(self.L, y, lower=1, trans=1)[0]
         y = self._fwd(rhs[:-1].copy())
         ys = (rhs[-1] - self.l @ y) / self.sd
         xs = ys / self.sd
