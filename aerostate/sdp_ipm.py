@@ -59,6 +59,8 @@ FORMS = ("margin", "gamma")
 STATUSES = ("optimal", "infeasible", "failed", "stopped")
 
 _SQRT2 = math.sqrt(2.0)
+#: Iterations without a better usable iterate after which the best one is returned.
+_STALL = 6
 
 
 # --------------------------------------------------------------------------------------
@@ -911,9 +913,41 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
         if not (np.isfinite(v) and v > 0):
             raise InvalidParameterError(name, v, "it must be finite and > 0", where)
     t0 = time.perf_counter()
+    d = _equilibration(problem)
+    scaled = problem if d is None else problem.congruence(d)
+    acc = accept
+    if d is not None and accept is not None:
+        def acc(Q: NDArray) -> bool:
+            return bool(accept(d[:, None] * Q * d[None, :]))
     with blas_threads(1):
-        return _ipm(problem, int(max_iterations), float(feastol), float(abstol), float(reltol), accept, stop_above,
-                    float(accept_residual), int(refine), t0)
+        res = _ipm(scaled, int(max_iterations), float(feastol), float(abstol), float(reltol), acc, stop_above,
+                   float(accept_residual), int(refine), t0)
+    if d is not None and res.P is not None:
+        from dataclasses import replace
+
+        res = replace(res, P=d[:, None] * res.P * d[None, :],
+                      message=res.message + f"; equilibrated (state scales {d.min():.1e} .. {d.max():.1e})")
+    return res
+
+
+def _equilibration(problem: SDPProblem) -> NDArray | None:
+    """Diagonal state scaling ``d`` that gives the lower bound blocks a unit diagonal, or None.
+
+    The interior-point method is not invariant under a congruence ``P -> D P D`` of the
+    data (its starting point and the identity it shifts by are not), and measured with
+    state scales from 1e-4 to 1e4 it failed without this; solving in ``Q = D^-1 P D^-1`` with
+    ``D = diag(-bound_C)^(1/2)`` (geometric mean over the lower bound blocks) undoes such a
+    scaling. None when the lower bounds are already unit (the certificate SDPs: ``P >= I``)
+    or have no positive diagonal.
+    """
+    lo = problem.bound_sign > 0
+    diag = -np.diagonal(problem.bound_C[lo], axis1=1, axis2=2)
+    if not np.all(diag > 0):
+        return None
+    d = np.sqrt(np.exp(np.mean(np.log(diag), axis=0)))
+    if np.max(np.abs(np.log(d))) < 1e-12:
+        return None
+    return d
 
 
 def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol: float, accept, stop_above,
@@ -971,6 +1005,11 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         usable = pres < 1e-6 and relgap < 1e-5
         if usable and (best is None or pres + gap_abs < best[2] + best[3]):
             best = (it, pcost, pres, gap_abs, relgap, x / tau)
+        if best is not None and it - best[0] >= _STALL:
+            return result("optimal", _verdict(problem, best[1]), best[1],
+                          K.smat(best[5][:-1].reshape(g, m)),
+                          f"no progress in {_STALL} iterations after iteration {best[0]} (primal residual "
+                          f"{best[2]:.1e}, relative gap {best[4]:.1e}); returned it", best[2], best[3])
         if best is not None and it > best[0] and pres > 100 * max(best[2], 1e-12):
             # the residuals grew again: the Newton directions lost accuracy near a degenerate optimum
             return result("optimal", _verdict(problem, best[1]), best[1],
