@@ -1,0 +1,316 @@
+"""The structured SDP solver of the certificates (aerostate.sdp_ipm) against independent references.
+
+References, none of them the code under test: today's ``aerostate.lmi._solve`` (cvxpy +
+Clarabel, for the problem builder), Clarabel on the same SDP (the project's reference
+solver), each solver's rigorous dual bound against the other's primal value, and
+eigenvalues computed here (a dense span/rate check of the returned Lyapunov matrices).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+import pytest
+
+import aerostate
+from aerostate.errors import InvalidParameterError
+from aerostate.lmi import _solve
+from aerostate.sdp_ipm import SDPProblem, build_problem, solve_clarabel, solve_structured
+
+FAM = partial(aerostate.asapp, outboard_ea=0.33)
+SMALL = {"modes": 2, "lags": 1, "points": 3}  # 6 free states
+MARGIN = 1e-6
+GAMMA = 1000.0
+# Agreement with Clarabel: its margins end up to ~1e-4 above the optimum on these SDPs
+# (it stops "AlmostSolved" on the degenerate largest-eigenvalue optimum), relative to
+# max(1, |value|).
+TOL = 2e-4
+# A primal value may undercut a rigorous dual bound only by its own (small) infeasibility.
+BOUND_TOL = 1e-5
+
+
+@pytest.fixture(scope="module")
+def small():
+    return {V: aerostate.lpv(FAM, V, **SMALL) for V in (100.0, 145.0, 150.0)}
+
+
+@pytest.fixture(scope="module")
+def twelve():
+    """The default 12-state model at 116 m/s (below flutter) and 145 m/s (above it everywhere)."""
+    return {V: aerostate.lpv(FAM, V) for V in (116.0, 145.0)}
+
+
+def dense_check(model, grid, P, rates, acceleration, decay, per_interval=9, n_rates=9):
+    """Largest eigenvalue of (A'P + PA + r dP/dL + 2 alpha P) / omega_ref on a dense span/rate set,
+    and the extreme eigenvalues of P, computed here from the model's public A(L, r, a)."""
+    f, w = model.free_states, model.omega_ref
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    worst = -np.inf
+    for k in range(len(grid) - 1):
+        h = grid[k + 1] - grid[k]
+        dP = (P[k + 1] - P[k]) / h
+        for t in np.linspace(0.0, 1.0, per_interval):
+            L = grid[k] + t * h
+            Pk = (1 - t) * P[k] + t * P[k + 1]
+            Ms = []
+            for r in np.linspace(rates[0], rates[1], n_rates):
+                for a in accs:
+                    A = model.A(L, r, a)[:f, :f]
+                    X = A.T @ Pk + Pk @ A + r * dP + 2 * decay * Pk
+                    Ms.append(0.5 * (X + X.T) / w)
+            worst = max(worst, float(np.linalg.eigvalsh(np.asarray(Ms))[:, -1].max()))
+    ev = np.linalg.eigvalsh(P)
+    return worst, float(ev[:, 0].min()), float(ev[:, -1].max())
+
+
+def dense_ok(model, grid, rates, acceleration, decay, gamma):
+    """The caller's acceptance test: the dense check passes with margin and I <= P <= gamma I."""
+    def ok(P):
+        worst, lo, hi = dense_check(model, grid, P, rates, acceleration, decay)
+        return worst < -MARGIN and lo >= 1 - 1e-9 and hi <= gamma * (1 + 1e-9)
+    return ok
+
+
+def assert_agree(s, c):
+    """Same verdict; values within TOL; each value above the other solver's rigorous dual bound."""
+    assert s.verdict == c.verdict, (s, c)
+    if c.status == "optimal":
+        assert s.status == "optimal", s.message
+        scale = max(1.0, abs(c.value))
+        assert abs(s.value - c.value) <= TOL * scale, (s.value, c.value)
+        assert s.value >= c.dual_bound - BOUND_TOL * scale, (s.value, c.dual_bound)
+        assert c.value >= s.dual_bound - BOUND_TOL * scale, (c.value, s.dual_bound)
+        assert s.P.shape == c.P.shape
+    else:
+        assert s.status == c.status == "infeasible", (s.message, c.message)
+
+
+# -------------------------------------------------------------------------------------
+# The builder states today's SDP
+# -------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("V, rates, decay, gamma, acc", [
+    (150.0, (0.0, 5.0), 0.5, GAMMA, 1.0),   # margin form with decay and acceleration samples
+    (150.0, (-4.0, 3.0), 0.0, None, 0.0),   # gamma form, a box across zero (three rate vertices)
+])
+def test_builder_reproduces_the_sdp_of_lmi_solve(small, V, rates, decay, gamma, acc):
+    m = small[V]
+    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
+    ref = _solve(m, rates, m.spans, decay, gamma, acc, MARGIN)
+    assert p.blocks == ref.solver["lmis"]
+    assert p.variables == ref.solver["variables"]
+    c = solve_clarabel(p)
+    assert c.status == "optimal", c.message
+    want = ref.solver["grid_margin"] if gamma is not None else ref.solver["gamma_min"]
+    # the same SDP and solver, stated with other vectorisations: equal to Clarabel's accuracy
+    # (the gamma case ends "optimal_inaccurate" in solve_clarabel, 1.8e-5 relative off _solve)
+    assert abs(c.value - want) <= TOL * max(1.0, abs(want)), (c.value, want)
+    assert abs(solve_structured(p).value - want) <= TOL * max(1.0, abs(want))
+
+
+# -------------------------------------------------------------------------------------
+# Structured against Clarabel
+# -------------------------------------------------------------------------------------
+
+CASES = [  # (speed, rates, acceleration, decay, gamma): small model (6 free states)
+    (150.0, (0.0, 5.0), 0.0, 0.0, GAMMA),     # certified, s = -0.56
+    (150.0, (-5.0, 0.0), 1.0, 0.0, GAMMA),    # certified with acceleration samples
+    (100.0, (0.0, 5.0), 0.0, 0.0, GAMMA),     # not certified, s = +1.5
+    (145.0, (0.0, 7.4), 0.0, 0.0, GAMMA),     # borderline: s ~ -1e-3
+    (145.0, (0.0, 7.6), 0.0, 0.0, GAMMA),     # borderline: s ~ +1.4e-3
+    (150.0, (0.0, 5.0), 0.0, 0.0, None),      # gamma form, optimal
+    (145.0, (0.0, 7.6), 1.0, 0.0, None),      # gamma form with acceleration
+    (100.0, (0.0, 5.0), 2.0, 0.5, None),      # gamma form, infeasible
+]
+
+
+@pytest.mark.parametrize("V, rates, acc, decay, gamma", CASES)
+def test_structured_agrees_with_clarabel(small, V, rates, acc, decay, gamma):
+    m = small[V]
+    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
+    s = solve_structured(p)
+    c = solve_clarabel(p)
+    assert_agree(s, c)
+
+
+def test_twelve_states_below_flutter_certified_and_densely_checked(twelve):
+    """116 m/s, box (0, 5): same margin as Clarabel, and the returned P passes the dense check."""
+    m = twelve[116.0]
+    rates = (0.0, 5.0)
+    p = build_problem(m, rates, m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    s = solve_structured(p)
+    c = solve_clarabel(p)
+    assert_agree(s, c)
+    assert s.verdict == "certified"
+    worst, lo, hi = dense_check(m, m.spans, s.P, rates, 0.0, 0.0)
+    assert worst < 0, worst
+    assert lo >= 1 - 1e-6 and hi <= GAMMA * (1 + 1e-6), (lo, hi)
+    # the grid samples themselves: no eigenvalue above the optimal margin
+    grid_worst, _, _ = dense_check(m, m.spans, s.P, rates, 0.0, 0.0, per_interval=2, n_rates=2)
+    assert grid_worst <= s.value + 1e-6
+    # early termination by the caller's dense check: the same verdict, fewer iterations
+    e = solve_structured(p, accept=dense_ok(m, m.spans, rates, 0.0, 0.0, GAMMA))
+    assert (e.status, e.verdict) == ("stopped", "certified")
+    assert e.iterations < s.iterations
+    assert dense_ok(m, m.spans, rates, 0.0, 0.0, GAMMA)(e.P)
+
+
+def test_twelve_states_above_flutter_not_certified(twelve):
+    """145 m/s (frozen wing unstable at every span): not certified in the margin form,
+    infeasible in the gamma form, as Clarabel says; stop_above settles it early."""
+    m = twelve[145.0]
+    assert min(float(np.max(m.frozen_eigenvalues(L).real)) for L in m.spans) > 0
+    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    s = solve_structured(p)
+    assert_agree(s, solve_clarabel(p))
+    assert s.verdict == "not certified"
+    e = solve_structured(p, stop_above=-MARGIN)
+    assert (e.status, e.verdict) == ("stopped", "not certified")
+    assert e.dual_bound > -MARGIN and e.iterations < s.iterations
+    pg = build_problem(m, (0.0, 5.0), m.spans, 0.0, None, 0.0, margin=MARGIN)
+    sg = solve_structured(pg)
+    assert sg.status == "infeasible" and sg.verdict == "not certified", sg.message
+    assert_agree(sg, solve_clarabel(pg))
+
+
+# -------------------------------------------------------------------------------------
+# Early termination on the small model
+# -------------------------------------------------------------------------------------
+
+def test_stop_above_gives_the_full_verdict_early(small):
+    m = small[100.0]
+    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    full = solve_structured(p)
+    assert full.verdict == "not certified"
+    e = solve_structured(p, stop_above=-MARGIN)
+    assert (e.status, e.verdict) == ("stopped", "not certified")
+    assert e.iterations < full.iterations
+    assert full.value >= e.dual_bound - BOUND_TOL  # the bound it stopped on is a real lower bound
+
+
+def test_early_rules_do_not_fire_on_the_other_side(small):
+    """stop_above never fires on a certified box; accept never on a not-certified one."""
+    m = small[150.0]
+    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    r = solve_structured(p, stop_above=-MARGIN)
+    assert (r.status, r.verdict) == ("optimal", "certified")
+    m = small[100.0]
+    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    calls = []
+    r = solve_structured(p, accept=lambda P: calls.append(1) or True)
+    assert (r.status, r.verdict) == ("optimal", "not certified")
+    assert not calls  # never asked: the objective never went below -margin
+
+
+# -------------------------------------------------------------------------------------
+# Ill-scaled data
+# -------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("V, rates, acc, decay, gamma", [
+    (150.0, (0.0, 5.0), 0.0, 0.0, GAMMA),
+    (145.0, (0.0, 7.6), 0.0, 0.0, GAMMA),
+    (150.0, (0.0, 5.0), 0.0, 0.0, None),
+    (100.0, (0.0, 5.0), 2.0, 0.5, None),   # infeasible
+])
+def test_congruence_scaled_problem_same_verdict(small, V, rates, acc, decay, gamma):
+    """The same SDP in Q = D^-1 P D^-1 with D from 1e-4 to 1e4: same verdict and value."""
+    m = small[V]
+    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
+    D = np.logspace(-4, 4, p.f)
+    s = solve_structured(p.congruence(D))
+    c = solve_clarabel(p)
+    assert_agree(s, c)
+    if s.P is not None:  # in the scaled problem's variables Q: P = D Q D
+        ev = np.linalg.eigvalsh(D[:, None] * s.P * D[None, :])
+        assert ev.min() >= 1 - 1e-5 and (gamma is None or ev.max() <= gamma * (1 + 1e-5))
+
+
+def test_ill_scaled_basis_same_verdict(small):
+    """An LPV model on a basis scaled by 1e-4 and 1e4 (the energy coordinates undo it)."""
+    m = small[145.0]
+    bad = replace(m.basis, vectors=m.basis.vectors * np.array([1e-4, 1e4]))
+    mb = aerostate.lpv(FAM, 145.0, basis=bad, **SMALL)
+    for rates in ((0.0, 7.4), (0.0, 7.6)):
+        ref = solve_structured(build_problem(m, rates, m.spans, 0.0, GAMMA, 0.0))
+        s = solve_structured(build_problem(mb, rates, mb.spans, 0.0, GAMMA, 0.0))
+        assert s.verdict == ref.verdict and abs(s.value - ref.value) < 1e-5
+
+
+# -------------------------------------------------------------------------------------
+# Malformed data
+# -------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def good(small):
+    m = small[150.0]
+    return build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0)
+
+
+@pytest.mark.parametrize("change", [
+    {"form": "feasibility"},
+    {"f": 0},
+    {"index": "index out of range"},
+    {"B": "wrong shape"},
+    {"C": "non-symmetric"},
+    {"E": "non-finite"},
+    {"bound_sign": "zero"},
+    {"bound_index": "missing upper bound"},
+    {"floor": None},
+    {"gamma": 0.5},
+    {"margin": -1.0},
+    {"grid": "decreasing"},
+])
+def test_malformed_problem_data_raises(good, change):
+    (key, what), = change.items()
+    p = good
+    if key == "index" and what == "index out of range":
+        v = p.index.copy()
+        v[0, 0] = p.g
+    elif key == "B":
+        v = p.B[:, :, :-1]
+    elif key == "C":
+        v = p.C.copy()
+        v[0, 0, 1] += 1.0
+    elif key == "E":
+        v = p.E.copy()
+        v[0, 0, 0] = np.nan
+    elif key == "bound_sign":
+        v = p.bound_sign.copy()
+        v[0] = 0
+    elif key == "bound_index":
+        v = p.bound_index.copy()
+        v[p.bound_sign < 0] = 0  # every upper bound on P_0: the others have none
+    elif key == "grid":
+        v = p.grid[::-1]
+    else:
+        v = what
+    with pytest.raises(InvalidParameterError):
+        replace(p, **{key: v})
+
+
+def test_malformed_arguments_raise(small, good):
+    m = small[150.0]
+    with pytest.raises(InvalidParameterError):
+        build_problem(m, (5.0, 0.0), m.spans, 0.0, GAMMA, 0.0)
+    with pytest.raises(InvalidParameterError):
+        build_problem(m, (0.0, 5.0), m.spans[::-1], 0.0, GAMMA, 0.0)
+    with pytest.raises(InvalidParameterError):
+        build_problem(m, (0.0, 5.0), m.spans, 0.0, 0.5, 0.0)
+    with pytest.raises(InvalidParameterError):
+        build_problem(object(), (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0)
+    with pytest.raises(InvalidParameterError):
+        solve_structured("not a problem")
+    with pytest.raises(InvalidParameterError):
+        solve_clarabel("not a problem")
+    with pytest.raises(InvalidParameterError):
+        solve_structured(good, stop_above=np.inf)
+    with pytest.raises(InvalidParameterError):
+        solve_structured(replace(good), max_iterations=0)
+    pg = build_problem(m, (0.0, 5.0), m.spans, 0.0, None, 0.0)
+    with pytest.raises(InvalidParameterError):
+        solve_structured(pg, accept=lambda P: True)  # accept is for the margin form
+    with pytest.raises(InvalidParameterError):
+        good.congruence(-np.ones(good.f))
+    assert isinstance(good, SDPProblem)
