@@ -403,8 +403,12 @@ class SDPResult:
     message : str
     solver : str
         ``"structured"`` or ``"clarabel"``.
-    primal_residual, gap : float
-        Largest block residual relative to ``1 + |C_b|`` and the duality gap (NaN if unknown).
+    primal_residual : float
+        At the returned point: the largest violation ``max(0, -lambda_min(F_b))`` of a block
+        relative to ``1 + |C_b|_2`` (the same measure for both solvers; NaN without a point).
+    gap : float
+        Duality gap (structured: ``<S, Z>`` of the returned iterate; Clarabel: value minus
+        ``dual_bound``); NaN if unknown.
     """
 
     status: str
@@ -878,9 +882,13 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
     problem : SDPProblem
     max_iterations : int
     feastol, abstol, reltol : float
-        Optimal when the block residuals (relative to ``1 + |C_b|``) and the dual residual are
-        below ``feastol`` and the gap ``<S, Z>`` is below ``abstol`` or ``reltol`` relative to the
-        objective. Infeasible (gamma form) when a dual ray certifies it to ``feastol``.
+        Optimal when the primal residual and the dual residual are below ``feastol`` and the
+        gap ``<S, Z>`` is below ``abstol`` or ``reltol`` times ``max(1, |objective|)``. The primal
+        residual is the largest block residual ``|G x + S - h|_F`` relative to ``1 + |C_b|_F``
+        (margin form: absolute in the conditions, the units of the margin) or, in the gamma
+        form, to ``1 + |C_b|_F + |G_b x|_F`` (the form is homogeneous in ``P`` and its objective
+        a relative quantity; the conditions there carry terms of order ``t |B|``). Infeasible
+        (gamma form) when a dual ray certifies it to ``feastol``.
     accept : callable, optional
         Margin form only: ``accept(P) -> bool`` is called with the current primal iterate's
         ``P`` stack (g, f, f) whenever its objective is below ``-margin`` and its primal
@@ -922,11 +930,16 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
     with blas_threads(1):
         res = _ipm(scaled, int(max_iterations), float(feastol), float(abstol), float(reltol), acc, stop_above,
                    float(accept_residual), int(refine), t0)
-    if d is not None and res.P is not None:
-        from dataclasses import replace
+    from dataclasses import replace
 
+    if d is not None and res.P is not None:
         res = replace(res, P=d[:, None] * res.P * d[None, :],
                       message=res.message + f"; equilibrated (state scales {d.min():.1e} .. {d.max():.1e})")
+    if res.P is not None and np.isfinite(res.value):
+        idx, B, C, E, _ = _all_blocks(problem)
+        res = replace(res, primal_residual=_primal_residual(idx, B, C, E, res.P, res.value, problem.f))
+    else:
+        res = replace(res, primal_residual=np.nan)
     return res
 
 
@@ -979,6 +992,7 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
     tau, kappa = 1.0, 1.0
     R, Rinv, lam = _scaling(_sym(s), _sym(z))
     N = K.degree
+    relative_residual = problem.form == "gamma"
     best = None  # (iteration, objective, primal residual, gap, relative gap, x / tau) of the best usable iterate
     for it in range(max_it + 1):
         state["it"] = it
@@ -993,7 +1007,10 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         gap = float(np.sum(lam * lam))
         mu = (gap + tau * kappa) / (N + 1)
         pcost, dcost = cx / tau, -hz / tau
-        pres = float(np.max(np.linalg.norm(rz, axis=(1, 2)) / (1.0 + K.hnorm))) / tau
+        scale = tau * (1.0 + K.hnorm)
+        if relative_residual:  # gamma form: relative to the size of the block's terms (see docstring)
+            scale = scale + np.linalg.norm(Gx, axis=(1, 2))
+        pres = float(np.max(np.linalg.norm(rz, axis=(1, 2)) / scale))
         dres = float(np.linalg.norm(rx)) / tau
         gap_abs = gap / tau**2
         relgap = gap_abs / max(1.0, min(abs(pcost), abs(dcost)))
