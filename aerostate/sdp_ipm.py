@@ -61,6 +61,9 @@ STATUSES = ("optimal", "infeasible", "failed", "stopped")
 _SQRT2 = math.sqrt(2.0)
 #: Iterations without a better usable iterate after which the best one is returned.
 _STALL = 6
+#: Relative diagonal shifts of M tried in turn when its Cholesky fails; the refinement steps
+#: correct the solutions against the unshifted system.
+_SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
 
 
 # --------------------------------------------------------------------------------------
@@ -971,9 +974,11 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
     I = np.eye(f)
     eye = np.broadcast_to(I, (nb, f, f))
     best_bound = -np.inf
-    state = {"it": 0}
+    state = {"it": 0, "shifted": 0}
 
     def result(status, verdict, value, P, message, pres=np.nan, gap=np.nan) -> SDPResult:
+        if state["shifted"]:
+            message += f"; {state['shifted']} factorisation(s) of M needed a diagonal shift"
         return SDPResult(status, verdict, float(value), P, float(best_bound), state["it"], time.perf_counter() - t0,
                          message, "structured", float(pres), float(gap))
 
@@ -1061,9 +1066,22 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
             break
         # ---- factor the Schur complement
         V = np.swapaxes(Rinv, 1, 2) @ Rinv
-        try:
-            F = _Factor(K.schur(V), g, m, K.tridiagonal)
-        except np.linalg.LinAlgError as exc:
+        M = K.schur(V)
+        F, err = None, None
+        # with a usable iterate in hand a failed Cholesky ends the solve (below); without one,
+        # shifted factorisations let the iteration go on towards one
+        for shift in (_SHIFTS if best is None else _SHIFTS[:1]):
+            try:
+                F = _Factor(M if shift == 0 else M + np.diag(shift * np.diag(M)), g, m, K.tridiagonal)
+            except np.linalg.LinAlgError as exc:
+                err = exc
+                continue
+            if shift:
+                state["shifted"] += 1
+                log.debug("   Cholesky of M needed a relative diagonal shift %.0e", shift)
+            break
+        if F is None:
+            exc = err
             if best is not None:
                 return result("optimal", _verdict(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
                               f"Cholesky of M failed near the optimum (iteration {it}); accepted iteration "
@@ -1089,13 +1107,11 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
             quantities avoids multiplying by the ill-conditioned ``R`` and ``R^-1`` in turn).
             """
             ux = F.solve(bx + K.Gt(Winv(bzt))[0])
-            uzt = WinvT(K.G(ux)) - bzt
-            for _ in range(refine):
-                ex = bx - K.Gt(Winv(uzt))[0]
-                ez = bzt - WinvT(K.G(ux)) + uzt
-                vx = F.solve(ex + K.Gt(Winv(ez))[0])
+            uzt = WinvT(K.G(ux)) - bzt  # the second block row holds by construction
+            for _ in range(refine):  # correct the residual of the first, bx - G' W^-1 (W uz)
+                vx = F.solve(bx - K.Gt(Winv(uzt))[0])
                 ux = ux + vx
-                uzt = uzt + WinvT(K.G(vx)) - ez
+                uzt = uzt + WinvT(K.G(vx))
             return ux, uzt
 
         x1, z1t = kkt(-c, WinvT(h))
