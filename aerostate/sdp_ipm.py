@@ -30,7 +30,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from scipy.linalg.lapack import dpotrf as _potrf
@@ -745,7 +744,7 @@ class _Kernel:
         puts it in the order ``[(i,j), (k,l)]``, and the four terms are two column and two
         row selections.
         """
-        f, m, g = self.f, self.m, self.g
+        f, m = self.f, self.m
         Vp = V[self.pair_block]
         Q1 = self.B1 @ Vp
         Q2t = Vp @ self.B2T
@@ -969,7 +968,7 @@ def _equilibration(problem: SDPProblem) -> NDArray | None:
 def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol: float, accept, stop_above,
          accept_residual: float, refine: int, t0: float) -> SDPResult:
     K = _Kernel(problem)
-    f, g, m, n, nb = K.f, K.g, K.m, K.n, K.nb
+    f, g, m, nb = K.f, K.g, K.m, K.nb
     h, c = K.C, K.c
     I = np.eye(f)
     eye = np.broadcast_to(I, (nb, f, f))
@@ -1023,7 +1022,9 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         best_bound = max(best_bound, bound)
         log.debug("it %2d pcost %.9g dcost %.9g bound %.9g gap %.2e pres %.2e dres %.2e tau %.2e kappa %.2e",
                   it, pcost, dcost, bound, gap_abs, pres, dres, tau, kappa)
-        P_now = None
+        if pres <= feastol and dres <= feastol and (gap_abs <= abstol or relgap <= reltol):
+            return result("optimal", _verdict(problem, pcost), pcost, K.smat(x[:-1].reshape(g, m) / tau),
+                          f"converged in {it} iterations", pres, gap_abs)
         usable = pres < 1e-6 and relgap < 1e-5
         if usable and (best is None or pres + gap_abs < best[2] + best[3]):
             best = (it, pcost, pres, gap_abs, relgap, x / tau)
@@ -1038,20 +1039,20 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
                           K.smat(best[5][:-1].reshape(g, m)),
                           f"stopped at iteration {it}: the primal residual grew to {pres:.1e}; returned iteration "
                           f"{best[0]} (primal residual {best[2]:.1e}, relative gap {best[4]:.1e})", best[2], best[3])
-        if pres <= feastol and dres <= feastol and (gap_abs <= abstol or relgap <= reltol):
-            P_now = K.smat(x[:-1].reshape(g, m) / tau)
-            return result("optimal", _verdict(problem, pcost), pcost, P_now,
-                          f"converged in {it} iterations", pres, gap_abs)
         if stop_above is not None and best_bound > stop_above:
-            return result("stopped", "not certified", pcost, None,
+            return result("stopped", "not certified", np.nan, None,
                           f"dual bound {best_bound:.6g} > {stop_above:.6g} after {it} iterations", pres, gap_abs)
         if accept is not None and pcost < -problem.margin and pres <= accept_residual:
             P_now = K.smat(x[:-1].reshape(g, m) / tau)
-            if accept(P_now):
+            if accept(P_now.copy()):
                 return result("stopped", "certified", pcost, P_now,
                               f"accepted by the caller's check after {it} iterations", pres, gap_abs)
         if hz < 0:
             pinf = float(np.linalg.norm(Gtz)) / (-hz)
+            if pinf <= feastol and problem.form == "margin":
+                return result("failed", None, np.nan, None,
+                              f"a dual ray (residual {pinf:.2e}, iteration {it}) in the margin form, which is "
+                              f"always feasible: numerical breakdown or malformed data", pres, gap_abs)
             if pinf <= feastol:
                 return result("infeasible", "not certified", np.nan, None,
                               f"primal infeasible: a dual ray with residual {pinf:.2e} (iteration {it})",
