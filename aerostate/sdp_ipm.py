@@ -901,14 +901,32 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
         objective exceeds this (e.g. ``-margin``).
     accept_residual : float
         See ``accept``.
+    refine : int
+        Iterative-refinement steps per Newton solve.
 
     Returns
     -------
     SDPResult
         ``"optimal"``, ``"infeasible"``, ``"stopped"`` or ``"failed"`` (the ``message`` says why:
         iteration limit, a Cholesky failure away from the optimum, numerical breakdown). Near
-        the optimum a failed Cholesky of ``M`` ends the solve with the current iterate as
-        ``"optimal"`` if its primal residual is below 1e-6 and its relative gap below 1e-5.
+        the (degenerate) optimum the solve keeps the best *usable* iterate, primal residual
+        below 1e-6 and relative gap (to ``max(1, |objective|)``) below 1e-5, and returns it as
+        ``"optimal"``, saying so in ``message``, when the Cholesky of ``M`` fails, when the
+        primal residual grows 100-fold over it, or after six iterations without a better one.
+        Without a usable iterate a failed Cholesky is retried with small diagonal shifts of
+        ``M`` before the solve is reported failed.
+
+    Examples
+    --------
+    >>> import aerostate
+    >>> from functools import partial
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 150.0, modes=2, lags=1, points=3)
+    >>> p = build_problem(m, (0.0, 5.0), m.spans, decay=0.0, gamma=1000.0, acceleration=0.0)
+    >>> p.f, p.g, p.blocks, p.variables
+    (6, 3, 17, 64)
+    >>> r = solve_structured(p)
+    >>> r.status, r.verdict, r.P.shape, bool(r.dual_bound <= r.value < -p.margin)
+    ('optimal', 'certified', (3, 6, 6), True)
     """
     where = "solve_structured"
     if not isinstance(problem, SDPProblem):
