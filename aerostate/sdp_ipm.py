@@ -60,6 +60,8 @@ STATUSES = ("optimal", "infeasible", "failed", "stopped")
 _SQRT2 = math.sqrt(2.0)
 #: Iterations without a better usable iterate after which the best one is returned.
 _STALL = 6
+#: A step shorter than this, once a usable iterate exists, ends the solve with that iterate.
+_TINY_STEP = 1e-2
 #: Relative diagonal shifts of M tried in turn when its Cholesky fails; the refinement steps
 #: correct the solutions against the unshifted system.
 _SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
@@ -912,7 +914,8 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
         the (degenerate) optimum the solve keeps the best *usable* iterate, primal residual
         below 1e-6 and relative gap (to ``max(1, |objective|)``) below 1e-5, and returns it as
         ``"optimal"``, saying so in ``message``, when the Cholesky of ``M`` fails, when the
-        primal residual grows 100-fold over it, or after six iterations without a better one.
+        primal residual grows 100-fold over it, when a step is shorter than 0.01, or after six
+        iterations without a better one.
         Without a usable iterate a failed Cholesky is retried with small diagonal shifts of
         ``M`` before the solve is reported failed.
 
@@ -1173,6 +1176,10 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
                 ds_a, dz_a, dtau_a, dkappa_a = dst, dzt, dtau, dkappa
             else:
                 step = min(1.0, 0.99 * amax)
+        if best is not None and step < _TINY_STEP:
+            return result("optimal", _verdict(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
+                          f"step {step:.1e} at iteration {it}: stalled near the optimum; returned iteration "
+                          f"{best[0]} (primal residual {best[2]:.1e}, relative gap {best[4]:.1e})", best[2], best[3])
         if not np.isfinite(step) or step <= 0:
             return result("failed", None, np.nan, None, f"no step possible at iteration {it}", pres, gap_abs)
         if log.isEnabledFor(logging.DEBUG):
