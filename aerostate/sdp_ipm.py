@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -568,7 +569,12 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
             cons.append(mat(expr) >> 0)
     prob = cp.Problem(cp.Minimize(s), cons)
     try:
-        prob.solve(solver=cp.CLARABEL, **settings)
+        with warnings.catch_warnings(record=True) as caught:  # cvxpy's "may be inaccurate": in the status
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.CLARABEL, **settings)
+        for w in caught:
+            if not (issubclass(w.category, UserWarning) and "inaccurate" in str(w.message)):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     except cp.error.SolverError as exc:
         return SDPResult("failed", None, np.nan, None, -np.inf, 0, time.perf_counter() - t0,
                          f"Clarabel raised: {exc}", "clarabel")
