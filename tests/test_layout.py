@@ -60,7 +60,13 @@ def _imports(module: str, path: Path) -> list[str]:
     tree = ast.parse(path.read_text())
     package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
     found = []
+    typing_only = set()
+    for node in ast.walk(tree):   # imports under "if TYPE_CHECKING:" are annotations, not dependencies
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            typing_only.update(id(n) for b in node.body for n in ast.walk(b))
     for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             found += [a.name for a in node.names if a.name.startswith("aerostate")]
         elif isinstance(node, ast.ImportFrom):

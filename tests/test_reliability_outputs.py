@@ -1,6 +1,5 @@
 """Output paths are checked before anything is computed, and an output folder holds only this run's figures."""
 
-from pathlib import Path
 
 import pytest
 

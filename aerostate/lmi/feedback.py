@@ -36,18 +36,20 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
-from .lpvmodel import LPVModel
+
+if TYPE_CHECKING:  # pragma: no cover - LPVModel imports this module for its with_feedback method
+    from .lpvmodel import LPVModel
 
 __all__ = ["DynamicFeedback", "StateFeedback", "with_feedback"]
 
 
-def _input_columns(model: LPVModel, input: str | Sequence[str]) -> tuple[int, ...]:
+def _input_columns(model: "LPVModel", input: str | Sequence[str]) -> tuple[int, ...]:
     names = (input,) if isinstance(input, str) else tuple(input)
     bad = [n for n in names if n not in model.inputs]
     if bad or not names:
@@ -60,7 +62,7 @@ def _input_columns(model: LPVModel, input: str | Sequence[str]) -> tuple[int, ..
 class StateFeedback:
     """``u = -K(L) z`` on the inputs ``columns`` of an open-loop model (see the module docstring)."""
 
-    open_loop: LPVModel = field(repr=False)
+    open_loop: "LPVModel" = field(repr=False)
     columns: tuple[int, ...]
     gain: Callable[[float], NDArray[np.float64]] = field(repr=False)
     description: str = ""
@@ -90,7 +92,7 @@ class StateFeedback:
 class DynamicFeedback:
     """A dynamic controller ``xc' = Ac xc + Bc y``, ``u = -(Cc xc + Dc y)``, ``y`` the measured outputs."""
 
-    open_loop: LPVModel = field(repr=False)
+    open_loop: "LPVModel" = field(repr=False)
     columns: tuple[int, ...]
     rows: tuple[int, ...]
     matrices: Callable[[float], tuple[NDArray, NDArray, NDArray, NDArray]] = field(repr=False)
@@ -130,7 +132,7 @@ class DynamicFeedback:
         return np.vstack([C, U])[:, self._perm()]
 
 
-def _state_gain(model: LPVModel, controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
+def _state_gain(model: "LPVModel", controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
     """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f)."""
     N, f = model.size, model.free_states
 
@@ -167,7 +169,7 @@ def _state_gain(model: LPVModel, controller: Any, m: int) -> tuple[Callable[[flo
     return (lambda L: Kc), "a constant gain"
 
 
-def _dynamic(model: LPVModel, controller: Any, m: int, p: int):
+def _dynamic(model: "LPVModel", controller: Any, m: int, p: int):
     import control
 
     ctrls = list(controller) if isinstance(controller, (list, tuple)) else [controller]
@@ -201,8 +203,8 @@ def _dynamic(model: LPVModel, controller: Any, m: int, p: int):
     return at, mats[0][0].shape[0], f"controllers on the {spans.size} grid spans, linear between them"
 
 
-def with_feedback(model: LPVModel, controller: Any, input: str | Sequence[str] = "torque",
-                  measurements: Sequence[str] | None = None) -> LPVModel:
+def with_feedback(model: "LPVModel", controller: Any, input: str | Sequence[str] = "torque",
+                  measurements: Sequence[str] | None = None) -> "LPVModel":
     """The closed loop of ``model`` with a controller on ``input`` (see the module docstring).
 
     Parameters
@@ -223,7 +225,7 @@ def with_feedback(model: LPVModel, controller: Any, input: str | Sequence[str] =
     LPVModel
         The closed loop; its ``feedback`` holds the controller. Outputs gain ``u_<input>``.
     """
-    if not isinstance(model, LPVModel):
+    if not all(hasattr(model, k) for k in ("rate_polynomial", "coefficients_grid", "free_states", "feedback")):
         raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.LPVModel", "with_feedback")
     if model.feedback is not None:
         raise InvalidParameterError("model", "a closed loop", "close the loop on the open-loop model (combine the "

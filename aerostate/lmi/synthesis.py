@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..checks import integer, interval, real
+from ..checks import real
 from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, initial_grid, validate_box
 from .feedback import _input_columns
@@ -141,8 +141,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     --------
     >>> import aerostate
     >>> from functools import partial
-    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 150.0, spans=(6.096, 6.858), modes=2, lags=1,
-    ...                   points=3)
+    >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 150.0, spans=(6.096, 6.858), points=3)
     >>> bool(max(m.frozen_eigenvalues(L).real.max() for L in (6.096, 6.5, 6.858)) > 0)   # past flutter: unstable
     True
     >>> s = synthesize(m, rates=(-2.0, 2.0), decay=0.5, gamma=1e3)

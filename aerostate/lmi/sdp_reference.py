@@ -1,0 +1,112 @@
+"""The Clarabel reference solve of a certificate SDP given as data (:class:`~aerostate.lmi.sdp.SDPProblem`).
+
+The structured solver (:mod:`aerostate.lmi.ipm`) is tested against this path: the same blocks
+stated in cvxpy (one affine expression per block) and solved by Clarabel.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+
+from ..errors import InvalidParameterError
+from .sdp import (SDPProblem, SDPResult, _adjoint_P, _all_blocks, _dual_bound, _primal_residual, _smat, _svec_index,
+                  _verdict)
+
+__all__ = ["solve_clarabel"]
+
+
+def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
+    """Solve the SDP with cvxpy and Clarabel (the reference path).
+
+    The blocks are stated as numpy linear maps of the vectorised ``P_k`` (one affine cvxpy
+    expression per block, as ``aerostate.lmi._solve`` does).
+
+    Parameters
+    ----------
+    problem : SDPProblem
+    **settings
+        Passed to Clarabel through ``cvxpy.Problem.solve``.
+
+    Returns
+    -------
+    SDPResult
+        ``"optimal"`` (Clarabel's optimal or reduced-accuracy optimal status, noted in
+        ``message``), ``"infeasible"`` or ``"failed"`` (``SolverError`` or any other status).
+        ``dual_bound`` comes from Clarabel's multipliers made exactly feasible.
+    """
+    import cvxpy as cp
+
+    if not isinstance(problem, SDPProblem):
+        raise InvalidParameterError("problem", type(problem).__name__, "pass an SDPProblem", "solve_clarabel")
+    t0 = time.perf_counter()
+    f, g = problem.f, problem.g
+    iu, ju, scale = _svec_index(f)
+    m = iu.size
+    # vec (row-major) of the symmetric matrix with svec p: S p
+    S = np.zeros((f * f, m))
+    S[iu * f + ju, np.arange(m)] = 1.0 / scale
+    S[ju * f + iu, np.arange(m)] = 1.0 / scale
+    p = cp.Variable((g, m))
+    s = cp.Variable()
+    idx, B, C, E, n_cond = _all_blocks(problem)
+    I = np.eye(f)
+
+    def mat(expr):
+        M = cp.reshape(expr, (f, f), order="C")
+        return 0.5 * (M + M.T)
+
+    cons = []
+    for b in range(idx.shape[0]):
+        expr = C[b].ravel() + (s * E[b].ravel() if np.any(E[b]) else 0)
+        for j in range(2):
+            q = idx[b, j]
+            if q < 0:
+                continue
+            # row-major vec(B'P + PB) = (kron(B', I) + kron(I, B')) vec(P)
+            K = (np.kron(B[b, j].T, I) + np.kron(I, B[b, j].T)) @ S
+            expr = expr - K @ p[q]
+        if problem.form == "margin" and b == idx.shape[0] - 1:
+            cons.append(s >= -problem.floor)  # the floor block, stated as a scalar inequality
+        else:
+            cons.append(mat(expr) >> 0)
+    prob = cp.Problem(cp.Minimize(s), cons)
+    try:
+        with warnings.catch_warnings(record=True) as caught:  # cvxpy's "may be inaccurate": in the status
+            warnings.simplefilter("always")
+            prob.solve(solver=cp.CLARABEL, **settings)
+        for w in caught:
+            if not (issubclass(w.category, UserWarning) and "inaccurate" in str(w.message)):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    except cp.error.SolverError as exc:
+        return SDPResult("failed", None, np.nan, None, -np.inf, 0, time.perf_counter() - t0,
+                         f"Clarabel raised: {exc}", "clarabel")
+    st = prob.status
+    iters = int(getattr(prob.solver_stats, "num_iters", 0) or 0)
+    wall = time.perf_counter() - t0
+    if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return SDPResult("infeasible", "not certified", np.nan, None, np.inf, iters, wall,
+                         f"Clarabel status {st}", "clarabel")
+    if st not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or p.value is None or s.value is None:
+        return SDPResult("failed", None, np.nan, None, -np.inf, iters, wall, f"Clarabel status {st}", "clarabel")
+    P = _smat(np.asarray(p.value), iu, ju, scale, f)
+    val = float(s.value)
+    # dual bound from Clarabel's multipliers (floor: a scalar multiplier times I/f on the f x f floor block)
+    try:
+        Z = np.empty_like(C)
+        for b, con in enumerate(cons):
+            dv = con.dual_value
+            if problem.form == "margin" and b == idx.shape[0] - 1:
+                Z[b] = float(dv) * I / f
+            else:
+                Z[b] = np.asarray(dv, dtype=float).reshape(f, f)
+        GtZ = _adjoint_P(idx, B, Z, g, f)
+        bound = _dual_bound(problem, idx, C, E, Z, GtZ, n_cond)
+    except (TypeError, ValueError):
+        bound = -np.inf
+    res = _primal_residual(idx, B, C, E, P, val, f)
+    verdict = _verdict(problem, val)
+    msg = "" if st == cp.OPTIMAL else f"Clarabel status {st} (reduced accuracy)"
+    return SDPResult("optimal", verdict, val, P, bound, iters, wall, msg, "clarabel", res, val - bound)
