@@ -19,10 +19,22 @@ import numpy as np
 
 import aerostate
 from aerostate.lti import modal_basis
+from aerostate.stability.ss import match_roots
 
 
 def max_real(A: np.ndarray) -> float:
     return float(np.linalg.eigvals(A).real.max())
+
+
+def flutter_root(A: np.ndarray, reference: np.ndarray, n: int) -> tuple[complex, float]:
+    """The root of ``A`` whose structural eigenvector matches ``reference`` (MAC), and the MAC.
+
+    "Largest real part" is not the flutter mode once a controller has damped it: in the closed
+    loop the least-damped root is a Roger lag root, not the torsion mode.
+    """
+    lam, vec = np.linalg.eig(A)
+    best, mac = match_roots(lam, vec, reference[:, None], n, oscillatory_only=True)
+    return complex(lam[best[0]]), float(mac[0])
 
 
 def crossing(speeds, growth) -> float | None:
@@ -56,6 +68,13 @@ def main(quick: bool = False, plot: str | None = None) -> dict:
         open_g.append(max_real(s.A))
         closed_g.append(max_real(s.A - s.B[:, [u]] @ K))
     v_open, v_closed = crossing(speeds, open_g), crossing(speeds, closed_g)
+    # the flutter mode at the design speed: the open loop's unstable root, followed into the closed loop by MAC
+    lam_o, vec_o = np.linalg.eig(sys.A)
+    j = int(np.argmax(np.where(lam_o.imag > 0, lam_o.real, -np.inf)))
+    ref = vec_o[:n, j]
+    lam_c, mac_c = flutter_root(sys.A - sys.B[:, [u]] @ K, ref, n)
+    lam_all = np.linalg.eigvals(sys.A - sys.B[:, [u]] @ K)
+    least = lam_all[np.argmax(lam_all.real)]
     # time simulation at the design speed from a small twist disturbance
     cl = control.ss(sys.A - sys.B[:, [u]] @ K, sys.B, sys.C, sys.D)
     t = np.linspace(0.0, 1.0 if quick else 3.0, 1500)
@@ -68,8 +87,10 @@ def main(quick: bool = False, plot: str | None = None) -> dict:
     print(f"open loop : flutter at {v_open:.1f} m/s" if v_open else "open loop: no flutter in range")
     print(f"closed loop (LQR at {design_speed:g} m/s): " +
           (f"flutter at {v_closed:.1f} m/s" if v_closed else f"stable up to {speeds[-1]:g} m/s"))
-    print(f"at {design_speed:g} m/s: max Re(eig) open {max_real(sys.A):+.3f} 1/s, closed "
-          f"{max_real(cl.A):+.3f} 1/s; tip twist |peak| in the last 20 %: open {np.abs(tw_ol[-300:]).max():.2e}, "
+    print(f"at {design_speed:g} m/s: flutter mode open loop {lam_o[j].real:+.3f} 1/s at {lam_o[j].imag:.1f} rad/s, "
+          f"closed loop {lam_c.real:+.3f} 1/s at {abs(lam_c.imag):.1f} rad/s (identified by MAC {mac_c:.3f}); "
+          f"least-damped closed-loop root {least.real:+.3f} 1/s at {abs(least.imag):.2f} rad/s (an aerodynamic lag "
+          f"root); tip twist |peak| in the last 20 %: open {np.abs(tw_ol[-300:]).max():.2e}, "
           f"closed {np.abs(tw_cl[-300:]).max():.2e} rad; peak joint torque {np.abs(torque).max():.3g} N m "
           f"for a 1e-3 initial modal displacement")
     if plot:
@@ -95,6 +116,7 @@ def main(quick: bool = False, plot: str | None = None) -> dict:
         fig.savefig(plot, dpi=110)
         print(f"plot written to {plot}")
     return {"open": v_open, "closed": v_closed, "closed_max_real": max_real(cl.A),
+            "flutter_mode_open": complex(lam_o[j]), "flutter_mode_closed": lam_c, "flutter_mode_mac": mac_c,
             "twist_end_open": float(np.abs(tw_ol[-300:]).max()), "twist_end_closed": float(np.abs(tw_cl[-300:]).max()),
             "peak_torque": float(np.abs(torque).max())}
 

@@ -193,7 +193,7 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
         for bump in (1.01, 1.05, 1.2):         # the bisection's bound is tight on the grid: a little room
             if worst < 0:
                 break
-            st, sv, P2, _ = _margin(model, rates, g, acceleration, cols, rows, scale, gam * bump, 1e6)
+            st, sv, P2, _ = _margin(model, rates, g, acceleration, cols, rows, scale, gam * bump, 1e4)
             if st == "ok" and sv < -margin:
                 w2, b2 = _recheck(model, rates, g, acceleration, cols, rows, scale, P2, gam * bump, dense_spans,
                                   dense_rates)
@@ -213,7 +213,10 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
 
 
 def _brl(A, Bw, Cz, Dz, P, dP, v1, gam, w, scale):
-    """The scaled bounded-real matrix (numpy or cvxpy expressions)."""
+    """The bounded-real matrix in scaled time and outputs (numpy or cvxpy expressions).
+
+    ``A`` is already divided by ``w`` (the time scale); ``Bw`` and the rate term are divided here.
+    """
     import cvxpy as cp
 
     symbolic = any(isinstance(x, cp.Expression) for x in (P, dP, gam))
@@ -234,7 +237,7 @@ def _margin(model, rates, g, acceleration, cols, rows, scale, gam, p_max):
     N, w = model.size, model.omega_ref
     P = [cp.Variable((N, N), symmetric=True) for _ in g]
     s = cp.Variable()
-    cons = [c for Pk in P for c in (Pk >> np.eye(N) / p_max, Pk << np.eye(N))] + [s >= -1.0]
+    cons = [c for Pk in P for c in (Pk >> np.eye(N) / p_max, Pk << p_max * np.eye(N))] + [s >= -1.0]
     accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
     count = 0
     for L, k, t, sl in sample_points(g):
@@ -246,7 +249,7 @@ def _margin(model, rates, g, acceleration, cols, rows, scale, gam, p_max):
             for a in accs:
                 A = co[0] + v1 * co[1] + v2 * co[2] + a * co[3]
                 for dP in (slopes if v1 != 0 else slopes[:1]):
-                    M = _brl(A, Bw, Cz, Dz, Ps, dP, v1, gam, 1.0, scale)
+                    M = _brl(A, Bw, Cz, Dz, Ps, dP, v1, gam, w, scale)
                     cons.append(0.5 * (M + M.T) << s * np.eye(M.shape[0]))
                     count += 1
     prob = cp.Problem(cp.Minimize(s), cons)
@@ -263,7 +266,7 @@ def _margin(model, rates, g, acceleration, cols, rows, scale, gam, p_max):
     return "ok", float(s.value), np.asarray([Pk.value for Pk in P]), {**info, "status": str(prob.status)}
 
 
-def _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol=2e-3, p_max=1e6):
+def _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol=2e-3, p_max=1e4):
     """The smallest bound certified on the grid, by bisection (in log) on the margin form.
 
     Minimising the bound directly ended in numerical errors whenever the grid was too coarse
@@ -317,7 +320,7 @@ def _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spa
             for r in rs:
                 for a in accs:
                     A = co[0] + r * co[1] + r * r * co[2] + a * co[3]
-                    M = _brl(A, Bw, Cz, Dz, Ps, dP, r, gam, 1.0, scale)
+                    M = _brl(A, Bw, Cz, Dz, Ps, dP, r, gam, w, scale)
                     wk = max(wk, float(np.linalg.eigvalsh(0.5 * (M + M.T))[-1]))
         if wk >= 0:
             bad.append(k)

@@ -43,6 +43,7 @@ from ..aero.rfa import DEFAULT_K_MAX, fit_theodorsen
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
+from ..lti.coordinates import energy_transform
 from ..lti.signals import load_vectors
 from ..lti.system import rate_polynomial, system_matrices
 from ..model import rate_matrices
@@ -312,7 +313,7 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
         basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
     tf = fit_theodorsen(int(lags), k_max)
     K_ref, M_ref = _structural(family, basis, ref_span)
-    T = _transform(K_ref, M_ref, _aero_scaling(family, basis, ref_span, speed, rho, tf, K_ref, M_ref))
+    T = _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K_ref, M_ref)
     Ti = np.linalg.inv(T)
     coz, Bz, Cz = [], [], []
     s0 = None
@@ -349,35 +350,10 @@ def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:
     return m.stiffness, m.mass
 
 
-def _transform(K: NDArray, M: NDArray, aero_scale: NDArray) -> NDArray:
-    """``T`` with ``x_ss = T z``: ``z_q = R_K q``, ``z_qdot = R_M qdot`` (``K = R_K' R_K``, ``M = R_M' R_M``).
-
-    Aerodynamic states are scaled by ``aero_scale``; gust states are not.
-    """
-    n = K.shape[0]
-    T = np.diag(np.concatenate([np.ones(2 * n), aero_scale]))
-    T[:n, :n] = np.linalg.inv(np.linalg.cholesky(K).T)
-    T[n:2 * n, n:2 * n] = np.linalg.inv(np.linalg.cholesky(M).T)
-    return T
-
-
-def _aero_scaling(family, basis, ref_span, speed, rho, tf, K: NDArray, M: NDArray) -> NDArray:
-    """Scale of the aerodynamic and gust states (``x = scale * z``), from the reference span.
-
-    Each aerodynamic state is scaled by ``c_k = |A_kk| / |A[k, struct]|`` in the structural
-    energy coordinates of ``K, M`` (for a Roger lag state ``x' = qdot - p x`` this is ``p``:
-    the scaled state has the size of the velocity that drives it); gust states are not scaled.
-    """
+def _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K: NDArray, M: NDArray) -> NDArray:
+    """The energy coordinates of the reference span (:func:`aerostate.lti.coordinates.energy_transform`)."""
     A = system_matrices(model_on_basis(family(ref_span), basis), speed, rho, theodorsen_fit=tf).A
-    n = basis.size
-    Ts = _transform(K, M, np.zeros(0))
-    scale = []
-    n_gust = tf.lags.size
-    for k in range(2 * n, A.shape[0]):
-        nr = np.linalg.norm(A[k, :2 * n] @ Ts)
-        gust = k >= A.shape[0] - n_gust
-        scale.append(1.0 if gust or nr == 0 or A[k, k] == 0 else nr / abs(A[k, k]))
-    return np.asarray(scale)
+    return energy_transform(A, K, M, n_gust=tf.lags.size)
 
 
 def _interpolation_error(model: LPVModel, tf, rate_scale: float) -> dict:

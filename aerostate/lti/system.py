@@ -37,6 +37,7 @@ from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
 from ..wing import Wing
 from .basis import ModalBasis, modal_basis, model_on_basis
+from .coordinates import energy_transform
 from .signals import load_vectors
 
 __all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
@@ -195,7 +196,7 @@ def rate_polynomial(system_at) -> tuple[NDArray[np.float64], SystemMatrices]:
 
 def statespace(wing: Wing, speed: float, density: float | None = None, rate: float = 0.0, modes: int = DEFAULT_MODES,
                lags: int | None = None, rfa: str = "roger", basis: ModalBasis | None = None,
-               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX):
+               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX, coordinates: str = "modal"):
     """Frozen-time LTI model of a wing at one airspeed as a ``control.StateSpace``.
 
     Parameters
@@ -218,15 +219,32 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         Fixed basis (e.g. ``modal_basis(reference_wing)``) shared by a family of spans.
     k_max : float
         Upper end of the fitted reduced-frequency range.
+    coordinates : {"modal", "energy"}
+        ``"modal"`` (default): states ``q, qdot`` of the mass-normalised basis and the raw lag
+        states; ``"energy"``: the scaled coordinates of :mod:`aerostate.lti.coordinates`
+        (``z_q = R_K q``, ``z_qdot = R_M qdot``, lags scaled by their pole; states ``z_*``), the
+        LPV model's coordinates, with entries of the size of the eigenvalues: use them for
+        balancing, model reduction and LMI work.
+
+    Returns
+    -------
+    control.StateSpace
+        Named signals; a short name (the wing's, e.g. ``"goland"``: long names with underscores
+        break python-control's plot titles). The details are in the attribute ``aerostate``
+        (wing, speed, density, rate, acceleration, rfa, lags, coordinates, and ``T`` with
+        ``x_modal = T z`` for energy coordinates).
 
     Examples
     --------
     >>> import aerostate
     >>> sys = aerostate.statespace(aerostate.goland(), 120.0, modes=6)
-    >>> sys.ninputs, sys.noutputs, sys.nstates
-    (2, 5, 40)
+    >>> sys.ninputs, sys.noutputs, sys.nstates, sys.name
+    (2, 5, 40, 'goland')
     >>> sys.input_labels
     ['gust', 'torque']
+    >>> z = aerostate.statespace(aerostate.goland(), 120.0, modes=6, coordinates="energy")
+    >>> bool(abs(z.A).max() < 1e-2 * abs(sys.A).max()), z.state_labels[0]
+    (True, 'z_q1')
     """
     import control
 
@@ -242,6 +260,7 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         lags = integer(lags, "lags", "statespace", low=1, high=64, allowed=(
             "it must be an integer in [1, 64]: Roger lag terms, or aerodynamic states of the minimum-state fit"))
     k_max = real(k_max, "k_max", "statespace", low=0.0, low_open=True)
+    choice(coordinates, "coordinates", ("modal", "energy"), "statespace")
     if basis is None:
         modes = integer(modes, "modes", "statespace", low=1)  # the wing's own modes: assemble once for basis and model
         rm = rate_matrices(wing, slope_reference=wing.sections[0].length if wing.morphing else None)
@@ -250,11 +269,29 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     else:
         model = model_on_basis(wing, basis, rate, acceleration)
     sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max)
-    return control.StateSpace(sm.A, sm.B, sm.C, sm.D, inputs=list(sm.inputs), outputs=list(sm.outputs),
-                              states=list(sm.states), name=system_name(wing, speed, rate))
+    A, B, C, states, T = sm.A, sm.B, sm.C, list(sm.states), None
+    if coordinates == "energy":
+        n_gust = sum(1 for x in sm.states if x.startswith("gust_lag"))
+        T = energy_transform(sm.A, model.stiffness, model.mass, n_gust)
+        A, B, C = np.linalg.solve(T, sm.A @ T), np.linalg.solve(T, sm.B), sm.C @ T
+        states = [f"z_{x}" for x in sm.states]
+    sys = control.StateSpace(A, B, C, sm.D, inputs=list(sm.inputs), outputs=list(sm.outputs), states=states,
+                             name=system_name(wing))
+    sys.aerostate = {"wing": wing.name, "speed": speed, "density": rho, "rate": rate, "acceleration": acceleration,
+                     "rfa": rfa, "lags": lags, "modes": basis.size, "coordinates": coordinates, "T": T}
+    return sys
 
 
-def system_name(wing: Wing, speed: float, rate: float) -> str:
-    """python-control forbids '.' in system names."""
-    text = f"{wing.name} V={speed:g} rate={rate:g}"
-    return "".join("_" if ch in ".()=, " else ch for ch in text).strip("_")
+def system_name(wing: Wing, *_) -> str:
+    """A short python-control name: the wing's name up to its first punctuation, no underscores.
+
+    Long names with underscores made matplotlib fail in python-control's Bode titles ("Double
+    subscript"); python-control forbids ``.`` in names. The details travel in ``sys.aerostate``.
+
+    >>> system_name(aerostate_wing := __import__("aerostate").asapp(6.111))
+    'asapp'
+    """
+    import re
+
+    head = re.split(r"[^A-Za-z0-9_\-]", wing.name, maxsplit=1)[0] or "wing"
+    return head.replace("_", "-")

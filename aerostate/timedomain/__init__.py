@@ -12,6 +12,7 @@ integrator is in :mod:`.integrators`.
 from .boundary import Boundary, local_boundary, maneuver_boundary, maneuver_step
 from .energy import EnergyBalance, energy_balance
 from .family import AeroFamily, SystemSplines, aero_family
+from .feedback import Loop, closed_loop
 from .integrators import MagnusSolution, Transition, magnus4, transition_matrix
 from .invacuo import MatrixFamily, StructuralSimulation, matrix_family, simulate_structure
 from .maneuver import Simulation, simulate, simulate_family
@@ -19,9 +20,9 @@ from .measures import (LocalGrowth, ManeuverResult, TrackedGrowth, action_slope,
                        frozen_mode, least_damped_mode, local_growth, local_growth_rate, local_window,
                        maneuver_amplification, time_domain_boundary, tracked_growth)
 
-__all__ = ["AeroFamily", "Boundary", "EnergyBalance", "LocalGrowth", "MagnusSolution", "ManeuverResult",
+__all__ = ["AeroFamily", "Boundary", "EnergyBalance", "LocalGrowth", "Loop", "MagnusSolution", "ManeuverResult",
            "MatrixFamily", "Simulation", "StructuralSimulation", "SystemSplines", "TrackedGrowth", "Transition", "action_slope",
-           "aero_family", "energy_balance", "flutter_reference", "frozen_growth", "frozen_mode", "least_damped_mode",
+           "aero_family", "closed_loop", "energy_balance", "flutter_reference", "frozen_growth", "frozen_mode", "least_damped_mode",
            "local_boundary", "local_growth", "local_growth_rate", "local_window", "magnus4", "maneuver_amplification",
            "maneuver_boundary", "maneuver_step", "matrix_family", "simulate", "simulate_family", "simulate_structure",
            "time_domain_boundary", "tracked_growth", "transition_matrix"]

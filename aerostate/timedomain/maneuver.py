@@ -29,6 +29,7 @@ from ..schedule import Schedule
 from ..threads import blas_threads
 from ..wing import Wing
 from .family import AeroFamily, aero_family
+from .feedback import closed_loop
 from .integrators import magnus4
 
 __all__ = ["METHODS", "Simulation", "simulate", "simulate_family"]
@@ -83,7 +84,8 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
              gust: Callable[[float], float] | None = None, torque: Callable[[float], float] | None = None,
              tracked_mode: int = 1, lags: int = DEFAULT_LAGS, k_max: float = DEFAULT_K_MAX,
              rtol: float = 1e-8, atol: float = 1e-12, method: str = "DOP853", max_step: float = np.inf,
-             t_eval: NDArray | None = None, step: float | None = None) -> Simulation:
+             t_eval: NDArray | None = None, step: float | None = None, controller=None,
+             controlled_input: str = "torque", measurements: tuple[str, ...] | None = None) -> Simulation:
     """Simulate the time-varying aeroelastic equations along a span schedule.
 
     Parameters
@@ -103,7 +105,16 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         Basis vector (0-based) whose in-vacuo frequency scales the action.
     method : str
         ``solve_ivp`` method, or ``"magnus4"`` (fixed ``step``; exact for frozen matrices,
-        so not limited by stiff basis vectors; free responses only).
+        so not limited by stiff basis vectors; free responses, closed loops included).
+    controller : array, callable or control.StateSpace, optional
+        A controller in the loop (:mod:`aerostate.timedomain.feedback`): state feedback
+        ``u = -K(L) x`` in the simulation's coordinates, or a dynamic controller from
+        ``measurements`` (negative feedback). Its command is the output ``u_<input>``; its
+        states follow the wing's in ``states``.
+    controlled_input : str
+        The input the controller drives (default ``"torque"``).
+    measurements : tuple of str, optional
+        Outputs a ``StateSpace`` controller reads.
     """
     speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
     density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
@@ -135,18 +146,23 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     n = fam.size
     poly = fam.system(speed, density, theodorsen_fit=tf)
     N = poly.size
-    y0 = np.zeros(N)
+    loop = None if controller is None else closed_loop(fam, controller, N, controlled_input, measurements)
+    Nt = N + (loop.order if loop is not None else 0)
+    y0 = np.zeros(Nt)
     if initial is None:
         y0[n + tracked_mode] = 1e-3
     else:
         y0 = np.asarray(initial, dtype=float)
-        if y0.shape != (N,):
+        if y0.shape == (N,) and Nt > N:
+            y0 = np.concatenate([y0, np.zeros(Nt - N)])        # the controller starts at rest
+        if y0.shape != (Nt,):
             raise InvalidParameterError("initial", y0.shape, f"the initial state must have shape ({N},)", "simulate")
     calls = [0]
 
     def system(t: float) -> tuple[NDArray, NDArray]:
         L, v, a = schedule(t)
-        return poly.A(L, v, a), poly.B(L)
+        A, B = poly.A(L, v, a), poly.B(L)
+        return (A, B) if loop is None else (loop.A(A, B, L), loop.B(B))
 
     def rhs(t: float, y: NDArray) -> NDArray:
         calls[0] += 1
@@ -163,11 +179,17 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     rate = np.asarray(schedule.rate(t), dtype=float)
     acc = np.asarray(schedule.acceleration(t), dtype=float)
     outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
+    states = poly.states
+    if loop is not None:
+        u = np.array([loop.command(sol.y[:, i], span[i]) for i in range(t.size)]).T
+        outs.update({f"u_{name}": u[k] for k, name in enumerate(loop.names)})
+        states = states + tuple(f"xc{i + 1}" for i in range(loop.order))
     stats = {"nfev": int(sol.nfev), "rhs_calls": calls[0], "method": method, "rtol": rtol, "atol": atol,
              "states": N, "step": step, "max_commutator": getattr(sol, "max_commutator", None),
              "speed": float(speed), "density": float(density), "lags": int(lags), "k_max": float(k_max),
              "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
-    return Simulation(int(sol.status), str(sol.message), t, sol.y, poly.states, outs, span, rate, acc, energy,
+    stats["controller"] = None if loop is None else {"input": loop.names, "states": loop.order}
+    return Simulation(int(sol.status), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
                       action, stats)
 
 
@@ -259,10 +281,13 @@ def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, 
                 _FAMILY_CACHE.clear()
             _FAMILY_CACHE[key] = fam
     if outputs is not None:
-        unknown = [k for k in outputs if k not in fam.output_names]
+        known = tuple(fam.output_names)
+        if kwargs.get("controller") is not None:
+            ci = kwargs.get("controlled_input", "torque")
+            known += tuple(f"u_{c}" for c in ((ci,) if isinstance(ci, str) else ci))
+        unknown = [k for k in outputs if k not in known]
         if unknown:
-            raise InvalidParameterError("outputs", unknown, f"known outputs are {', '.join(fam.output_names)}",
-                                        "simulate")
+            raise InvalidParameterError("outputs", unknown, f"known outputs are {', '.join(known)}", "simulate")
     res = simulate(fam, speed, schedule, **kwargs)
     if outputs is not None:
         res = replace(res, outputs={k: res.outputs[k] for k in outputs})
