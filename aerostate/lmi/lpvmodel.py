@@ -13,7 +13,7 @@ construction and kept in :attr:`LPVModel.interpolation_error`).
 State coordinates
 -----------------
 The states are *energy coordinates* of the reference (middle) span, the same at every
-span: ``z = [R_K q, R_M qdot, aero / c, gust]`` with ``K = R_K' R_K`` and ``M = R_M' R_M``
+span: ``z = [R_K q, R_M qdot, c * aero, gust]`` with ``K = R_K' R_K`` and ``M = R_M' R_M``
 the Cholesky factors of the reduced stiffness and mass of the reference wing, so at that
 span ``|z_struct|^2 / 2`` is the structural energy. Each aerodynamic state is scaled by
 ``c_k = |A_kk| / |A[k, struct]|`` (for a Roger lag state ``x' = qdot - p x`` this is ``p``:
