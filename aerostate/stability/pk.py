@@ -202,7 +202,7 @@ def pk_flutter(model: AeroelasticModel, density: float, max_speed: float | None 
         After the flutter point, keep tracking up to ``(1 + continue_past)`` times the
         flutter speed (for V-g plots).
     start_speed : float, optional
-        First speed; default ``omega_1 b / 5`` (reduced frequency 5 on the lowest mode).
+        First speed; default ``min(omega_1 b / 5, 0.05 max_speed)`` (reduced frequency 5 on the lowest mode).
     flutter_mode : int, optional
         Only a damping crossing of this mode (index of the in-vacuo mode it starts from)
         counts as flutter; other modes' instabilities are still listed in

@@ -1,0 +1,251 @@
+"""Every default stated in a public docstring or in the CLI's --help agrees with the code.
+
+A docstring's Parameters/Attributes entry that says ``default X`` (X a number, a quoted string,
+True/False/None) is compared with the signature's default. Where the signature default is None
+(the value is resolved inside the function), the stated value is compared with the constant or
+behaviour that resolves it (``RESOLVED``). The CLI: every ``default X`` in an option's help is
+compared with the parser default, or, where that is None, with the resolved value
+(``CLI_RESOLVED``). A stated default that matches nothing here fails, so a new one needs either a
+literal that agrees or an entry below with its reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import inspect
+import pkgutil
+import re
+
+import pytest
+
+import aerostate
+from aerostate.aero import rfa
+from aerostate.lmi import lpvmodel
+from aerostate.model import DEFAULT_MODES
+from aerostate.stability.result import DEFAULT_MAX_SPEED
+
+#: ``default`` followed by a literal: a number, a quoted string, or True/False/None.
+LITERAL = re.compile(r"\bdefault[s]?\b(?:\s+is|:)?\s+(?:``|`)?(?P<lit>[-+]?\d[\d.eE+-]*|'[^']*'|\"[^\"]*\"|"
+                     r"True\b|False\b|None\b)", re.I)
+SECTION = re.compile(r"^(Parameters|Attributes)\n-+\n(?P<body>.*?)(?=^\S[^\n]*\n-+\n|\Z)", re.S | re.M)
+ENTRY = re.compile(r"^(?P<names>[A-Za-z_][\w, ]*?)\s*(?::[^\n]*)?\n(?P<desc>(?:[ \t]+[^\n]*\n?)*)", re.M)
+
+#: Stated defaults of parameters whose signature default is None, resolved inside the function:
+#: (qualified name, parameter) -> the values stated, in order, as the code resolves them.
+RESOLVED = {
+    ("aerostate.flutter", "rate"): (0.0,),                          # None: 0, or the model's own rate
+    ("aerostate.flutter", "max_speed"): (DEFAULT_MAX_SPEED,),
+    ("aerostate.stability.pk.pk_flutter", "max_speed"): (DEFAULT_MAX_SPEED,),
+    ("aerostate.stability.tracking.track_flutter", "max_speed"): (DEFAULT_MAX_SPEED,),
+    ("aerostate.statespace", "lags"): (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),   # roger / minimum-state
+    ("aerostate.lti.statespace", "lags"): (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
+    ("aerostate.lti.system.statespace", "lags"): (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
+    # "default: velocity 1e-3 of basis vector tracked_mode ... the default 1": the default of tracked_mode
+    ("aerostate.timedomain.simulate", "initial"): (
+        inspect.signature(aerostate.timedomain.simulate).parameters["tracked_mode"].default,),
+    # "Default 1": unit weights at every reduced frequency (None means all ones)
+    ("aerostate.aero.minimum_state.fit_minimum_state", "weights"): (1.0,),
+}
+
+
+def _modules():
+    mods, i = [aerostate], 0
+    while i < len(mods):
+        mod = mods[i]
+        i += 1
+        for info in pkgutil.iter_modules(getattr(mod, "__path__", [])):
+            if info.name != "__main__":
+                mods.append(importlib.import_module(f"{mod.__name__}.{info.name}"))
+    return mods
+
+
+def _public():
+    seen = set()
+    for mod in _modules():
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name, None)
+            if not (inspect.isfunction(obj) or inspect.isclass(obj)) or id(obj) in seen:
+                continue
+            seen.add(id(obj))
+            yield f"{mod.__name__}.{name}", obj
+            if inspect.isclass(obj):
+                for k, v in vars(obj).items():
+                    if inspect.isfunction(v) and not k.startswith("_") and id(v) not in seen:
+                        seen.add(id(v))
+                        yield f"{mod.__name__}.{name}.{k}", v
+
+
+def _value(lit: str):
+    if lit[0] in "'\"":
+        return lit[1:-1]
+    if lit in ("True", "False", "None"):
+        return {"True": True, "False": False, "None": None}[lit]
+    return float(lit.rstrip(".e+-"))
+
+
+def _same(stated, actual) -> bool:
+    if isinstance(stated, float) and isinstance(actual, (int, float)) and not isinstance(actual, bool):
+        return abs(stated - actual) <= 1e-12 * max(1.0, abs(actual))
+    if isinstance(stated, float) and isinstance(actual, tuple) and len(actual) == 1:
+        return _same(stated, actual[0])
+    if isinstance(stated, str) and isinstance(actual, tuple):
+        try:
+            return tuple(float(x) for x in stated.split()) == tuple(float(x) for x in actual)
+        except ValueError:
+            return False
+    return stated == actual
+
+
+def stated_defaults():
+    """(qualified name, parameter, stated values, signature default) for every stated literal default."""
+    out = []
+    for qn, obj in _public():
+        doc = inspect.getdoc(obj) or ""
+        try:
+            sig = inspect.signature(obj)
+        except (TypeError, ValueError):
+            continue
+        for sec in SECTION.finditer(doc + "\n"):
+            for entry in ENTRY.finditer(sec.group("body")):
+                lits = [_value(m.group("lit")) for m in LITERAL.finditer(entry.group("desc"))]
+                if not lits:
+                    continue
+                for name in (n.strip() for n in entry.group("names").split(",")):
+                    if name in sig.parameters:
+                        out.append((qn, name, tuple(lits), sig.parameters[name].default))
+    return out
+
+
+STATED = stated_defaults()
+
+
+def test_the_scan_finds_the_stated_defaults():
+    found = {(q, p) for q, p, _, _ in STATED}
+    assert ("aerostate.lpv", "modes") in found and ("aerostate.statespace", "lags") in found
+    assert len(STATED) >= 8
+
+
+@pytest.mark.parametrize("qn, param, stated, default", STATED, ids=[f"{q}:{p}" for q, p, _, _ in STATED])
+def test_docstring_default_agrees_with_signature(qn, param, stated, default):
+    if default is None or default is inspect.Parameter.empty:
+        resolved = RESOLVED.get((qn, param))
+        assert resolved is not None, (f"{qn}({param}=None) states default {stated}: add how it is resolved to "
+                                      "RESOLVED, or state it as the signature default")
+        assert len(resolved) == len(stated) and all(map(_same, stated, resolved)), (qn, param, stated, resolved)
+    else:
+        assert len(stated) == 1 and _same(stated[0], default), f"{qn}: {param} documented {stated}, is {default!r}"
+
+
+def test_lpv_defaults_name_the_module_constants():
+    sig = inspect.signature(aerostate.lpv).parameters
+    assert sig["modes"].default == lpvmodel.DEFAULT_LPV_MODES and sig["lags"].default == lpvmodel.DEFAULT_LPV_LAGS
+
+
+# --- the command line ----------------------------------------------------------------------------
+
+def _subparsers():
+    from aerostate.cli.parser import build_parser
+
+    p = build_parser()
+    for a in p._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            return a.choices
+    raise AssertionError("no subcommands")
+
+
+def _resolved_args(argv):
+    from aerostate.cli.parser import build_parser
+
+    return build_parser().parse_args(argv)
+
+
+def _asapp_default(param):
+    return inspect.signature(aerostate.asapp).parameters[param].default
+
+
+#: CLI options whose parser default is None, with the value the command resolves it to.
+CLI_RESOLVED = {
+    ("flutter", "--span"): lambda: (6.111,),        # cli/options.wing_from_args, checked below
+    ("flutter", "--outboard-ea"): lambda: (_asapp_default("outboard_ea"),),
+    ("flutter", "--spring-gj"): lambda: (_asapp_default("spring_gj"),),
+    ("flutter", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
+    ("flutter", "--max-speed"): lambda: (DEFAULT_MAX_SPEED,),
+    ("statespace", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
+    ("simulate", "--outboard-ea"): lambda: (0.33,),   # cli/commands.cmd_simulate: 0.33 if None
+    ("simulate", "--spring-gj"): lambda: (1.0,),      # cli/commands.cmd_simulate: 1.0 if None
+    ("rate-limits", "--outboard-ea"): lambda: (0.33,),
+    ("rate-limits", "--spring-gj"): lambda: (1.0,),
+    ("rate-limits", "--modes"): lambda: (lpvmodel.DEFAULT_LPV_MODES,),
+    ("rate-limits", "--lags"): lambda: (lpvmodel.DEFAULT_LPV_LAGS,),
+    ("rate-limits", "--points"): lambda: (inspect.signature(aerostate.lpv).parameters["points"].default,),
+    ("study", "--spans"): lambda: (_study_default("spans"),),
+    ("study", "--rates"): lambda: (float(len(_study_default("rates"))), -min(_study_default("rates")),
+                                   max(_study_default("rates"))),
+    ("study", "--outboard-ea"): lambda: (_study_default("outboard_ea"),),
+    ("study", "--spring-gj"): lambda: (_study_default("spring_gj"),),
+    ("study", "--modes"): lambda: (float(DEFAULT_MODES),),
+    # the --time-domain flag's help states the time-domain study's own defaults
+    ("study", "--time-domain"): lambda: (_td_default("spans")[0],),
+    ("study", "--maneuver-rates"): lambda: (_td_default("maneuver_rates"),),
+    ("study", "--local-rates"): lambda: (_td_default("local_rates"),),
+}
+
+
+def _study_default(name):
+    from aerostate.studies.frozen import StudyConfig
+
+    return getattr(StudyConfig(), name)
+
+
+def _td_default(name):
+    from aerostate.studies import TimeDomainConfig
+
+    return getattr(TimeDomainConfig(), name)
+
+
+def cli_stated():
+    out = []
+    for cmd, sp in _subparsers().items():
+        for a in sp._actions:
+            if not a.help or not a.option_strings:
+                continue
+            # "[-10, 10]" style ranges: numbers inside brackets after a default
+            text = a.help.replace("[", "").replace("]", "").replace(",", " ")
+            lits = [_value(m.group("lit")) for m in LITERAL.finditer(text)]
+            if lits:
+                out.append((cmd, a.option_strings[-1], tuple(lits), a.default, text))
+    return out
+
+
+CLI = cli_stated()
+
+
+def test_the_cli_scan_finds_the_stated_defaults():
+    assert len(CLI) >= 15
+
+
+@pytest.mark.parametrize("cmd, option, stated, default, text", CLI, ids=[f"{c}:{o}" for c, o, *_ in CLI])
+def test_cli_help_default_agrees_with_the_parser(cmd, option, stated, default, text):
+    if default is None or isinstance(default, bool):
+        resolver = CLI_RESOLVED.get((cmd, option))
+        assert resolver is not None, f"{cmd} {option}: help says {text!r}; add how it is resolved to CLI_RESOLVED"
+        resolved = resolver()
+        if (cmd, option) == ("study", "--rates"):   # "default 41 rates in -10 10": count, then the range
+            stated = stated + tuple(float(x) for x in re.findall(r"-?\d+(?:\.\d+)?", text.split("rates in")[1])[:2])
+            resolved = (resolved[0], -resolved[1], resolved[2])
+        assert len(stated) == len(resolved) and all(map(_same, stated, resolved)), (cmd, option, stated, resolved)
+    elif isinstance(default, str):   # e.g. --spans "6.096:7.62": the help repeats the default string
+        assert f"default {default}" in text, f"{cmd} {option}: help {text!r}, default {default!r}"
+    else:
+        assert len(stated) == 1 and _same(stated[0], default), f"{cmd} {option}: help {text!r}, default {default!r}"
+
+
+def test_cli_resolves_the_asapp_defaults_as_stated():
+    """--span 6.111 (and the asapp defaults) as the flutter command builds the wing."""
+    from aerostate.cli.options import wing_from_args
+
+    wing = wing_from_args(_resolved_args(["flutter", "--wing", "asapp"]))
+    assert wing.span == pytest.approx(6.111)
+    assert wing.sections[-1].elastic_axis == pytest.approx(_asapp_default("outboard_ea"))
+    assert wing.sections[1].GJ / wing.sections[0].GJ == pytest.approx(_asapp_default("spring_gj"))
