@@ -186,7 +186,7 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
     gamma_factor : float
         See ``gamma``.
     tolerance : float
-        Bisection tolerance on the rates (m/s).
+        Width (m/s) to which the search brackets each rate limit (Illinois regula falsi with bisection steps).
     search_limit : float
         Largest rate searched (m/s).
     decay_box : (float, float), optional

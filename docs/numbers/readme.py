@@ -3,7 +3,7 @@ docs/statespace.md; the generators here reuse theirs)."""
 
 import aerostate
 
-from . import morphing, number, statespace, validation
+from . import morphing, morphing_adiabatic, number, statespace, validation
 from ._cache import pct
 
 
@@ -29,19 +29,19 @@ for _gj, _ea in ((0.01, 0.33), (0.01, 0.13), (1.0, 0.33), (1.0, 0.13)):
         lambda gj=_gj, ea=_ea: morphing.asapp_flutter(6.111, ea, gj).flutter_speed)
 number("readme.energy4", fmt="{:.3f}", abs=5e-4)(lambda: 100 * morphing.energy_run(4, 1.0, 1.2, 0.2, 0)[1])
 number("readme.energy8", fmt="{:.3f}", abs=5e-4, slow=True)(lambda: 100 * morphing.energy_run(8, 1.0, 1.2, 0.2, 0)[1])
-number("readme.ad_exponent", fmt="{:.4f}", slow=True)(lambda: morphing.adiabatic()["4/0.02/1.0"]["exponent"])
+number("readme.ad_exponent", fmt="{:.4f}", slow=True)(lambda: morphing_adiabatic.adiabatic()["4/0.02/1.0"]["exponent"])
 
 
 def _ad_spread() -> float:
     """Largest deviation of the amplitude exponent from 1/2 over the six converged runs."""
-    return max(abs(r["exponent"] - 0.5) for r in morphing.adiabatic().values() if isinstance(r, dict))
+    return max(abs(r["exponent"] - 0.5) for r in morphing_adiabatic.adiabatic().values() if isinstance(r, dict))
 
 
 number("readme.ad_spread", fmt="{:.0e}", rel=0.25, slow=True)(_ad_spread)
 number("readme.ad_energy_action", fmt="{:.3f}", abs=5e-4, slow=True)(
-    lambda: 100 * morphing.adiabatic()["4/0.02/1.0"]["energy_action"])
+    lambda: 100 * morphing_adiabatic.adiabatic()["4/0.02/1.0"]["energy_action"])
 number("readme.ad_action", fmt="{:.0e}", slow=True)(
-    lambda: max(abs(r["action"]) for r in morphing.adiabatic().values() if isinstance(r, dict)))
+    lambda: max(abs(r["action"]) for r in morphing_adiabatic.adiabatic().values() if isinstance(r, dict)))
 number("readme.ss_dv", fmt="{:.2f}", abs=5e-3, slow=True)(
     lambda: max(abs(r["dv"]) for r in statespace.ss_table().values()))
 number("readme.ss_dw", fmt="{:.2f}", abs=5e-3, slow=True)(

@@ -85,7 +85,7 @@ def _ms() -> dict:
 
 @lru_cache(maxsize=1)
 def minimum_state() -> dict:
-    return disk_cached("minimum-state", _ms)
+    return disk_cached("minimum-state", _ms, __file__)
 
 
 for _k, (_name, _rate) in enumerate(MS_CASES):
@@ -117,7 +117,7 @@ def _basis() -> dict:
 
 @lru_cache(maxsize=1)
 def basis_table() -> dict:
-    return disk_cached("basis-table", _basis)
+    return disk_cached("basis-table", _basis, __file__)
 
 
 for _s in (6.111, 6.858, 7.605):
@@ -152,7 +152,7 @@ def _ss_table() -> dict:
 
 @lru_cache(maxsize=1)
 def ss_table() -> dict:
-    return disk_cached("ss-table", _ss_table)
+    return disk_cached("ss-table", _ss_table, __file__)
 
 
 for _k, (_name, _rate) in enumerate(SS_CASES):
@@ -189,7 +189,7 @@ def _lqr() -> dict:
 
 @lru_cache(maxsize=1)
 def lqr() -> dict:
-    return disk_cached("lqr", _lqr)
+    return disk_cached("lqr", _lqr, __file__)
 
 
 number("ss.lqr_open", fmt="{:.1f}", slow=True)(lambda: lqr()["open"])
