@@ -212,8 +212,8 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         Size of the modal basis (ignored when ``basis`` is given).
     lags : int, optional
         Roger: lag terms of the Theodorsen fit (default 4, ``4 n`` lag states per chord);
-        minimum-state: aerodynamic states (default 12). The gust always uses the 4-lag
-        Theodorsen fit.
+        minimum-state: aerodynamic states (default 12). The gust uses the motion's Roger
+        fit (with minimum-state: the 4-lag Theodorsen fit).
     rfa : {"roger", "minimum-state"}
     basis : ModalBasis, optional
         Fixed basis (e.g. ``modal_basis(reference_wing)``) shared by a family of spans.

@@ -38,7 +38,7 @@ class PKOptions:
     min_reduced_frequency : float
         Floor of ``k`` for non-oscillatory roots (quasi-steady limit).
     speed_tolerance : float
-        Relative tolerance of the refined flutter speed.
+        Relative tolerance of the refined flutter speed (Brent's method runs to a tenth of it).
     max_step_fraction : float
         Largest speed step as a fraction of ``max_speed`` (smaller: smoother V-g plots).
     """
