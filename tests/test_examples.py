@@ -18,13 +18,8 @@ def test_example_runs(script):
     assert proc.stdout.strip()
 
 
-def test_readme_python_block_runs():
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    blocks = readme.split("```python")[1:]
-    assert blocks
-    for block in blocks:
-        code = block.split("```")[0]
-        exec(compile(code, "README.md", "exec"), {})
+# The README's Python blocks are doctest sessions, run with their printed output compared by
+# tests/test_docs_snippets.py.
 
 
 def test_report_section_writes_markdown_and_figures(tmp_path):
