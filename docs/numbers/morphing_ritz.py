@@ -138,6 +138,8 @@ _n("ext_energy_8", "{:.1e}", rel=0.05)
 _n("ret_energy_8", "{:.1e}", rel=0.05)
 _n("ext_energy_ratio", "{:.3f}", rel=1e-3)
 _n("ret_energy_ratio", "{:.3f}", rel=1e-3)
-_n("identity", "{:.0e}", rel=2.0)
+# round-off level: stated as a bound
+number("morph.rr_identity", fmt="{}", slow=True)(
+    lambda: "1e-13" if ritz_numbers()["identity"] < 1e-13 else f"{ritz_numbers()['identity']:.0e} (above round-off)")
 number("morph.rr_flux", fmt="{:.0e}", rel=0.5, slow=True)(
     lambda: max(ritz_numbers()["ext_rr_flux"], ritz_numbers()["ret_rr_flux"]))

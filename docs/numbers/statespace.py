@@ -122,8 +122,10 @@ def basis_table() -> dict:
 
 for _s in (6.111, 6.858, 7.605):
     _t = int(1000 * _s)
-    number(f"ss.basis_{_t}_single_freq", fmt="{:.2g}", rel=0.02, slow=True)(
-        lambda s=_s: (100 if basis_table()[f"{s}/single/freq"] > 1e-3 else 1) * basis_table()[f"{s}/single/freq"])
+    # in percent where the one-span basis fails; at its own span the error is round-off: a bound
+    number(f"ss.basis_{_t}_single_freq", fmt="{}", slow=True)(
+        lambda s=_s: (f"{100 * basis_table()[f'{s}/single/freq']:.2g}" if basis_table()[f"{s}/single/freq"] > 1e-3
+                      else "< 1e-7" if basis_table()[f"{s}/single/freq"] < 1e-7 else "round-off exceeded"))
     number(f"ss.basis_{_t}_single_vf", fmt="{:.2f}", slow=True)(lambda s=_s: basis_table()[f"{s}/single/vf"])
     number(f"ss.basis_{_t}_multi_freq", fmt="{:.1e}", rel=0.05, slow=True)(lambda s=_s: basis_table()[f"{s}/multi/freq"])
     number(f"ss.basis_{_t}_multi_vf", fmt="{:.3f}", slow=True)(lambda s=_s: basis_table()[f"{s}/multi/vf"])
