@@ -249,3 +249,62 @@ def test_cli_resolves_the_asapp_defaults_as_stated():
     assert wing.span == pytest.approx(6.111)
     assert wing.sections[-1].elastic_axis == pytest.approx(_asapp_default("outboard_ea"))
     assert wing.sections[1].GJ / wing.sections[0].GJ == pytest.approx(_asapp_default("spring_gj"))
+
+
+# --- defaults stated in README.md and the docs -----------------------------------------------------
+
+def _doc_defaults():
+    from pathlib import Path
+
+    from aerostate.studies.frozen import StudyConfig
+    from aerostate.wing import ASAPP_ELEMENTS, Section
+
+    cfg = StudyConfig()
+    return [
+        ("README.md", "`max_speed`, default 340 m/s", DEFAULT_MAX_SPEED == 340.0),
+        ("README.md", "# default: 3 modes, 2 lags",
+         (lpvmodel.DEFAULT_LPV_MODES, lpvmodel.DEFAULT_LPV_LAGS) == (3, 2)),
+        ("README.md", "telescoping = false        # optional, default false",
+         inspect.signature(Section).parameters["telescoping"].default is False),
+        ("README.md", "p-k on an 8-mode in-vacuo basis", DEFAULT_MODES == 8),
+        ("docs/validation.md", "8 modes (default)", DEFAULT_MODES == 8),
+        ("docs/validation.md", "(default 340 m/s", DEFAULT_MAX_SPEED == 340.0),
+        ("docs/morphing.md", "the default (16, 6)", tuple(ASAPP_ELEMENTS) == (16, 6)),
+        ("docs/morphing.md", "(defaults: spans 6.111 / 6.858 / 7.605 m, 41 rates in\n[-10, 10] m/s",
+         cfg.spans == (6.111, 6.858, 7.605) and len(cfg.rates) == 41 and (min(cfg.rates), max(cfg.rates)) == (-10, 10)),
+        ("docs/morphing.md", "EA 0.13..0.33c, spring\nGJ 1 / 10 / 100 %",
+         cfg.outboard_ea == (0.13, 0.18, 0.23, 0.28, 0.33) and cfg.spring_gj == (0.01, 0.1, 1.0)),
+        ("docs/statespace.md", "| 4 (default) |", rfa.DEFAULT_LAGS == 4),
+        ("docs/statespace.md", "Default 12 aerodynamic states", rfa.DEFAULT_MS_STATES == 12),
+        ("docs/statespace.md", "(default 8 modes)", DEFAULT_MODES == 8),
+        ("docs/model.md", "`aerostate.lpv(family, speed, spans, modes=3, lags=2, points=5)`",
+         [inspect.signature(aerostate.lpv).parameters[k].default for k in ("modes", "lags", "points")] == [3, 2, 5]),
+        ("docs/model.md", "(default `k_max = 2`, 200 points", rfa.DEFAULT_K_MAX == 2.0
+         and inspect.signature(rfa.fit_theodorsen).parameters["points"].default == 200),
+        ("docs/model.md", "`gamma` is an input (default 1000)",
+         inspect.signature(aerostate.certify).parameters["gamma"].default == 1000.0),
+        ("docs/model.md", "default `1e-6`",
+         inspect.signature(aerostate.certify).parameters["margin"].default == 1e-6),
+        ("docs/model.md", "`dense_spans = 8` points per interval",
+         inspect.signature(aerostate.certify).parameters["dense_spans"].default == 8),
+        ("docs/model.md", "`dense_rates = 11` rates",
+         inspect.signature(aerostate.certify).parameters["dense_rates"].default == 11),
+        ("docs/model.md", "up to `refinements = 2` times",
+         inspect.signature(aerostate.certify).parameters["refinements"].default == 2),
+        ("docs/model.md", "`PKOptions.tolerance` (1e-5", inspect.signature(
+            aerostate.stability.pk.PKOptions).parameters["tolerance"].default == 1e-5),
+        ("docs/model.md", "(`PKOptions.growth = 2`)", inspect.signature(
+            aerostate.stability.pk.PKOptions).parameters["growth"].default == 2.0),
+        ("docs/model.md", "`PKOptions.mac_grow = 0.98`", inspect.signature(
+            aerostate.stability.pk.PKOptions).parameters["mac_grow"].default == 0.98),
+        ("docs/model.md", "`max_step_fraction = 8 %`", inspect.signature(
+            aerostate.stability.pk.PKOptions).parameters["max_step_fraction"].default == 0.08),
+    ], Path(__file__).resolve().parents[1]
+
+
+def test_defaults_stated_in_the_docs_agree_with_the_code():
+    checks, root = _doc_defaults()
+    missing = [(doc, phrase) for doc, phrase, _ in checks if phrase not in (root / doc).read_text()]
+    assert not missing, f"the docs no longer say this (update the check): {missing}"
+    wrong = [(doc, phrase) for doc, phrase, ok in checks if not ok]
+    assert not wrong, f"stated defaults that disagree with the code: {wrong}"
