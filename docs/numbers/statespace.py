@@ -210,3 +210,17 @@ def _monotone() -> str:
 
 
 number("ss.t_monotone", fmt="{}", slow=True)(_monotone)
+
+
+# --- counts quoted beside the timings of section 7 (deterministic; the timings are not generated) --
+
+@lru_cache(maxsize=1)
+def _goland_ss():
+    from aerostate.stability.ss import ss_flutter
+
+    wing = aerostate.goland()
+    return aerostate.statespace(wing, 120.0).nstates, ss_flutter(build_model(wing), wing.density).stats["eig_calls"]
+
+
+number("ss.goland_states", fmt="{:d}")(lambda: int(_goland_ss()[0]))
+number("ss.goland_ss_eig_calls", fmt="{:d}")(lambda: int(_goland_ss()[1]))
