@@ -166,9 +166,12 @@ def _asapp_default(param):
 
 #: CLI options whose parser default is None, with the value the command resolves it to.
 CLI_RESOLVED = {
-    ("flutter", "--span"): lambda: (6.111,),        # cli/options.wing_from_args, checked below
-    ("flutter", "--outboard-ea"): lambda: (_asapp_default("outboard_ea"),),
-    ("flutter", "--spring-gj"): lambda: (_asapp_default("spring_gj"),),
+    **{(cmd, opt): val for cmd in ("flutter", "modes", "statespace") for opt, val in (
+        ("--span", lambda: (6.111,)),               # cli/options.wing_from_args, checked below
+        ("--outboard-ea", lambda: (_asapp_default("outboard_ea"),)),
+        ("--spring-gj", lambda: (_asapp_default("spring_gj"),)),
+        ("--inboard-elements", lambda: (float(_asapp_default("elements")[0]),)),
+        ("--outboard-elements", lambda: (float(_asapp_default("elements")[1]),)))},
     ("flutter", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
     ("flutter", "--max-speed"): lambda: (DEFAULT_MAX_SPEED,),
     ("statespace", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
@@ -237,6 +240,8 @@ def test_cli_help_default_agrees_with_the_parser(cmd, option, stated, default, t
         assert len(stated) == len(resolved) and all(map(_same, stated, resolved)), (cmd, option, stated, resolved)
     elif isinstance(default, str):   # e.g. --spans "6.096:7.62": the help repeats the default string
         assert f"default {default}" in text, f"{cmd} {option}: help {text!r}, default {default!r}"
+    elif isinstance(default, tuple):  # a parsed LO:HI default: the help writes it LO:HI
+        assert "default " + ":".join(f"{x:g}" for x in default) in text, f"{cmd} {option}: {text!r}, {default!r}"
     else:
         assert len(stated) == 1 and _same(stated[0], default), f"{cmd} {option}: help {text!r}, default {default!r}"
 
