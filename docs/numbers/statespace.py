@@ -186,6 +186,9 @@ def _lqr() -> dict:
     basis = modal_basis(wing, 6)
     res["open_max_real"] = float(np.linalg.eigvals(aerostate.statespace(wing, 150.0, basis=basis).A).real.max())
     res["pk"] = aerostate.flutter(wing).flutter_speed
+    for k in ("flutter_mode_open", "flutter_mode_closed"):      # complex: keep the parts (JSON cache)
+        z = complex(res.pop(k))
+        res[k + "_real"], res[k + "_imag"] = z.real, z.imag
     return res
 
 
@@ -199,6 +202,8 @@ number("ss.lqr_pk", fmt="{:.1f}", slow=True)(lambda: lqr()["pk"])
 number("ss.lqr_closed", fmt="{}", slow=True)(lambda: "stable" if lqr()["closed"] is None else f"{lqr()['closed']:.1f}")
 number("ss.lqr_cl_real", fmt="{:+.2f}", slow=True)(lambda: lqr()["closed_max_real"])
 number("ss.lqr_ol_real", fmt="{:+.2f}", slow=True)(lambda: lqr()["open_max_real"])
+number("ss.lqr_cl_flutter", fmt="{:+.2f}", slow=True)(lambda: lqr()["flutter_mode_closed_real"])
+number("ss.lqr_mac", fmt="{:.2f}", slow=True)(lambda: lqr()["flutter_mode_mac"])
 number("ss.lqr_twist_cl", fmt="{:.1e}", rel=0.05, slow=True)(lambda: lqr()["twist_end_closed"])
 number("ss.lqr_twist_ol", fmt="{:.0f}", rel=0.05, slow=True)(lambda: lqr()["twist_end_open"])
 number("ss.lqr_torque", fmt="{:.1f}", rel=0.02, slow=True)(lambda: lqr()["peak_torque"] / 1e3)
