@@ -116,31 +116,8 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     measurements : tuple of str, optional
         Outputs a ``StateSpace`` controller reads.
     """
-    speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
-    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
-    if not isinstance(schedule, Schedule):
-        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
-                                    "simulate")
-    if t_end is not None:
-        t_end = real(t_end, "t_end", "simulate", low=0.0, low_open=True, unit="s")
-    choice(method, "method", METHODS, "simulate")
-    if method == "magnus4":
-        step = real(step, "step", "simulate", low=0.0, low_open=True, unit="s",
-                    allowed="magnus4 needs a fixed step > 0 (s)")
-    elif step is not None:
-        raise InvalidParameterError("step", step, f"a fixed step applies to method='magnus4' only; {method} "
-                                    "chooses its own steps (use rtol, atol, max_step)", "simulate")
-    rtol = real(rtol, "rtol", "simulate", low=0.0, high=1.0, low_open=True, high_open=True)
-    atol = real(atol, "atol", "simulate", low=0.0, low_open=True)
-    lags = integer(lags, "lags", "simulate", low=1, high=64)
-    tracked_mode = integer(tracked_mode, "tracked_mode", "simulate", low=0, high=fam.size - 1)
-    for name, f in (("gust", gust), ("torque", torque)):
-        if f is not None and not callable(f):
-            raise InvalidParameterError(name, f, "give a function of time t (s) -> value", "simulate")
-    lo, hi = schedule.bounds
-    if lo < fam.spans[0] - 1e-9 or hi > fam.spans[-1] + 1e-9:
-        raise InvalidParameterError("schedule", schedule.bounds, f"the spans must lie in the family's range "
-                                    f"[{fam.spans[0]}, {fam.spans[-1]}] m", "simulate")
+    speed, density, t_end, step, rtol, atol, lags, tracked_mode = _checked(
+        fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque)
     tf = fit_theodorsen(lags, k_max)
     T = schedule.duration if t_end is None else float(t_end)
     n = fam.size
@@ -191,6 +168,36 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     stats["controller"] = None if loop is None else {"input": loop.names, "states": loop.order}
     return Simulation(int(sol.status), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
                       action, stats)
+
+
+def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque):
+    """The inputs of :func:`simulate`, checked (one message naming the field)."""
+    speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
+    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
+    if not isinstance(schedule, Schedule):
+        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
+                                    "simulate")
+    if t_end is not None:
+        t_end = real(t_end, "t_end", "simulate", low=0.0, low_open=True, unit="s")
+    choice(method, "method", METHODS, "simulate")
+    if method == "magnus4":
+        step = real(step, "step", "simulate", low=0.0, low_open=True, unit="s",
+                    allowed="magnus4 needs a fixed step > 0 (s)")
+    elif step is not None:
+        raise InvalidParameterError("step", step, f"a fixed step applies to method='magnus4' only; {method} "
+                                    "chooses its own steps (use rtol, atol, max_step)", "simulate")
+    rtol = real(rtol, "rtol", "simulate", low=0.0, high=1.0, low_open=True, high_open=True)
+    atol = real(atol, "atol", "simulate", low=0.0, low_open=True)
+    lags = integer(lags, "lags", "simulate", low=1, high=64)
+    tracked_mode = integer(tracked_mode, "tracked_mode", "simulate", low=0, high=fam.size - 1)
+    for name, f in (("gust", gust), ("torque", torque)):
+        if f is not None and not callable(f):
+            raise InvalidParameterError(name, f, "give a function of time t (s) -> value", "simulate")
+    lo, hi = schedule.bounds
+    if lo < fam.spans[0] - 1e-9 or hi > fam.spans[-1] + 1e-9:
+        raise InvalidParameterError("schedule", schedule.bounds, f"the spans must lie in the family's range "
+                                    f"[{fam.spans[0]}, {fam.spans[-1]}] m", "simulate")
+    return speed, density, t_end, step, rtol, atol, lags, tracked_mode
 
 
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
