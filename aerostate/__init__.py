@@ -19,12 +19,12 @@ from .lti import modal_basis, statespace
 from .model import AeroelasticModel, build_model
 from .stability import DivergenceResult, FlutterResult, PKOptions, divergence, flutter
 from .structure.modes import Modes, modes
-from .timedomain import Simulation, aero_family
+from .timedomain import AdiabaticSlopes, FloquetResult, Simulation, adiabatic_slopes, aero_family, floquet
 from .timedomain import simulate_family as simulate
 from .wing import Section, Wing, asapp, goland, load_wing, patil_hale
 
 __version__ = "0.1.0"
-__all__ = ["AeroelasticModel", "Certificate", "DivergenceResult", "FlutterResult", "LPVModel", "Modes", "PKOptions",
-           "RateLimits", "Section", "Simulation", "Wing", "aero_family", "asapp", "build_model", "certify",
-           "divergence", "flutter", "goland", "load_wing", "lpv", "modal_basis", "modes", "morphing_envelope",
+__all__ = ["AdiabaticSlopes", "AeroelasticModel", "Certificate", "DivergenceResult", "FloquetResult", "FlutterResult",
+           "LPVModel", "Modes", "PKOptions", "RateLimits", "Section", "Simulation", "Wing", "adiabatic_slopes",
+           "aero_family", "asapp", "build_model", "certify", "divergence", "floquet", "flutter", "goland", "load_wing", "lpv", "modal_basis", "modes", "morphing_envelope",
            "patil_hale", "rate_limits", "rfa", "schedule", "simulate", "statespace"]

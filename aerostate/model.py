@@ -19,12 +19,14 @@ from numpy.typing import NDArray
 
 from .aero.theodorsen import AeroMatrices, aero_matrices
 from .errors import InvalidParameterError
-from .structure.fe import Mesh, StructuralMatrices
+from .structure.fe import (GAUSS_XI, Mesh, StructuralMatrices, assemble, section_energy, shape_functions,
+                           to_reference)
 from .structure.modes import Modes, modal_analysis
-from .structure.morphing import StructuralRates, scaling_diagonals, structural_rates
+from .structure.morphing import StructuralRates, kinematics, scaling_diagonals, structural_rates
 from .wing import Wing
 
-__all__ = ["AeroelasticModel", "DEFAULT_MODES", "RateMatrices", "build_model", "check_rate", "rate_matrices"]
+__all__ = ["AeroelasticModel", "DEFAULT_MODES", "RateMatrices", "build_model", "check_rate",
+           "eulerian_acceleration_rows", "rate_matrices"]
 
 #: Default size of the modal basis of flutter analyses (converged: docs/validation.md).
 DEFAULT_MODES = 8
@@ -132,24 +134,60 @@ def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatri
     (True, True)
     """
     st = structural_rates(wing, slope_reference=slope_reference)
-    aero = aero_matrices(st.mesh, eulerian=st.eulerian)
+    aero = aero_matrices(st.mesh, eulerian=st.eulerian,
+                         eulerian2=None if st.eulerian is None else eulerian_acceleration_rows(st.mesh))
     if st.slope_reference is not None:
         aero = _shape_coordinates(aero, st.mesh, st.slope_reference)
+    if st.eulerian is not None:   # the mass-weighted Eulerian coupling of the convected lag states
+        N = shape_functions(GAUSS_XI, st.mesh.length)
+        H_E = assemble(st.mesh, to_reference(st.mesh, section_energy(st.mesh, {"h": N["h"], "a": N["a"]},
+                                                                     st.eulerian)))
+        if st.slope_reference is not None:   # q = D q_hat: H_E_hat = D H_E D + D M D' = D H_E D + M_hat D^-1 D'
+            d, d1, _ = scaling_diagonals(st.mesh, st.slope_reference)
+            H_E = d[:, None] * H_E * d[None, :] + st.mass * (d1 / d)[None, :]
+        aero = replace(aero, lag_convection=H_E)
     values = {f.name: getattr(st, f.name) for f in fields(StructuralRates) if f.name != "eulerian"}
     return RateMatrices(aero=aero, **values)
 
 
+def eulerian_acceleration_rows(m: Mesh) -> dict:
+    """Second Eulerian rate rows ``E2`` per unit rate squared at the Gauss points (nodal coordinates).
+
+    The acceleration of the surface at a fixed station is ``N qdd + 2 r E1 qd + (a E1 + r^2 E2) q``
+    with ``E2 = ld^2 N_ll + 2 ld c (N_l)_X - 2 (ld/l) c N_X + c^2 N_XX``, ``c = -(Xs_dot + xi ld)``
+    (per unit rate; ``N_ll = 0`` for Hermite cubics, the torsion row is linear):
+    docs/time-varying.md section 7.
+    """
+    ld, xs, _ = kinematics(m)
+    N = shape_functions(GAUSS_XI, m.length)
+    l = m.length[:, None, None]
+    c = -(xs[:, None, None] + GAUSS_XI[None, :, None] * ld[:, None, None])
+    ldd = ld[:, None, None]
+    slope = (N["h_l"] != 0).any(axis=(0, 1))[None, None, :]          # the slope columns scale with l
+    h_lX = np.where(slope, N["h_X"] / l, 0.0)                        # d/dX of dN_h/dl
+    return {"h": 2 * ldd * c * h_lX - 2 * (ldd / l) * c * N["h_X"] + c * c * N["h_XX"],
+            "a": -2 * (ldd / l) * c * N["a_X"]}
+
+
 def _shape_coordinates(aero: AeroMatrices, m: Mesh, slope_reference: float) -> AeroMatrices:
-    """Strip-theory matrices in shape coordinates ``q = D(L) q_hat`` (the rate rows gain ``D'(L)`` terms)."""
-    d, d1, _ = scaling_diagonals(m, slope_reference)
+    """Strip-theory matrices in shape coordinates ``q = D(L) q_hat`` (the rate rows gain ``D'(L)`` terms).
+
+    Rates: ``E1_hat = E1 D + N D'``; accelerations: ``E2_hat = E2 D + 2 E1 D' + N D''``.
+    """
+    d, d1, d2 = scaling_diagonals(m, slope_reference)
     sc = lambda A: np.einsum("i,...ij,j->...ij", d, A, d)  # noqa: E731
     sc1 = lambda A: np.einsum("i,...ij,j->...ij", d, A, d1)  # noqa: E731
+    sc2 = lambda A: np.einsum("i,...ij,j->...ij", d, A, d2)  # noqa: E731
+    opt = {}
+    if aero.rate_mass is not None:
+        opt["rate_mass"] = sc1(aero.noncirc_mass) + sc(aero.rate_mass)
+        if aero.rate2_mass is not None:
+            opt["rate2_mass"] = sc2(aero.noncirc_mass) + 2 * sc1(aero.rate_mass) + sc(aero.rate2_mass)
     return AeroMatrices(
         noncirc_mass=sc(aero.noncirc_mass), noncirc_damping=sc(aero.noncirc_damping),
         semichords=aero.semichords, circ_damping=sc(aero.circ_damping), circ_stiffness=sc(aero.circ_stiffness),
         rate_noncirc=sc1(aero.noncirc_damping) + sc(aero.rate_noncirc),
-        rate_circ=sc1(aero.circ_damping) + sc(aero.rate_circ),
-    )
+        rate_circ=sc1(aero.circ_damping) + sc(aero.rate_circ), **opt)
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,18 @@ class AeroMatrices:
         ``B_E`` per unit morphing rate (zero for a fixed-span wing).
     rate_circ : ndarray (G, n, n)
         ``D_E,g`` per unit morphing rate.
+    rate_mass, rate2_mass : ndarray (n, n) or None
+        ``M_E1 = int N' A_m E1 dX`` and ``M_E2 = int N' A_m E2 dX``: the apparent mass ``A_m``
+        against the Eulerian rate rows ``E1`` and the second Eulerian rate rows ``E2`` (per unit
+        rate squared), so that the full Eulerian acceleration ``N qdd + 2 r E1 qd + (a E1 + r^2
+        E2) q`` gives the apparent-mass force ``-rho (M_nc qdd + 2 r M_E1 qd + (a M_E1 + r^2 M_E2)
+        q)`` (optional term ``eulerian_apparent_mass``, docs/time-varying.md section 7). None for
+        a fixed-span wing or when not assembled.
+    lag_convection : ndarray (n, n) or None
+        ``H_E = int N' m E1 dX`` with the section mass operator ``m`` (the kinetic-energy form
+        of docs/model.md section 1): ``M^-1 H_E`` is the mass-weighted projection of the
+        Eulerian rate on the coordinates, which convects the lag states with the air station
+        (optional term ``convected_lags``, docs/time-varying.md section 7). None when not assembled.
     """
 
     noncirc_mass: NDArray[np.float64]
@@ -90,15 +102,23 @@ class AeroMatrices:
     circ_stiffness: NDArray[np.float64]
     rate_noncirc: NDArray[np.float64]
     rate_circ: NDArray[np.float64]
+    rate_mass: NDArray[np.float64] | None = None
+    rate2_mass: NDArray[np.float64] | None = None
+    lag_convection: NDArray[np.float64] | None = None
 
     def project(self, basis: NDArray[np.float64]) -> "AeroMatrices":
         """Ritz projection ``basis' A basis`` of every matrix."""
-        def pr(A: NDArray) -> NDArray:
-            return basis.T @ A @ basis
+        def pr(A: NDArray | None) -> NDArray | None:
+            return None if A is None else basis.T @ A @ basis
 
         return AeroMatrices(pr(self.noncirc_mass), pr(self.noncirc_damping), self.semichords,
                             pr(self.circ_damping), pr(self.circ_stiffness), pr(self.rate_noncirc),
-                            pr(self.rate_circ))
+                            pr(self.rate_circ), pr(self.rate_mass), pr(self.rate2_mass), pr(self.lag_convection))
+
+    def optional(self, name: str) -> NDArray[np.float64]:
+        """An optional matrix (``rate_mass``, ``rate2_mass``, ``lag_convection``), zeros when absent."""
+        A = getattr(self, name)
+        return np.zeros_like(self.noncirc_mass) if A is None else A
 
     @property
     def quasi_steady_stiffness(self) -> NDArray[np.float64]:
@@ -124,7 +144,7 @@ def _strip_matrix(N: dict, rows: tuple[tuple, tuple], l, right: dict | None = No
     return out
 
 
-def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
+def aero_matrices(m: Mesh, eulerian: dict | None = None, eulerian2: dict | None = None) -> AeroMatrices:
     """Assemble the strip-theory matrices of a mesh (element-EA frame, then rigid link).
 
     Parameters
@@ -133,7 +153,11 @@ def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
     eulerian : dict, optional
         Eulerian rate rows ``E_h``, ``E_a`` per unit morphing rate at the Gauss points
         (keys ``"h"``, ``"a"``, arrays (ne, nq, 6)); when given, the rate terms
-        ``rate_noncirc`` and ``rate_circ`` are assembled (docs/model.md section 4).
+        ``rate_noncirc`` and ``rate_circ`` are assembled (docs/model.md section 4), and
+        ``rate_mass`` (the apparent mass against ``E1``).
+    eulerian2 : dict, optional
+        Second Eulerian rate rows ``E2`` (same layout, per unit rate squared): when given,
+        ``rate2_mass`` is assembled too (docs/time-varying.md section 7).
 
     Examples
     --------
@@ -148,7 +172,8 @@ def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
     zero = np.zeros_like(b)
     pib2 = np.pi * b**2
     # apparent mass: f = -rho M_nc wddot, rows [-L, M]
-    Mnc = _strip_matrix(N, ((pib2, -pib2 * b * a), (-pib2 * b * a, pib2 * b**2 * (1 / 8 + a**2))), l)
+    Am_rows = ((pib2, -pib2 * b * a), (-pib2 * b * a, pib2 * b**2 * (1 / 8 + a**2)))
+    Mnc = _strip_matrix(N, Am_rows, l)
     Bnc_rows = ((zero, pib2), (zero, pib2 * b * (0.5 - a)))
     Bnc = _strip_matrix(N, Bnc_rows, l)
     # circulatory: distribution c = 2 pi b [-1, b (a + 1/2)], downwash rows r_d = [1, b(1/2-a)], r_s = [0, 1]
@@ -170,9 +195,13 @@ def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
     Mg = assemble(m, to_reference(m, Mnc))
     rate_noncirc = np.zeros((n, n))
     rate_circ = np.zeros((groups.size, n, n))
+    rate_mass = rate2_mass = None
     if eulerian is not None:
         rate_noncirc = assemble(m, to_reference(m, _strip_matrix(N, Bnc_rows, l, eulerian)))
         rate_circ = grouped(_strip_matrix(N, D_rows, l, eulerian))
+        rate_mass = assemble(m, to_reference(m, _strip_matrix(N, Am_rows, l, eulerian)))
+    if eulerian2 is not None:
+        rate2_mass = assemble(m, to_reference(m, _strip_matrix(N, Am_rows, l, eulerian2)))
     return AeroMatrices(
         noncirc_mass=0.5 * (Mg + Mg.T),
         noncirc_damping=assemble(m, to_reference(m, Bnc)),
@@ -181,4 +210,6 @@ def aero_matrices(m: Mesh, eulerian: dict | None = None) -> AeroMatrices:
         circ_stiffness=grouped(K_el),
         rate_noncirc=rate_noncirc,
         rate_circ=rate_circ,
+        rate_mass=rate_mass,
+        rate2_mass=rate2_mass,
     )

@@ -59,12 +59,22 @@ class SystemMatrices:
 def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: str = "roger",
                     lags: int | None = None, k_max: float = DEFAULT_K_MAX,
                     theodorsen_fit: TheodorsenFit | None = None, minimum_state=None,
-                    loads: dict | None = None) -> SystemMatrices:
+                    loads: dict | None = None, convected_lags: bool = False,
+                    eulerian_apparent_mass: bool = False) -> SystemMatrices:
     """First-order matrices of the frozen-time model at one airspeed (see module docstring).
 
     ``model`` needs ``mass, damping, stiffness, aero, rate, size`` (an AeroelasticModel or
     any object with those, e.g. spline-interpolated matrices); ``loads`` (gust and torque
     vectors, output rows) are computed from the model's mesh unless given.
+
+    Two optional moving-mesh aerodynamic terms (off by default; docs/time-varying.md section 7),
+    both keep ``A`` quadratic in the rate and linear in the acceleration:
+
+    - ``convected_lags``: the Roger lag states are the wake memory of the *air station*,
+      ``x_j' = qdot - beta_j (V/b) x_j + r M^-1 H_E (q - x_j)``, and their force uses the
+      filtered Eulerian downwash (Roger only);
+    - ``eulerian_apparent_mass``: the apparent mass acts on the full Eulerian acceleration,
+      adding ``-rho (2 r M_E1 qdot + (a M_E1 + r^2 M_E2) q)``.
     """
     if not (np.isfinite(speed) and speed > 0):
         raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "statespace")
@@ -72,6 +82,9 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
         raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)", "statespace")
     if rfa not in ("roger", "minimum-state"):
         raise InvalidParameterError("rfa", rfa, "choose 'roger' or 'minimum-state'", "statespace")
+    if convected_lags and rfa != "roger":
+        raise InvalidParameterError("convected_lags", True, "the convected lag states are implemented for the "
+                                    "Roger form (rfa='roger')", "statespace")
     V, rho = float(speed), float(density)
     if lags is None:
         lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
@@ -83,8 +96,13 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     Ma = model.mass + rho * ae.noncirc_mass
     Ceff = model.damping + rho * V * ae.noncirc_damping
     Keff = model.stiffness + rho * V * model.rate * ae.rate_noncirc
+    r, acc = model.rate, getattr(model, "acceleration", 0.0)
+    if eulerian_apparent_mass and (r != 0 or acc != 0):
+        Ceff = Ceff + 2 * rho * r * ae.optional("rate_mass")
+        Keff = Keff + rho * (acc * ae.optional("rate_mass") + r * r * ae.optional("rate2_mass"))
     if rfa == "roger":
-        aero = _roger(ae, tf, V, rho, model.rate, n)
+        Pi = np.linalg.solve(model.mass, ae.optional("lag_convection")) if convected_lags else None
+        aero = _roger(ae, tf, V, rho, model.rate, n, Pi)
     else:
         aero = _minimum_state(ae, minimum_state, lags, k_max, V, rho, model.rate)
     gust = _gust(ae, tf, loads, V, rho, n)
@@ -99,6 +117,8 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     A[n:2 * n, 2 * n:2 * n + n_aero] = Mi @ aero["F_lag"]
     A[n:2 * n, 2 * n + n_aero:] = Mi @ gust["F_eta"]
     A[2 * n:2 * n + n_aero, n:2 * n] = aero["X_qdot"]
+    if "X_q" in aero:
+        A[2 * n:2 * n + n_aero, :n] = aero["X_q"]
     A[2 * n:2 * n + n_aero, 2 * n:2 * n + n_aero] = aero["X_self"]
     A[2 * n + n_aero:, 2 * n + n_aero:] = gust["E_self"]
     B = np.zeros((N, 2))
@@ -115,12 +135,17 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     return SystemMatrices(A, B, C, D, states, ("gust", "torque"), out_names, n, n_aero)
 
 
-def _roger(ae, tf: TheodorsenFit, V: float, rho: float, r: float, n: int) -> dict:
+def _roger(ae, tf: TheodorsenFit, V: float, rho: float, r: float, n: int, convection: NDArray | None = None) -> dict:
     """Circulatory terms of the Roger form: lag states ``x_gj' = qdot - beta_j (V/b_g) x_gj`` per chord group.
 
     ``C(pbar) ~ 1 + sum_j a_j pbar/(pbar + beta_j)`` splits the circulatory force
     ``rho V C (D qd + (V K + r D_E) q)`` into an instantaneous part (added to damping and
     stiffness) and the lag forces ``rho V a_j ((V K + r D_E) - beta_j (V/b) D) x_j``.
+
+    With ``convection`` (``Pi = M^-1 H_E``, lag states of the air station) the lag states obey
+    ``x_gj' = qdot - beta_j (V/b_g) x_gj + r Pi (q - x_gj)`` and the moving-mesh downwash enters
+    the instantaneous part through ``1 + sum a_j`` instead of the lags:
+    ``rho V [(1 + sum a) (D qd + r D_E q) + V K q + sum_j a_j (V K - beta_j (V/b) D) x_j]``.
     """
     a, beta = tf.coefficients, tf.lags
     bs = ae.semichords
@@ -131,19 +156,27 @@ def _roger(ae, tf: TheodorsenFit, V: float, rho: float, r: float, n: int) -> dic
     F_lag = np.zeros((n, n_aero))
     X_self = np.zeros((n_aero, n_aero))
     X_qdot = np.zeros((n_aero, n))
+    X_q = np.zeros((n_aero, n))
     names = []
+    conv = convection is not None
     for g in range(G):
         Dg, Kg, DEg = ae.circ_damping[g], ae.circ_stiffness[g], ae.rate_circ[g]
         C -= rho * V * (1.0 + a.sum()) * Dg
-        K -= rho * V * (V * Kg + r * DEg)
+        K -= rho * V * (V * Kg + (1.0 + a.sum() if conv else 1.0) * r * DEg)
         for j in range(nl):
             sl = slice((g * nl + j) * n, (g * nl + j + 1) * n)
-            F_lag[:, sl] = rho * V * a[j] * ((V * Kg + r * DEg) - beta[j] * V / bs[g] * Dg)
+            F_lag[:, sl] = rho * V * a[j] * ((V * Kg + (0.0 if conv else r) * DEg) - beta[j] * V / bs[g] * Dg)
             X_self[sl, sl] = -beta[j] * V / bs[g] * np.eye(n)
             X_qdot[sl, :] = np.eye(n)
+            if conv:
+                X_self[sl, sl] -= r * convection
+                X_q[sl, :] = r * convection
             names += [f"lag{j + 1}{'' if G == 1 else f'_g{g + 1}'}_q{i + 1}" for i in range(n)]
-    return {"M": np.zeros((n, n)), "C": C, "K": K, "F_lag": F_lag, "X_self": X_self, "X_qdot": X_qdot,
-            "names": names}
+    out = {"M": np.zeros((n, n)), "C": C, "K": K, "F_lag": F_lag, "X_self": X_self, "X_qdot": X_qdot,
+           "names": names}
+    if conv:
+        out["X_q"] = X_q
+    return out
 
 
 def _minimum_state(ae, ms, lags, k_max: float, V: float, rho: float, r: float) -> dict:

@@ -13,7 +13,7 @@ from typing import Any
 from ..studies.frozen import StudyResult, summarize
 from ..studies.runner import atomic_write
 from ..studies.timedomain import TimeDomainResult, describe, summarize_time_domain
-from .plots import plot_study, plot_time_domain
+from .plots import plot_study, plot_time_domain, plot_time_domain_maneuvers
 
 __all__ = ["write_study_outputs", "write_time_domain_outputs"]
 
@@ -41,17 +41,25 @@ def write_study_outputs(result: StudyResult, out: str | Path) -> list[Path]:
 
 def write_time_domain_outputs(result: TimeDomainResult, out: str | Path,
                               frozen_rows: list[dict[str, Any]] | None = None) -> list[Path]:
-    """Figures ``time_domain_span_<span>.png`` (beside the frozen-time p-k curves) and ``time_domain.md``."""
+    """Figures ``time_domain_span_<span>.png`` (local boundaries per norm beside the frozen-time p-k curves, and
+    the norm-independent measures), ``time_domain_maneuvers_span_<span>.png`` (whole maneuvers per norm) and
+    ``time_domain.md``."""
     out = Path(out)
     paths = []
-    for s in result.config.spans:
+    c = result.config
+    figs = []
+    for s in c.spans:
         p = out / f"time_domain_span_{s:g}.png"
         plot_time_domain(result.rows, frozen_rows, span=s, path=p)
-        paths.append(p)
-    c = result.config
-    md = ["# Morphing-rate study: time-domain boundaries", "", describe(result), ""]
+        figs.append(p)
+        if c.maneuver_rates:
+            p = out / f"time_domain_maneuvers_span_{s:g}.png"
+            plot_time_domain_maneuvers(result.rows, span=s, path=p)
+            figs.append(p)
+    paths += figs
+    md = ["# Morphing-rate study: time-domain boundaries in five norms", "", describe(result), ""]
     md += summarize_time_domain(result.rows, c)
-    md += [f"![span {s:g}](time_domain_span_{s:g}.png)" for s in c.spans]
+    md += [f"![{p.stem}]({p.name})" for p in figs]
     atomic_write(out / "time_domain.md", "\n".join(md) + "\n")
     paths.append(out / "time_domain.md")
     return paths

@@ -12,7 +12,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..stability.pk import FlutterResult
     from ..structure.modes import Modes
 
-__all__ = ["plot_vg", "plot_modes", "plot_study", "plot_time_domain", "plot_envelope"]
+__all__ = ["plot_vg", "plot_modes", "plot_study", "plot_time_domain", "plot_time_domain_maneuvers", "plot_envelope"]
 
 
 def _pyplot() -> Any:
@@ -118,18 +118,31 @@ def plot_study(rows: list[dict], span: float, path: str | Path | None = None, ti
     return _finish(fig, path, 110)
 
 
+_NORM_LABEL = {"action": "action E/omega", "energy": "energy E", "tip_twist": "tip-twist amplitude",
+               "tip_plunge": "tip-plunge amplitude", "root_bending_moment": "root-bending-moment amplitude"}
+
+
+def _td_points(items: list[dict], key: str, scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    p = sorted((r["rate"], r[key]) for r in items if r.get(key) is not None)
+    x = np.array([a for a, _ in p], dtype=float)
+    y = np.array([b for _, b in p], dtype=float)
+    if scale:
+        y = 100.0 * (y / scale - 1.0)
+    return x, y
+
+
 def plot_time_domain(rows: list[dict], frozen_study_rows: list[dict] | None = None, span: float | None = None,
                      path: str | Path | None = None, title: str | None = None) -> Any:
-    """Flutter boundaries against morphing rate at one span: frozen-time p-k curves beside the
-    time-domain boundaries (rows of :func:`aerostate.studies.timedomain.run_time_domain`).
+    """Local boundaries against morphing rate at one span, a panel per norm, and the norm-independent measures.
 
-    One column per spring GJ, one colour per outboard EA. Top row, the whole rate range: the
-    frozen-time p-k flutter speed at the span (line; from ``frozen_study_rows`` when given,
-    else from the time-domain rows), the whole-maneuver time-domain boundary (filled squares)
-    and the frozen-integrated one (open squares); the shaded band spans the rate-0 p-k
-    flutter speeds at the maneuver's two end spans. Bottom row, the slow rates of the local
-    windows, as changes from rate 0 (%): p-k (line), frozen-time window mean (crosses) and
-    time domain (filled circles). Rows without a number are left out.
+    Rows of :func:`aerostate.studies.timedomain.run_time_domain`. One column per spring GJ, one colour
+    per outboard EA. Rows 1-5, one per norm (action, energy, tip twist, tip plunge, root bending
+    moment): the change of the local boundary from rate 0 (%), simulated (filled circles) and the
+    first-order adiabatic prediction (line, every local rate), beside the frozen-time p-k change
+    (dashed; from ``frozen_study_rows`` when given). Last row, in m/s: round trips (modal
+    amplification, circles, against the signed rate of the first leg) and periodic triangle waves
+    over the whole span range (Floquet, squares, against the peak rate), with their common
+    first-order value (horizontal line). Rows without a number are left out.
     """
     plt = _pyplot()
     spans = sorted({r["span"] for r in rows})
@@ -137,68 +150,103 @@ def plot_time_domain(rows: list[dict], frozen_study_rows: list[dict] | None = No
     sel = [r for r in rows if abs(r["span"] - span) < 1e-9]
     gjs = sorted({r["spring_gj"] for r in sel})
     eas = sorted({r["outboard_ea"] for r in sel})
-    ncol = max(1, len(gjs))
-    fig, axes = plt.subplots(2, ncol, figsize=(5.2 * ncol, 8.0), squeeze=False)
+    norms = [k for k in _NORM_LABEL if any(r.get("norm") == k for r in sel)]
+    ncol, nrow = max(1, len(gjs)), len(norms) + 1
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 2.5 * nrow), squeeze=False, sharex="row")
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-
-    def pts(items, key, scale=None):
-        p = sorted((r["rate"], r[key]) for r in items if r.get(key) is not None)
-        x = np.array([a for a, _ in p], dtype=float)
-        y = np.array([b for _, b in p], dtype=float)
-        if scale:
-            y = 100.0 * (y / scale - 1.0)
-        return x, y
-
     for i, gj in enumerate(gjs):
-        top, bot = axes[0, i], axes[1, i]
         for k, ea in enumerate(eas):
             c = colours[k % len(colours)]
             case = [r for r in sel if r["spring_gj"] == gj and r["outboard_ea"] == ea]
-            loc = [r for r in case if r["measure"] == "local"]
-            man = [r for r in case if r["measure"] == "maneuver"]
-            frozen = [r for r in (frozen_study_rows or []) if abs(r["span"] - span) < 1e-9
-                      and r["spring_gj"] == gj and r["outboard_ea"] == ea]
-            x, y = pts(frozen, "flutter_speed") if frozen else pts(case, "pk_flutter_speed")
-            x, idx = np.unique(x, return_index=True)      # time-domain rows may repeat a rate
-            y = y[idx]
-            top.plot(x, y, "-", color=c, lw=1.3, label=f"EA {ea:.2f}c: frozen p-k at {span:g} m")
-            ends = [r for r in man if r.get("pk_start_span_speed") is not None]
-            if ends:
-                v = [ends[0]["pk_start_span_speed"], ends[0]["pk_end_span_speed"]]
-                top.axhspan(min(v), max(v), color=c, alpha=0.07, lw=0)
-            top.plot(*pts(man, "td_boundary"), "s", color=c, ms=6, label="maneuver, time domain" if k == 0 else None)
-            top.plot(*pts(man, "frozen_boundary"), "s", color=c, ms=7, mfc="none",
-                     label="maneuver, frozen-integrated" if k == 0 else None)
-            # slow rates, relative to rate 0
-            v0 = next((r["pk_rate0_flutter_speed"] for r in case if r.get("pk_rate0_flutter_speed")), None)
-            ok = [r for r in loc if r.get("td_boundary") is not None]
-            if v0 and ok:
-                lo, hi = min(r["rate"] for r in ok), max(r["rate"] for r in ok)
-                band = (x >= lo - 1e-9) & (x <= hi + 1e-9)
-                bot.plot(x[band], 100.0 * (y[band] / v0 - 1.0), "-", color=c, lw=1.3,
-                         label=f"EA {ea:.2f}c: frozen p-k")
-                td0 = next((r["td_boundary"] for r in ok if r["rate"] == 0.0), None)
-                fr0 = next((r["frozen_boundary"] for r in ok if r["rate"] == 0.0), None)
-                if fr0:
-                    bot.plot(*pts(ok, "frozen_boundary", fr0), "x", color=c, ms=6,
-                             label="local, frozen-time window mean" if k == 0 else None)
-                if td0:
-                    bot.plot(*pts(ok, "td_boundary", td0), "o-", color=c, ms=5, lw=0.8,
-                             label="local, time domain" if k == 0 else None)
-        top.set_title(f"spring GJ {100 * gj:g} %: whole maneuvers 6.096 <-> 7.62 m", fontsize=9)
-        bot.set_title(f"spring GJ {100 * gj:g} %: local windows at {span:g} m", fontsize=9)
-        top.set_xlabel("morphing rate (m/s), + extension")
-        bot.set_xlabel("morphing rate (m/s), + extension")
-        for ax in (top, bot):
-            ax.axvline(0.0, color="k", lw=0.6)
+            for j, norm in enumerate(norms):
+                ax = axes[j, i]
+                loc = [r for r in case if r["measure"] == "local" and r["norm"] == norm]
+                z = next((r for r in loc if r["rate"] == 0.0), {})
+                v0 = z.get("pk_rate0_flutter_speed")
+                if v0:
+                    frozen = [r for r in (frozen_study_rows or []) if abs(r["span"] - span) < 1e-9
+                              and r["spring_gj"] == gj and r["outboard_ea"] == ea]
+                    x, y = _td_points(frozen, "flutter_speed", v0) if frozen else _td_points(loc, "pk_flutter_speed", v0)
+                    lo, hi = (min(r["rate"] for r in loc), max(r["rate"] for r in loc)) if loc else (0, 0)
+                    band = (x >= lo - 1e-9) & (x <= hi + 1e-9)
+                    ax.plot(x[band], y[band], "--", color=c, lw=0.9, label="frozen p-k" if k == 0 else None)
+                if z.get("td_boundary"):
+                    ax.plot(*_td_points(loc, "adiabatic_boundary", z["adiabatic_boundary"]), "-", color=c, lw=1.2,
+                            label=f"EA {ea:.2f}c adiabatic")
+                    ax.plot(*_td_points(loc, "td_boundary", z["td_boundary"]), "o", color=c, ms=4,
+                            label="simulated" if k == 0 else None)
+            ax = axes[-1, i]
+            rt = [r for r in case if r["measure"] == "round_trip" and r["norm"] == "modal"]
+            fl = [r for r in case if r["measure"] == "floquet" and (r.get("amplitude") or 1.0) == 1.0]
+            ax.plot(*_td_points(rt, "td_boundary"), "o", color=c, ms=4, label="round trip" if k == 0 else None)
+            ax.plot(*_td_points(fl, "td_boundary"), "s", color=c, ms=5, mfc="none",
+                    label="Floquet, triangle" if k == 0 else None)
+            first = next((r["adiabatic_boundary"] for r in rt + fl if r.get("adiabatic_boundary")), None)
+            if first:
+                ax.axhline(first, color=c, lw=0.8)
+    for i, gj in enumerate(gjs):
+        for j, norm in enumerate(norms):
+            axes[j, i].set_title(f"GJ {100 * gj:g} %: {_NORM_LABEL[norm]}", fontsize=8)
+            axes[j, i].axhline(0.0, color="k", lw=0.5)
+        axes[-1, i].set_title(f"GJ {100 * gj:g} %: round trips and periodic morphing (norm-free)", fontsize=8)
+        axes[-1, i].set_xlabel("rate (m/s): + extension (first)")
+        for ax in axes[:, i]:
+            ax.axvline(0.0, color="k", lw=0.5)
             ax.grid(alpha=0.3)
-        bot.axhline(0.0, color="k", lw=0.6)
-    axes[0, 0].set_ylabel("flutter boundary (m/s)")
-    axes[1, 0].set_ylabel("change of the boundary from rate 0 (%)")
-    axes[0, 0].legend(fontsize=6.5, loc="best")
-    axes[1, 0].legend(fontsize=6.5, loc="best")
-    fig.suptitle(title or f"Frozen-time p-k vs time-domain boundaries, span {span:g} m "
-                 "(shaded: rate-0 p-k between the maneuver's end spans)", fontsize=10)
+            ax.tick_params(labelsize=7)
+    for j in range(len(norms)):
+        axes[j, 0].set_ylabel("change from rate 0 (%)", fontsize=7)
+    axes[-1, 0].set_ylabel("boundary (m/s)", fontsize=7)
+    axes[0, 0].legend(fontsize=6, loc="best")
+    axes[-1, 0].legend(fontsize=6, loc="best")
+    fig.suptitle(title or f"Local time-domain boundaries per norm and norm-independent measures, span {span:g} m",
+                 fontsize=10)
+    return _finish(fig, path, 110)
+
+
+def plot_time_domain_maneuvers(rows: list[dict], span: float | None = None, path: str | Path | None = None,
+                               title: str | None = None) -> Any:
+    """Whole-maneuver boundaries against rate, a panel per norm (rows) and spring GJ (columns).
+
+    Simulated (filled squares), first-order adiabatic prediction (open circles) and the
+    frozen-integrated boundary (crosses); the shaded band spans the rate-0 p-k flutter speeds of the
+    maneuver's two end spans.
+    """
+    plt = _pyplot()
+    spans = sorted({r["span"] for r in rows})
+    span = spans[0] if span is None else span
+    sel = [r for r in rows if abs(r["span"] - span) < 1e-9 and r["measure"] == "maneuver"]
+    gjs = sorted({r["spring_gj"] for r in sel})
+    eas = sorted({r["outboard_ea"] for r in sel})
+    norms = [k for k in _NORM_LABEL if any(r.get("norm") == k for r in sel)]
+    ncol, nrow = max(1, len(gjs)), max(1, len(norms))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 2.5 * nrow), squeeze=False, sharex=True)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, gj in enumerate(gjs):
+        for j, norm in enumerate(norms):
+            ax = axes[j, i]
+            for k, ea in enumerate(eas):
+                c = colours[k % len(colours)]
+                man = [r for r in sel if r["spring_gj"] == gj and r["outboard_ea"] == ea and r["norm"] == norm]
+                ends = [r for r in man if r.get("pk_start_span_speed") is not None]
+                if ends:
+                    v = [ends[0]["pk_start_span_speed"], ends[0]["pk_end_span_speed"]]
+                    ax.axhspan(min(v), max(v), color=c, alpha=0.07, lw=0)
+                ax.plot(*_td_points(man, "td_boundary"), "s", color=c, ms=4, label=f"EA {ea:.2f}c simulated")
+                ax.plot(*_td_points(man, "adiabatic_boundary"), "o", color=c, ms=5, mfc="none",
+                        label="adiabatic" if k == 0 else None)
+                ax.plot(*_td_points(man, "frozen_boundary"), "x", color=c, ms=4,
+                        label="frozen-integrated" if k == 0 else None)
+            ax.set_title(f"GJ {100 * gj:g} %: {_NORM_LABEL[norm]}", fontsize=8)
+            ax.axvline(0.0, color="k", lw=0.5)
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=7)
+        axes[-1, i].set_xlabel("rate (m/s), + extension 6.096 -> 7.62 m")
+    for j in range(nrow):
+        axes[j, 0].set_ylabel("boundary (m/s)", fontsize=7)
+    axes[0, 0].legend(fontsize=6, loc="best")
+    fig.suptitle(title or f"Whole-maneuver time-domain boundaries per norm (6.096 <-> 7.62 m; case span {span:g} m)",
+                 fontsize=10)
     return _finish(fig, path, 110)
 
 

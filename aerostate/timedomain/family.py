@@ -11,13 +11,13 @@ docs/statespace.md 3), so a state keeps its meaning while the span changes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
 from ..aero.theodorsen import AeroMatrices
@@ -28,10 +28,20 @@ from ..lti.system import rate_polynomial, system_matrices
 from ..model import DEFAULT_MODES
 from ..wing import Wing
 
-__all__ = ["AeroFamily", "SystemSplines", "aero_family"]
+__all__ = ["AERO_TERMS", "AeroFamily", "SystemSplines", "aero_family"]
 
 _STRUCT = ("mass", "damping_rate", "stiffness", "stiffness_rate2", "stiffness_accel", "coupling", "coupling_quadratic")
-_AERO = ("noncirc_mass", "noncirc_damping", "circ_damping", "circ_stiffness", "rate_noncirc", "rate_circ")
+_AERO = ("noncirc_mass", "noncirc_damping", "circ_damping", "circ_stiffness", "rate_noncirc", "rate_circ",
+         "rate_mass", "rate2_mass", "lag_convection")
+
+#: Optional aerodynamic terms of the time-varying model (docs/time-varying.md section 7), off by default:
+#: ``"convected_lags"`` (wake-memory states attached to the air station while the strips move) and
+#: ``"eulerian_apparent_mass"`` (the apparent mass driven by the full Eulerian acceleration).
+AERO_TERMS = ("convected_lags", "eulerian_apparent_mass")
+
+#: Airspeeds (m/s) at which the first-order matrix is assembled: it is exactly quadratic in the
+#: airspeed (docs/time-varying.md section 2), so Lagrange interpolation through three speeds is exact.
+_SPEED_NODES = (60.0, 120.0, 180.0)
 
 
 @dataclass(frozen=True)
@@ -52,10 +62,20 @@ class AeroFamily:
     _struct: CubicSpline = field(repr=False)
     _aero: tuple = field(repr=False)
     _loads: tuple = field(repr=False)
+    aero_terms: tuple[str, ...] = ()
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def size(self) -> int:
         return self.basis.size
+
+    def with_aero_terms(self, *terms: str) -> "AeroFamily":
+        """The same family (same splines) with the optional aerodynamic terms ``terms`` (:data:`AERO_TERMS`)."""
+        return replace(self, aero_terms=_check_terms(terms), _cache={})
+
+    def system_options(self) -> dict[str, bool]:
+        """Keyword flags of :func:`aerostate.lti.system_matrices` for this family's aerodynamic terms."""
+        return {t: t in self.aero_terms for t in AERO_TERMS}
 
     def _check(self, span: float) -> None:
         lo, hi = self.spans[0], self.spans[-1]
@@ -81,43 +101,73 @@ class AeroFamily:
 
         ``A(L, r, a) = A0(L) + r A1(L) + r^2 A2(L) + a Aa(L)`` (exact in ``r`` and ``a``, cubic
         splines between grid spans) and the input matrix ``B(L)``: what a maneuver simulation
-        integrates.
+        integrates. With this family's :attr:`aero_terms`. The matrices are assembled once per
+        density and fit at three airspeeds and combined exactly (``A`` is quadratic in the
+        airspeed), so another airspeed costs no assembly.
         """
         tf = theodorsen_fit or fit_theodorsen(lags, k_max)
+        key = (float(density), tuple(tf.lags), tuple(tf.coefficients))
+        nodes = self._cache.get(key)
+        if nodes is None:
+            nodes = [self._assemble(V, density, tf) for V in _SPEED_NODES]
+            if len(self._cache) > 8:
+                self._cache.clear()
+            self._cache[key] = nodes
+        V = float(speed)
+        w = [np.prod([(V - b) / (a - b) for b in _SPEED_NODES if b != a]) for a in _SPEED_NODES]
+        A = PPoly.construct_fast(sum(wi * n[0] for wi, n in zip(w, nodes)), self.spans)
+        B = PPoly.construct_fast(sum(wi * n[1] for wi, n in zip(w, nodes)), self.spans)
+        return SystemSplines(A, B, nodes[0][2], V, float(density), self)
+
+    def _assemble(self, speed: float, density: float, tf: TheodorsenFit) -> tuple:
+        """Spline coefficients of the rate polynomial and of ``B`` at one airspeed, and the state names."""
         As, Bs = [], []
         states = None
+        opts = self.system_options()
         for L in self.spans:
             co, s0 = rate_polynomial(lambda r, a, L=L: system_matrices(self.at(L, r, a), speed, density,
-                                                                      theodorsen_fit=tf, loads=self.loads(L)))
+                                                                      theodorsen_fit=tf, loads=self.loads(L),
+                                                                      **opts))
             states = s0.states
             As.append(co)
             Bs.append(s0.B)
-        return SystemSplines(CubicSpline(self.spans, np.asarray(As), axis=0),
-                             CubicSpline(self.spans, np.asarray(Bs), axis=0), states, float(speed), float(density),
-                             self)
+        return (CubicSpline(self.spans, np.asarray(As), axis=0).c, CubicSpline(self.spans, np.asarray(Bs), axis=0).c,
+                states)
 
     def at(self, span: float, rate: float = 0.0, acceleration: float = 0.0) -> SimpleNamespace:
         s = self.structure(span)
         a = {k: sp(span) for k, sp in zip(_AERO, self._aero)}
         aero = AeroMatrices(a["noncirc_mass"], a["noncirc_damping"], self.semichords, a["circ_damping"],
-                            a["circ_stiffness"], a["rate_noncirc"], a["rate_circ"])
+                            a["circ_stiffness"], a["rate_noncirc"], a["rate_circ"], a["rate_mass"], a["rate2_mass"],
+                            a["lag_convection"])
         return SimpleNamespace(mass=s["mass"], damping=rate * s["damping_rate"],
                                stiffness=s["stiffness"] + rate**2 * s["stiffness_rate2"]
-                               + acceleration * s["stiffness_accel"], aero=aero, rate=rate, size=self.size)
+                               + acceleration * s["stiffness_accel"], aero=aero, rate=rate,
+                               acceleration=acceleration, size=self.size)
 
     def loads(self, span: float) -> dict:
         gust, torque, rows = (sp(span) for sp in self._loads)
         return {"gust": list(gust), "torque": torque, "rows": dict(zip(self.output_names, rows))}
 
 
+def _check_terms(terms) -> tuple[str, ...]:
+    terms = tuple(dict.fromkeys(str(t) for t in terms))
+    bad = [t for t in terms if t not in AERO_TERMS]
+    if bad:
+        raise InvalidParameterError("aero_terms", bad, f"known terms are {', '.join(AERO_TERMS)}", "aero_family")
+    return terms
+
+
 def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], modes: int = DEFAULT_MODES,
-                points: int = 13, reference: float | None = None, basis: ModalBasis | None = None) -> AeroFamily:
+                points: int = 13, reference: float | None = None, basis: ModalBasis | None = None,
+                aero_terms: tuple[str, ...] = ()) -> AeroFamily:
     """Precompute a family on ``points`` spans in ``[spans]`` on one fixed basis.
 
     The default basis is :func:`aerostate.lti.modal_basis` built from the lowest
     modes at the two ends and the middle of the range, reference wing at ``reference``
-    (default the middle).
+    (default the middle). ``aero_terms``: optional aerodynamic terms (:data:`AERO_TERMS`).
     """
+    terms = _check_terms(aero_terms)
     lo, hi = float(min(spans)), float(max(spans))
     if not 0 < lo < hi:
         raise InvalidParameterError("spans", spans, "need 0 < lower < upper span (m)", "aero_family")
@@ -141,7 +191,7 @@ def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], mod
     load_splines = tuple(CubicSpline(grid, np.asarray(x), axis=0) for x in (gu, to, ro))
     sc = model_on_basis(family(lo), basis).aero.semichords
     return AeroFamily(grid, family, basis, sc, names, CubicSpline(grid, np.asarray(st), axis=0), aero_splines,
-                      load_splines)
+                      load_splines, terms)
 
 
 @dataclass(frozen=True)
@@ -152,12 +202,13 @@ class SystemSplines:
     :func:`aerostate.lti.system_matrices` on the family's basis (states ``states``).
     """
 
-    coefficients: CubicSpline = field(repr=False)
-    inputs: CubicSpline = field(repr=False)
+    coefficients: PPoly = field(repr=False)
+    inputs: PPoly = field(repr=False)
     states: tuple[str, ...]
     speed: float
     density: float
     family: AeroFamily = field(repr=False)
+    _fixed: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def size(self) -> int:
@@ -176,3 +227,53 @@ class SystemSplines:
     def B(self, span: float) -> NDArray[np.float64]:
         """Input matrix (columns ``gust``, ``torque``) at ``span``."""
         return self.inputs(span)
+
+    def A_many(self, spans: NDArray, rates: NDArray, accelerations: NDArray) -> NDArray[np.float64]:
+        """``A`` at many instants at once: (k, N, N) for arrays of spans, rates and accelerations (k,).
+
+        Instants that share the most common ``(rate, acceleration)`` (a constant-rate stretch) are
+        evaluated from one spline of the combined matrix ``A0 + r A1 + r^2 A2 + a Aa`` (cached), four
+        times less work than the rate polynomial's four splines.
+        """
+        L = np.atleast_1d(np.asarray(spans, dtype=float))
+        r = np.broadcast_to(np.asarray(rates, dtype=float), L.shape)
+        a = np.broadcast_to(np.asarray(accelerations, dtype=float), L.shape)
+        r0, a0 = float(r[r.size // 2]), float(a[a.size // 2])
+        same = (r == r0) & (a == a0)
+        if same.all():
+            return self._combined(r0, a0)(L)
+        w = np.stack([np.ones_like(r), r, r * r, a], axis=1)
+        if not same.any():
+            return np.einsum("kpij,kp->kij", self.coefficients(L), w)
+        out = np.empty((L.size, *self.coefficients.c.shape[-2:]))
+        out[same] = self._combined(r0, a0)(L[same])
+        rest = ~same
+        out[rest] = np.einsum("kpij,kp->kij", self.coefficients(L[rest]), w[rest])
+        return out
+
+    def _combined(self, rate: float, acceleration: float) -> PPoly:
+        """Spline of ``A0 + r A1 + r^2 A2 + a Aa`` at a fixed rate and acceleration (cached)."""
+        key = (rate, acceleration)
+        fixed = self._fixed.get(key)
+        if fixed is None:
+            c = self.coefficients.c
+            fixed = PPoly.construct_fast(np.einsum("kipab,p->kiab", c, [1.0, rate, rate * rate, acceleration]),
+                                         self.coefficients.x)
+            if len(self._fixed) > 16:
+                self._fixed.clear()
+            self._fixed[key] = fixed
+        return fixed
+
+    def free(self) -> tuple["SystemSplines", NDArray[np.int64]]:
+        """The system without the gust lag states (they stay zero in a response without gust input) and
+        the indices of the states kept: a smaller matrix for free responses and monodromy matrices."""
+        keep = np.array([i for i, s in enumerate(self.states) if not s.startswith("gust_lag")], dtype=int)
+        ix = np.ix_(keep, keep)
+        c = self.coefficients.c[(Ellipsis, *ix)]
+        A = PPoly.construct_fast(np.ascontiguousarray(c), self.coefficients.x)
+        B = PPoly.construct_fast(np.ascontiguousarray(self.inputs.c[..., keep, :]), self.inputs.x)
+        return SystemSplines(A, B, tuple(self.states[i] for i in keep), self.speed, self.density, self.family), keep
+
+    def span_derivative(self, span: float) -> NDArray[np.float64]:
+        """``d/dL (A0, A1, A2, Aa)`` at ``span`` (4, N, N): the derivative of the splines."""
+        return self.coefficients(span, 1)

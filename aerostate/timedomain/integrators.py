@@ -37,7 +37,25 @@ class MagnusSolution:
 MAGNUS_COMMUTATOR_LIMIT = 0.05
 
 
-def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: float | None) -> MagnusSolution:
+def _gauss_matrices(system, many, ts: NDArray, h: float, chunk: int):
+    """Yield ``(k, A(t_k + c1 h), A(t_k + c2 h))`` for every step, evaluating ``many`` on chunks of steps."""
+    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
+    nsteps = ts.size - 1
+    for k0 in range(0, nsteps, chunk):
+        k1 = min(nsteps, k0 + chunk)
+        if many is None:
+            for k in range(k0, k1):
+                yield k, system(ts[k] + c1 * h), system(ts[k] + c2 * h)
+            continue
+        t = ts[k0:k1]
+        As = many(np.concatenate([t + c1 * h, t + c2 * h]))
+        m = k1 - k0
+        for i in range(m):
+            yield k0 + i, As[i], As[m + i]
+
+
+def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: float | None,
+            many: Callable[[NDArray], NDArray] | None = None) -> MagnusSolution:
     """Fourth-order Magnus integrator (two Gauss points, one commutator) for ``y' = A(t) y``.
 
     Exact when ``A`` is constant, so a step far longer than the period of the stiff,
@@ -48,6 +66,9 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
     matrices change). This is a coarse guard against gross failure (measured: runs below
     the limit were within 0.3 % of DOP853, runs above it off by 3 % to 100 %), not an
     error estimate: confirm a result with a second step size.
+
+    ``many``, optional: ``times (k,) -> A (k, N, N)``, the same matrices evaluated for many
+    times at once (vectorised spline evaluation; ``system`` is then not called).
     """
     from scipy.linalg import expm
 
@@ -55,16 +76,14 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
         raise InvalidParameterError("step", step, "magnus4 needs a fixed step > 0 (s)", "simulate")
     nsteps = max(1, int(np.ceil(T / step)))
     h = T / nsteps
-    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
     ts = np.linspace(0.0, T, nsteps + 1)
     ys = np.empty((y0.size, nsteps + 1))
     ys[:, 0] = y0
     y = y0.copy()
     worst = 0.0
-    for k in range(nsteps):
-        t = ts[k]
-        A1, A2 = system(t + c1 * h), system(t + c2 * h)
-        comm = (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
+    s3 = np.sqrt(3) / 12 * h * h
+    for k, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
+        comm = s3 * (A2 @ A1 - A1 @ A2)
         worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
         y = expm(0.5 * h * (A1 + A2) + comm) @ y
         ys[:, k + 1] = y
@@ -111,12 +130,13 @@ class Transition:
         """``(max_t |Phi(t)| e^{decay t}, t at the max)``: the smallest ``sqrt(gamma)`` that a bound
         ``|y(t)| <= sqrt(gamma) e^{-decay t} |y(0)|`` over this interval can have (at the steps)."""
         g = self.norms * np.exp(decay * self.t)
-        k = int(np.argmax(g))
+        k = int(np.nanargmax(g))
         return float(g[k]), float(self.t[k])
 
 
 def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
-                      weight: NDArray | None = None) -> Transition:
+                      weight: NDArray | None = None, many: Callable[[NDArray], NDArray] | None = None,
+                      norms: bool = True) -> Transition:
     """``Phi(T, 0)`` of ``y' = A(t) y`` by fourth-order Magnus steps, with ``|Phi(t, 0)|`` at every step.
 
     Parameters
@@ -129,6 +149,12 @@ def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
         Magnus step (s); the same guard as :func:`magnus4` applies (on the columns of ``Phi``).
     weight : ndarray (N, N), optional
         Norms are measured in the coordinates ``W y`` (``|W Phi W^-1|_2``), e.g. energy coordinates.
+    many : callable, optional
+        ``times (k,) -> A (k, N, N)`` (vectorised ``system``), as in :func:`magnus4`.
+    norms : bool
+        Record ``|Phi(t, 0)|`` at every step (one SVD per step); ``False``: NaN except at the ends
+        (a monodromy matrix needs only ``Phi(T, 0)``), and the step guard measures the commutator
+        correction in the Frobenius norm instead of the spectral one (no SVD per step).
 
     Examples
     --------
@@ -148,25 +174,25 @@ def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
         raise InvalidParameterError("step", step, "it must be a fixed step > 0 (s)", "transition_matrix")
     nsteps = max(1, int(np.ceil(T / step)))
     h = T / nsteps
-    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
     ts = np.linspace(0.0, T, nsteps + 1)
-    A0 = np.asarray(system(0.0), dtype=float)
+    A0 = np.asarray(system(0.0), dtype=float) if many is None else many(np.zeros(1))[0]
     N = A0.shape[0]
     Phi = np.eye(N)
     W = None if weight is None else np.asarray(weight, dtype=float)
     Wi = None if W is None else np.linalg.inv(W)
-    norms = np.empty(nsteps + 1)
-    norms[0] = 1.0
+    hist = np.full(nsteps + 1, np.nan)
+    hist[0] = 1.0
     worst = 0.0
-    for k in range(nsteps):
-        t = ts[k]
-        A1, A2 = system(t + c1 * h), system(t + c2 * h)
-        comm = (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
-        worst = max(worst, float(np.linalg.norm(comm @ Phi, 2) / max(np.linalg.norm(Phi, 2), 1e-300)))
+    s3 = np.sqrt(3) / 12 * h * h
+    for k, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
+        comm = s3 * (A2 @ A1 - A1 @ A2)
+        o = 2 if norms else None   # spectral norms; Frobenius (no SVD) when the history is not wanted
+        worst = max(worst, float(np.linalg.norm(comm @ Phi, o) / max(np.linalg.norm(Phi, o), 1e-300)))
         Phi = expm(0.5 * h * (A1 + A2) + comm) @ Phi
-        norms[k + 1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
+        if norms or k == nsteps - 1:
+            hist[k + 1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
     if worst > MAGNUS_COMMUTATOR_LIMIT:
         return Transition(1, f"transition_matrix: step {h:.3g} s too large for the rate of change of the "
                           f"matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); reduce the step",
-                          Phi, ts, norms, nsteps, worst)
-    return Transition(0, "transition_matrix: reached the end of the interval", Phi, ts, norms, nsteps, worst)
+                          Phi, ts, hist, nsteps, worst)
+    return Transition(0, "transition_matrix: reached the end of the interval", Phi, ts, hist, nsteps, worst)

@@ -125,6 +125,14 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         L, v, a = schedule(t)
         return poly.A(L, v, a), poly.B(L)
 
+    # free response with zero gust states: integrate without them (they stay zero; docs/time-varying.md 2)
+    free, keep = poly.free()
+    reduce = method == "magnus4" and gust is None and torque is None and not np.any(np.delete(y0, keep))
+
+    def many(ts: NDArray) -> NDArray:
+        calls[0] += ts.size
+        return (free if reduce else poly).A_many(schedule.span(ts), schedule.rate(ts), schedule.acceleration(ts))
+
     def rhs(t: float, y: NDArray) -> NDArray:
         calls[0] += 1
         A, B = system(t)
@@ -134,7 +142,12 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         return out
 
     with blas_threads(1):  # small matrices: threaded BLAS only adds overhead (aerostate.threads)
-        sol = _integrate(system, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque)
+        sol = _integrate(system, many, rhs, calls, y0[keep] if reduce else y0, T, method, step, rtol, atol,
+                         max_step, t_eval, gust, torque)
+    if reduce:
+        full = np.zeros((N, sol.t.size))
+        full[keep] = sol.y
+        sol.y = full
     t = sol.t
     span = np.asarray(schedule.span(t), dtype=float)
     rate = np.asarray(schedule.rate(t), dtype=float)
@@ -151,23 +164,22 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
     """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution."""
     n = fam.size
-    outs = {k: np.empty(span.size) for k in fam.output_names}
-    energy = np.empty(span.size)
-    action = np.empty(span.size)
-    for i in range(span.size):
-        m = fam.structure(span[i])
-        ld = fam.loads(span[i])
-        q, qd = y[:n, i], y[n:2 * n, i]
-        for k in fam.output_names:
-            outs[k][i] = ld["rows"][k] @ q
-        energy[i] = (0.5 * qd @ m["mass"] @ qd + rate[i] * qd @ m["coupling"] @ q
-                     + 0.5 * rate[i] ** 2 * q @ m["coupling_quadratic"] @ q + 0.5 * q @ m["stiffness"] @ q)
-        w2 = scipy.linalg.eigh(m["stiffness"], m["mass"], eigvals_only=True, subset_by_index=[j, j])[0]
-        action[i] = energy[i] / np.sqrt(max(w2, 1e-300))
+    st = fam._struct(np.asarray(span, dtype=float))               # (nt, 7, n, n), one spline evaluation
+    M, Ks, H1, R2 = st[:, 0], st[:, 2], st[:, 5], st[:, 6]
+    rows = fam._loads[2](np.asarray(span, dtype=float))           # (nt, n_outputs, n)
+    q, qd = y[:n].T, y[n:2 * n].T
+    outs = {k: np.einsum("ti,ti->t", rows[:, i], q) for i, k in enumerate(fam.output_names)}
+    quad = lambda a, X, b: np.einsum("ti,tij,tj->t", a, X, b)  # noqa: E731
+    energy = 0.5 * quad(qd, M, qd) + rate * quad(qd, H1, q) + 0.5 * rate**2 * quad(q, R2, q) + 0.5 * quad(q, Ks, q)
+    # in-vacuo frequency of basis vector j: generalised symmetric eigenproblem via Cholesky, batched
+    C = np.linalg.cholesky(M)
+    Ci = np.linalg.inv(C)
+    w2 = np.linalg.eigvalsh(Ci @ Ks @ np.swapaxes(Ci, 1, 2))[:, j]
+    action = energy / np.sqrt(np.maximum(w2, 1e-300))
     return outs, energy, action
 
 
-def _integrate(system, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque):
+def _integrate(system, many, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque):
     """Run the Magnus integrator or ``solve_ivp`` on the assembled right-hand side."""
     if method == "magnus4":
         if gust is not None or torque is not None:
@@ -177,7 +189,7 @@ def _integrate(system, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_
             calls[0] += 1
             return system(t)[0]
 
-        sol = magnus4(A_only, y0, T, step)
+        sol = magnus4(A_only, y0, T, step, many=many)
     else:
         extra = {"jac": lambda t, y: system(t)[0]} if method in ("Radau", "BDF", "LSODA") else {}
         sol = solve_ivp(rhs, (0.0, T), y0, method=method, rtol=rtol, atol=atol, max_step=max_step, t_eval=t_eval,

@@ -18,10 +18,10 @@ from typing import Any
 
 from ..runner import run_cached
 from .cases import case_key, run_case, timed_case
-from .config import TD_COLUMNS, TD_VERSION, TimeDomainConfig
+from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
 from .summary import describe, rate_effect, rate_effect_lines, summarize_time_domain
 
-__all__ = ["TD_COLUMNS", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
+__all__ = ["TD_COLUMNS", "TD_MEASURES", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
            "rate_effect_lines", "read_time_domain_csv", "run_case", "run_time_domain", "summarize_time_domain"]
 
 
@@ -68,6 +68,6 @@ def read_time_domain_csv(path: str | Path) -> list[dict[str, Any]]:
     out = []
     with Path(path).open(newline="") as fh:
         for row in csv.DictReader(fh):
-            out.append({k: (None if v == "" else v if k in ("measure", "status", "message") else float(v))
+            out.append({k: (None if v == "" else v if k in ("measure", "norm", "status", "message") else float(v))
                         for k, v in row.items()})
     return out

@@ -1,43 +1,32 @@
-"""The time-domain morphing study: growth measured in time simulations, beside the frozen-time p-k curves.
+"""The time-domain morphing study: growth measured in time simulations, in five norms, beside the frozen-time curves.
 
-For each ASAPP case (span, outboard EA, spring GJ) two time-domain measures of the flutter
-boundary are computed against the morphing rate (docs/model.md section 3: frozen-time
-eigenvalues are not growth rates; the physical effect of the rate shows in the growth of
-the action):
+For each ASAPP case (span, outboard EA, spring GJ) the flutter boundary is measured against the
+morphing rate in time simulations of the time-varying equations (docs/model.md section 3:
+frozen-time eigenvalues are not growth rates), in every norm of
+:data:`aerostate.timedomain.adiabatic.NORMS` (action ``E/omega``, energy ``E``, tip twist, tip
+plunge and root bending moment amplitudes; one row per measure, rate and norm), beside the
+frozen-time quantities and the first-order adiabatic (WKB) prediction of each norm
+(:mod:`aerostate.timedomain.adiabatic`, no simulation):
 
-- **local** (slow rates): the amplitude growth rate of the flutter mode over a window of
-  ``cycles`` cycles at constant rate centred on the span, from a simulation started on
-  the frozen flutter-mode shape. The growth is that of the structural action
-  ``E/omega`` (half the slope of its logarithm), i.e. the growth of the amplitude relative
-  to its adiabatic envelope (the action is the adiabatic invariant). The *local
-  time-domain boundary* is the airspeed where it crosses zero; beside it the
-  *frozen-time local boundary*, where the mean frozen-time real part of the same root
-  over the same window crosses zero. The window covers ``|rate| T`` of span; when that is
-  more than ``max_window_fraction`` of the span the result is not a property of one span
-  and the row says ``window_too_long`` instead of a number.
-- **maneuver**: the whole telescoping maneuver 6.096 -> 7.620 m (positive rate, extension)
-  or 7.620 -> 6.096 m (negative rate, retraction), with smoothed start and stop
-  (``smoothing_fraction``). The *maneuver amplification* is ``exp(s T / 2)`` with ``s`` the
-  trend of ``log(action)`` over the run, fitted together with its oscillation at twice the
-  mode's frequency (a straight line alone is biased by up to 2 m/s in the boundary over
-  runs of one or two cycles; :func:`aerostate.timedomain.measures.action_slope`); the *maneuver time-domain boundary*
-  is the airspeed where it is 1, beside the *frozen-integrated boundary* where the
-  frozen-time prediction ``exp(int sigma_frozen dt)`` along the same maneuver is 1. At
-  10 m/s the maneuver lasts 0.15 s (0.17 s smoothed), under two cycles of the flutter
-  mode: a "flutter speed" in the sense of sustained growth cannot be observed, only the
-  speed of no net growth over that maneuver.
+- **local** (slow rates): the growth rate over a window of ``cycles`` cycles at constant rate
+  centred on the span, from a simulation started on the frozen flutter-mode shape. The window
+  covers ``|rate| T`` of span; beyond ``max_window_fraction`` of the span the row is
+  ``window_too_long`` (the adiabatic prediction, a property of the span, is still given).
+- **maneuver**: the whole telescoping maneuver 6.096 -> 7.620 m (positive rate) or back, with
+  smoothed start and stop; the growth is the fitted trend of each norm over the run. Beside it
+  the frozen-integrated boundary (``exp(int sigma_frozen dt) = 1``).
+- **round_trip** and **floquet** (:mod:`.periodic`): out and back to the same span, and
+  periodic morphing; norm-independent measures.
 
-The flutter mode is followed by MAC from its shape at the rate-0 p-k flutter point (not
-"the least-damped root", which below the flutter speed is often a lightly damped high
-mode); the action uses the frozen-time frequency of that root (in vacuo it is the
-mode's own frequency, whose action is the adiabatic invariant).
+Every boundary is the zero of a growth measure found by :func:`aerostate.timedomain.boundary.norm_boundaries`:
+one set of simulations (started from the adiabatic prediction) serves all norms and the frozen
+measure together.
 
-Cases run on any ``concurrent.futures.Executor`` (one task per case, with single-threaded
-BLAS: :func:`aerostate.threads.blas_threads`); every finished case is cached in
-``DIR/time_domain_cases/<key>.json`` so a rerun resumes. Everything here is computed on
-the reduced fixed-basis family of :func:`aerostate.timedomain.aero_family` with Roger
-aerodynamics; the p-k columns are the exact-Theodorsen frozen-time reference (at rate 0
-the local boundaries match p-k within 0.05 % on the default model).
+The flutter mode is followed by MAC from its shape at the rate-0 p-k flutter point. Cases run
+on any ``concurrent.futures.Executor`` (one task per case, single-threaded BLAS); every finished
+case is cached in ``DIR/time_domain_cases/<key>.json`` so a rerun resumes. Everything is computed
+on the reduced fixed-basis family of :func:`aerostate.timedomain.aero_family` with Roger
+aerodynamics; the p-k columns are the exact-Theodorsen frozen-time reference.
 """
 
 from __future__ import annotations
@@ -53,17 +42,19 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import InvalidParameterError
 from ...model import build_model
 from ...schedule import maneuver_schedule
 from ...stability.pk import pk_flutter
 from ...threads import blas_threads
-from ...timedomain.boundary import local_boundary, maneuver_boundary, maneuver_step
+from ...timedomain.adiabatic import adiabatic_profile
+from ...timedomain.boundary import maneuver_step, norm_boundaries
 from ...timedomain.family import aero_family
 from ...timedomain.measures import flutter_reference
+from ...timedomain.norms import norm_growth, window_schedule
 from ...wing import asapp
 from ..frozen import run_group
-from .config import TD_COLUMNS, TD_VERSION, TimeDomainConfig
+from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
+from .periodic import floquet_rows, round_trip_rows
 
 __all__ = ["case_key", "run_case", "timed_case"]
 
@@ -85,12 +76,18 @@ def _nan_to_none(x: Any) -> Any:
 
 
 def run_case(span: float, outboard_ea: float, spring_gj: float, config: TimeDomainConfig) -> list[dict[str, Any]]:
-    """All time-domain rows of one ASAPP case (local rows, then maneuver rows), each with status and message.
+    """All time-domain rows of one ASAPP case (local, maneuver, round-trip, Floquet), each with status and message.
 
     Runs with single-threaded BLAS (:func:`blas_threads`): cases are the unit of parallelism.
     """
     with blas_threads(1):
         return _run_case(span, outboard_ea, spring_gj, config)
+
+
+def _measures(cfg: TimeDomainConfig) -> list[tuple[str, float]]:
+    return ([("local", r) for r in cfg.local_rates] + [("maneuver", r) for r in cfg.maneuver_rates]
+            + [("round_trip", r) for r in cfg.round_trip_rates] + [("floquet", r) for r in cfg.floquet_rates]
+            + [("floquet_sine", r) for r in cfg.floquet_sine_rates])
 
 
 def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomainConfig) -> list[dict[str, Any]]:
@@ -100,95 +97,108 @@ def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomain
     base = {"span": span, "outboard_ea": outboard_ea, "spring_gj": spring_gj}
     if v0 is None:
         msg = f"no rate-0 p-k flutter point below {cfg.max_speed} m/s: {pk[0.0]['message']}"
-        rows = [dict(base, measure=measure, rate=r, status="no_pk_flutter", message=msg)
-                for measure, rates in (("local", cfg.local_rates), ("maneuver", cfg.maneuver_rates)) for r in rates]
+        rows = [dict(base, measure=m, rate=r, norm=k, status="no_pk_flutter", message=msg)
+                for m, r in _measures(cfg) for k in cfg.norms]
         return [{k: row.get(k) for k in TD_COLUMNS} for row in rows]
-    fam = aero_family(fam_f, cfg.family_range(span), modes=cfg.modes, points=cfg.points)
+    fam = aero_family(fam_f, cfg.family_range(span), modes=cfg.modes, points=cfg.points, aero_terms=cfg.aero_terms)
     ref = flutter_reference(fam, span, 1.01 * v0, cfg.density)
+    prof = adiabatic_profile(fam, ref, np.linspace(0.7, 1.3, 13) * v0, norms=cfg.norms, density=cfg.density,
+                             anchor=span)
+    ctx = {"fam": fam, "ref": ref, "pk": pk, "base": base, "cfg": cfg, "profile": prof, "span": span}
     pk_ends = {L: pk_flutter(build_model(fam_f(L), modes=cfg.modes), cfg.density, max_speed=cfg.max_speed).flutter_speed
                for L in (cfg.maneuver_spans if cfg.maneuver_rates else ())}
-    rows = _local_rows(fam, span, ref, pk, base, cfg) + _maneuver_rows(fam, ref, pk, pk_ends, base, cfg)
+    rows = _local_rows(ctx) + _maneuver_rows(ctx, pk_ends) + round_trip_rows(ctx) + floquet_rows(ctx)
+    order = {m: i for i, m in enumerate(TD_MEASURES)}
+    rows.sort(key=lambda x: (order[x["measure"]], x["norm"], x["rate"], x.get("amplitude") or 1.0))
     return [{k: _nan_to_none(row.get(k)) for k in TD_COLUMNS} for row in rows]
 
 
-def _outcome(td, fr) -> tuple[str, list[str]]:
-    """Status and messages of a row from its time-domain and frozen boundaries."""
-    status, messages = td.status, [m for m in (td.message, fr.message and f"frozen: {fr.message}") if m]
-    if td.at is not None and td.at.status != "ok":
-        status = td.at.status
-        messages.append(td.at.message)
-    return status, messages
+def _boundary_rows(row: dict, nb, keys: tuple[str, ...], frozen_key: str | None, prediction: dict) -> list[dict]:
+    """One row per norm from a :class:`NormBoundaries` (status, speed, error), the frozen boundary beside it."""
+    out = []
+    for k in keys:
+        r = dict(row, norm=k, td_boundary=nb.speeds.get(k), boundary_error=nb.errors.get(k),
+                 adiabatic_boundary=prediction.get(k), evaluations=nb.evaluations)
+        if frozen_key is not None:
+            r["frozen_boundary"] = nb.speeds.get(frozen_key)
+        status = nb.statuses.get(k, "failed")
+        msgs = [m for m in (row.get("message"), nb.message) if m]
+        if frozen_key is not None and nb.statuses.get(frozen_key) != "boundary":
+            msgs.append(f"frozen: {nb.statuses.get(frozen_key)}")
+        at = [g for g in nb.at.values() if getattr(g, "status", "ok") != "ok"]
+        if status == "boundary" and at:
+            status = at[0].status
+            msgs.append(at[0].message)
+        r.update(status=status, message="; ".join(msgs))
+        out.append(r)
+    return out
 
 
-def _local_rows(fam, span: float, ref, pk: dict, base: dict, cfg: TimeDomainConfig) -> list[dict[str, Any]]:
-    """Local boundaries over constant-rate windows centred on ``span``, one row per local rate."""
+def _growth_values(g) -> dict:
+    return {**g.growth_rate, "frozen": g.frozen_growth_rate}
+
+
+def _local_rows(ctx: dict) -> list[dict[str, Any]]:
+    """Local boundaries over constant-rate windows centred on the span, one row per local rate and norm."""
+    cfg, fam, ref, pk, prof, span = ctx["cfg"], ctx["fam"], ctx["ref"], ctx["pk"], ctx["profile"], ctx["span"]
     v0, omega_f = pk[0.0]["flutter_speed"], pk[0.0]["flutter_frequency"]
-    opts = {"bracket": cfg.bracket, "xtol": cfg.xtol, "density": cfg.density, "harmonics": cfg.harmonics}
+    T = cfg.cycles * 2 * np.pi / omega_f
     rows: list[dict[str, Any]] = []
-    local_td0 = None
-    for r in sorted(cfg.local_rates, key=abs):
-        row = dict(base, measure="local", rate=r, pk_flutter_speed=pk[r]["flutter_speed"], pk_rate0_flutter_speed=v0)
-        T_est = cfg.cycles * 2 * np.pi / omega_f
-        frac = abs(r) * T_est / span
-        row.update(window=T_est, window_span_fraction=frac, start_span=span - 0.5 * r * T_est,
-                   end_span=span + 0.5 * r * T_est, duration=T_est)
-        rows.append(row)
-        if frac > cfg.max_window_fraction:
-            row.update(status="window_too_long", message=(
-                f"a {cfg.cycles:g}-cycle window ({T_est:.3g} s at the flutter frequency {omega_f:.1f} rad/s) covers "
-                f"{100 * frac:.1f} % of the span at {r:g} m/s, more than max_window_fraction "
-                f"{100 * cfg.max_window_fraction:g} %: not a property of one span"))
+    for r in cfg.local_rates:
+        frac = abs(r) * T / span
+        row = dict(ctx["base"], measure="local", rate=r, pk_flutter_speed=pk[r]["flutter_speed"],
+                   pk_rate0_flutter_speed=v0, cycles=cfg.cycles, window=T, window_span_fraction=frac,
+                   start_span=span - 0.5 * r * T, end_span=span + 0.5 * r * T, duration=T, frequency=omega_f)
+        pred = {k: prof.local_boundary(span, r, k) for k in cfg.norms}
+        if frac > cfg.max_window_fraction or min(row["start_span"], row["end_span"]) < fam.spans[0] - 1e-9 \
+                or max(row["start_span"], row["end_span"]) > fam.spans[-1] + 1e-9:
+            msg = (f"a {cfg.cycles:g}-cycle window ({T:.3g} s at the flutter frequency {omega_f:.1f} rad/s) covers "
+                   f"{100 * frac:.1f} % of the span at {r:g} m/s, more than max_window_fraction "
+                   f"{100 * cfg.max_window_fraction:g} %: not a property of one span (adiabatic prediction only)")
+            rows += [dict(row, norm=k, adiabatic_boundary=pred[k], status="window_too_long", message=msg)
+                     for k in cfg.norms]
             continue
-        try:
-            td = local_boundary(fam, span, r, ref, v0, cfg.cycles, step=cfg.local_step, **opts)
-            fr = local_boundary(fam, span, r, ref, v0, cfg.cycles, frozen=True, **opts)
-        except InvalidParameterError as exc:
-            row.update(status="window_out_of_range", message=str(exc))
-            continue
-        row.update(td_boundary=td.speed, frozen_boundary=fr.speed, evaluations=td.evaluations + fr.evaluations)
-        status, messages = _outcome(td, fr)
-        if td.at is not None:
-            T = td.at.duration
-            row.update(frequency=td.at.frequency, window=T, window_span_fraction=abs(r) * T / span,
-                       start_span=span - 0.5 * r * T, end_span=span + 0.5 * r * T, duration=T, min_mac=td.at.min_mac)
-            if r == 0.0:
-                local_td0 = td.speed
-        row.update(status=status, message="; ".join(messages))
-    frozen0 = next((x.get("frozen_boundary") for x in rows if x["rate"] == 0.0), None)
-    for row in rows:
-        row["td_change"] = _rel(row.get("td_boundary"), local_td0)
-        row["frozen_change"] = _rel(row.get("frozen_boundary"), frozen0)
-        # error of averaging over the window: the frozen-time window boundary's rate effect against p-k's
-        fb, pr = row.get("frozen_boundary"), row.get("pk_flutter_speed")
-        if fb is not None and frozen0 is not None and pr is not None:
-            row["window_bias"] = (fb - frozen0) - (pr - v0)
-    return sorted(rows, key=lambda x: x["rate"])
+        sched = window_schedule(span, r, T)
+        nb = norm_boundaries(lambda V: norm_growth(fam, V, sched, ref, cfg.norms, cfg.density, cfg.local_step,
+                                                   21, cfg.harmonics),
+                             _growth_values, {**pred, "frozen": None}, v0, xtol=cfg.xtol)
+        mac = min((g.min_mac for g in nb.at.values()), default=None)
+        rows += _boundary_rows(dict(row, min_mac=mac), nb, cfg.norms, "frozen", pred)
+    zero = {x["norm"]: x for x in rows if x["rate"] == 0.0}
+    for x in rows:
+        z = zero.get(x["norm"], {})
+        x["td_change"] = _rel(x.get("td_boundary"), z.get("td_boundary"))
+        x["frozen_change"] = _rel(x.get("frozen_boundary"), z.get("frozen_boundary"))
+        fb, f0, pr = x.get("frozen_boundary"), z.get("frozen_boundary"), x.get("pk_flutter_speed")
+        if None not in (fb, f0, pr):   # error of averaging over the window's spans
+            x["window_bias"] = (fb - f0) - (pr - v0)
+    return rows
 
 
-def _maneuver_rows(fam, ref, pk: dict, pk_ends: dict, base: dict, cfg: TimeDomainConfig) -> list[dict[str, Any]]:
-    """Whole-maneuver boundaries, one row per maneuver rate (+ extension, - retraction)."""
+def _maneuver_rows(ctx: dict, pk_ends: dict) -> list[dict[str, Any]]:
+    """Whole-maneuver boundaries, one row per maneuver rate (+ extension, - retraction) and norm."""
+    cfg, fam, ref, pk, prof = ctx["cfg"], ctx["fam"], ctx["ref"], ctx["pk"], ctx["profile"]
     v0 = pk[0.0]["flutter_speed"]
     ms = cfg.maneuver_spans
-    opts = {"bracket": cfg.bracket, "xtol": cfg.xtol, "density": cfg.density, "harmonics": cfg.harmonics,
-            "frozen_points": cfg.frozen_points}
     rows = []
     for r in cfg.maneuver_rates:
         sched = maneuver_schedule(r, ms, cfg.smoothing_fraction)
-        row = dict(base, measure="maneuver", rate=r, pk_flutter_speed=pk[r]["flutter_speed"],
+        row = dict(ctx["base"], measure="maneuver", rate=r, pk_flutter_speed=pk[r]["flutter_speed"],
                    pk_rate0_flutter_speed=v0, start_span=sched.span(0.0).item(),
                    end_span=sched.span(sched.duration).item(), duration=sched.duration,
                    pk_start_span_speed=pk_ends[ms[0] if r > 0 else ms[1]],
                    pk_end_span_speed=pk_ends[ms[1] if r > 0 else ms[0]])
-        td = maneuver_boundary(fam, sched, ref, v0, step=maneuver_step(r, cfg.step, cfg.max_step), **opts)
-        fr = maneuver_boundary(fam, sched, ref, v0, frozen=True, **opts)
-        status, messages = _outcome(td, fr)
-        row.update(td_boundary=td.speed, frozen_boundary=fr.speed, evaluations=td.evaluations + fr.evaluations,
-                   td_change=_rel(td.speed, v0), frozen_change=_rel(fr.speed, v0))
-        if td.at is not None:
-            row.update(frequency=td.at.frequency, tip_twist_ratio=td.at.tip_twist_ratio,
-                       root_moment_ratio=td.at.root_moment_ratio, min_mac=td.at.min_mac)
-        row.update(status=status, message="; ".join(messages))
-        rows.append(row)
+        pred = {k: prof.schedule_boundary(sched, k, harmonics=cfg.harmonics) for k in cfg.norms}
+        step = maneuver_step(r, cfg.step, cfg.max_step)
+        nb = norm_boundaries(lambda V: norm_growth(fam, V, sched, ref, cfg.norms, cfg.density, step,
+                                                   cfg.frozen_points, cfg.harmonics),
+                             _growth_values, {**pred, "frozen": None}, v0, xtol=max(cfg.xtol, 0.005),
+                             widest=(0.6, 1.6), max_evaluations=16)
+        freq = np.mean([g.frequency for g in nb.at.values()])
+        mac = min(g.min_mac for g in nb.at.values())
+        for x in _boundary_rows(dict(row, frequency=freq, min_mac=mac), nb, cfg.norms, "frozen", pred):
+            x.update(td_change=_rel(x["td_boundary"], v0), frozen_change=_rel(x["frozen_boundary"], v0))
+            rows.append(x)
     return rows
 
 
@@ -211,6 +221,3 @@ def case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
 
 def _config_json(cfg: TimeDomainConfig) -> dict:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
-
-
-

@@ -15,17 +15,23 @@ import numpy as np
 from ...errors import InvalidParameterError
 from ...model import DEFAULT_MODES
 from ...schedule import MANEUVER_SPANS
+from ...timedomain.adiabatic import NORMS, check_norms
+from ...timedomain.family import AERO_TERMS
 from ...wing import ASAPP_ELEMENTS, SEA_LEVEL_DENSITY
 
 __all__ = ["TD_COLUMNS", "TD_VERSION", "TimeDomainConfig"]
 
 #: Format version of the cached cases: bump when the computation changes.
-TD_VERSION = 1
+TD_VERSION = 2
 
-TD_COLUMNS = ("span", "outboard_ea", "spring_gj", "measure", "rate", "status", "pk_flutter_speed",
-              "pk_rate0_flutter_speed", "td_boundary", "frozen_boundary", "td_change", "frozen_change",
-              "frequency", "window", "window_span_fraction", "start_span", "end_span", "duration",
-              "window_bias", "tip_twist_ratio", "root_moment_ratio", "min_mac", "evaluations",
+#: Measures of the study (column ``measure``): local windows, whole maneuvers, round trips (out and
+#: back) and periodic morphing (triangle and sine waves, Floquet).
+TD_MEASURES = ("local", "maneuver", "round_trip", "floquet", "floquet_sine")
+
+TD_COLUMNS = ("span", "outboard_ea", "spring_gj", "measure", "norm", "rate", "amplitude", "status",
+              "pk_flutter_speed", "pk_rate0_flutter_speed", "td_boundary", "frozen_boundary", "adiabatic_boundary",
+              "averaged_boundary", "td_change", "frozen_change", "boundary_error", "frequency", "cycles", "window",
+              "window_span_fraction", "start_span", "end_span", "duration", "window_bias", "min_mac", "evaluations",
               "pk_start_span_speed", "pk_end_span_speed", "message")
 
 
@@ -44,13 +50,29 @@ class TimeDomainConfig:
         Rates (m/s) of whole maneuvers between ``maneuver_spans``: positive = extension
         (6.096 -> 7.62 m), negative = retraction (7.62 -> 6.096 m). Non-zero.
     local_rates : tuple of float
-        Constant rates (m/s) of the local windows around each span (0 allowed).
+        Constant rates (m/s) of the local windows around each span (0 allowed). Rates whose window
+        would cover more than ``max_window_fraction`` of the span get the adiabatic prediction only.
+    round_trip_rates : tuple of float
+        Rates (m/s) of round trips ``maneuver_spans[0] -> [1] -> [0]`` (positive: extension first) or
+        ``[1] -> [0] -> [1]`` (negative: retraction first). Non-zero.
+    floquet_rates, floquet_sine_rates : tuple of float
+        Peak rates (m/s, > 0) of periodic morphing between the ``maneuver_spans`` (triangle waves and
+        sine waves), one period each, Floquet boundary (spectral radius 1).
+    floquet_amplitudes : tuple of float
+        Span excursions of the triangle waves as fractions of ``maneuver_spans`` (centred on its
+        middle); 1 is the whole range.
+    norms : tuple of str
+        Growth measures (:data:`aerostate.timedomain.adiabatic.NORMS`).
+    aero_terms : tuple of str
+        Optional aerodynamic terms of the time-varying model (:data:`aerostate.timedomain.AERO_TERMS`).
     maneuver_spans : (float, float)
         Shorter and longer span of the maneuver (m).
     smoothing_fraction : float
         Rise and fall time of the maneuver rate as a fraction of ``distance / |rate|``.
     cycles : float
-        Length of the local window in cycles of the flutter mode.
+        Length of the local window in cycles of the flutter mode (default 12; with
+        ``max_window_fraction`` 5 % this allows |rate| up to 0.2 m/s in every default case: at
+        0.25 m/s the EA 0.33c, GJ 1 % case, flutter at 51 rad/s, would cover 5.03 %).
     max_window_fraction : float
         Largest span change over a local window, as a fraction of the span, for which a
         local result is reported (else status ``window_too_long``).
@@ -60,7 +82,7 @@ class TimeDomainConfig:
     xtol : float
         Absolute tolerance of the boundary speeds (m/s).
     step, max_step : float
-        Magnus step (s) of a 10 m/s maneuver; a maneuver at rate ``r`` uses
+        Magnus step (s) of a 10 m/s maneuver; a maneuver (round trip, period) at rate ``r`` uses
         ``step * 10 / |r|``, at most ``max_step`` (:func:`maneuver_step`).
     local_step : float
         Magnus step (s) of the local windows (slow rates).
@@ -78,15 +100,21 @@ class TimeDomainConfig:
     outboard_ea: tuple[float, ...] = (0.13, 0.33)
     spring_gj: tuple[float, ...] = (0.01, 0.1, 1.0)
     maneuver_rates: tuple[float, ...] = (-10.0, -5.0, -2.0, -1.0, 1.0, 2.0, 5.0, 10.0)
-    local_rates: tuple[float, ...] = (-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
+    local_rates: tuple[float, ...] = (-1.0, -0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5, 1.0)
+    round_trip_rates: tuple[float, ...] = (-10.0, -5.0, -2.0, -1.0, 1.0, 2.0, 5.0, 10.0)
+    floquet_rates: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0)
+    floquet_sine_rates: tuple[float, ...] = (2.0,)
+    floquet_amplitudes: tuple[float, ...] = (1.0,)
+    norms: tuple[str, ...] = NORMS
+    aero_terms: tuple[str, ...] = ()
     maneuver_spans: tuple[float, float] = MANEUVER_SPANS
     smoothing_fraction: float = 0.1
-    cycles: float = 6.0
+    cycles: float = 12.0
     max_window_fraction: float = 0.05
     bracket: tuple[float, float] = (0.9, 1.1)
-    xtol: float = 0.02
-    step: float = 5e-4
-    max_step: float = 2e-3
+    xtol: float = 0.002
+    step: float = 2.5e-4
+    max_step: float = 1.25e-3
     local_step: float = 2e-3
     frozen_points: int = 41
     harmonics: int = 2
@@ -98,7 +126,8 @@ class TimeDomainConfig:
 
     def __post_init__(self) -> None:
         where = "TimeDomainConfig"
-        for name in ("spans", "outboard_ea", "spring_gj", "maneuver_rates", "local_rates"):
+        for name in ("spans", "outboard_ea", "spring_gj", "maneuver_rates", "local_rates", "round_trip_rates",
+                     "floquet_rates", "floquet_sine_rates", "floquet_amplitudes"):
             raw = getattr(self, name)
             try:
                 vals = tuple(float(v) for v in raw)
@@ -110,12 +139,7 @@ class TimeDomainConfig:
         for name in ("spans", "outboard_ea", "spring_gj"):
             if not getattr(self, name):
                 raise InvalidParameterError(name, getattr(self, name), "give at least one value", where)
-        if not self.maneuver_rates and not self.local_rates:
-            raise InvalidParameterError("maneuver_rates", self.maneuver_rates,
-                                        "give maneuver_rates or local_rates (or both)", where)
-        if 0.0 in self.maneuver_rates:
-            raise InvalidParameterError("maneuver_rates", self.maneuver_rates, "a whole maneuver needs a non-zero "
-                                        "rate (m/s; + extension, - retraction); rate 0 belongs in local_rates", where)
+        self._check_rates(where)
         ms = tuple(float(v) for v in self.maneuver_spans)
         if len(ms) != 2 or not (1.8288 < ms[0] < ms[1]):
             raise InvalidParameterError("maneuver_spans", self.maneuver_spans,
@@ -162,16 +186,40 @@ class TimeDomainConfig:
         for name in ("frozen_points", "harmonics", "modes", "points"):
             object.__setattr__(self, name, int(getattr(self, name)))
 
+    def _check_rates(self, where: str) -> None:
+        """The rate lists, norms and aerodynamic terms (part of the validation on construction)."""
+        if not (self.maneuver_rates or self.local_rates or self.round_trip_rates or self.floquet_rates
+                or self.floquet_sine_rates):
+            raise InvalidParameterError("maneuver_rates", self.maneuver_rates,
+                                        "give maneuver_rates or local_rates (or round-trip or Floquet rates)", where)
+        for name in ("maneuver_rates", "round_trip_rates"):
+            if 0.0 in getattr(self, name):
+                raise InvalidParameterError(name, getattr(self, name), "a whole maneuver or round trip needs a "
+                                            "non-zero rate (m/s; + extension first, - retraction first); rate 0 "
+                                            "belongs in local_rates", where)
+        for name in ("floquet_rates", "floquet_sine_rates"):
+            if any(v <= 0 for v in getattr(self, name)):
+                raise InvalidParameterError(name, getattr(self, name), "peak rates of periodic morphing are > 0 (m/s)",
+                                            where)
+        if any(not 0 < v <= 1 for v in self.floquet_amplitudes):
+            raise InvalidParameterError("floquet_amplitudes", self.floquet_amplitudes, "fractions of the span range "
+                                        "in (0, 1]", where)
+        object.__setattr__(self, "norms", check_norms(self.norms, where))
+        bad = [t for t in self.aero_terms if t not in AERO_TERMS]
+        if bad:
+            raise InvalidParameterError("aero_terms", self.aero_terms, f"known terms are {', '.join(AERO_TERMS)}", where)
+        object.__setattr__(self, "aero_terms", tuple(sorted(set(self.aero_terms))))
+
     def cases(self) -> list[tuple[float, float, float]]:
         """``(span, outboard_ea, spring_gj)`` of every case (one task each)."""
         return [(s, e, g) for s in self.spans for g in self.spring_gj for e in self.outboard_ea]
 
     def family_range(self, span: float) -> tuple[float, float]:
-        """Span range of the aerodynamic family of a case: the maneuver and the local windows (with margin)."""
-        lo = min(self.maneuver_spans[0], span * (1 - self.max_window_fraction)) if self.maneuver_rates else \
-            span * (1 - self.max_window_fraction)
-        hi = max(self.maneuver_spans[1], span * (1 + self.max_window_fraction)) if self.maneuver_rates else \
-            span * (1 + self.max_window_fraction)
-        if not self.maneuver_rates and self.local_rates == (0.0,):
+        """Span range of the aerodynamic family of a case: the maneuvers and the local windows (with margin)."""
+        long = self.maneuver_rates or self.round_trip_rates or self.floquet_rates or self.floquet_sine_rates
+        lo, hi = span * (1 - self.max_window_fraction), span * (1 + self.max_window_fraction)
+        if long:
+            lo, hi = min(self.maneuver_spans[0], lo), max(self.maneuver_spans[1], hi)
+        elif self.local_rates == (0.0,):
             lo, hi = span * 0.98, span * 1.02
         return float(lo), float(hi)
