@@ -36,7 +36,7 @@ basis ``S - axial_power`` and the physical flux from the root strains agree to 0
 a 0.3 m maneuver at 10 m/s, with or without air (tests/test_energy.py).
 
 ``Q_aero`` is formed here from the strip-theory matrices and the Roger fit, not from the
-first-order matrix the simulation integrates::
+first-order matrix the simulation integrates (default aerodynamic terms)::
 
     Q_aero = rho ( -M_nc qdd - V B_nc qd - V r B_E q
                    + V sum_g [ (1 + sum_j a_j) D_g qd + (V K_g + r D_E,g) q
@@ -44,7 +44,12 @@ first-order matrix the simulation integrates::
                    + V sum_g f_g [ (1 + sum_j a_j) w - sum_j a_j eta_gj ] )
 
 with the lag states ``x_gj`` (``x_gj' = qd - beta_j (V/b_g) x_gj``), the gust upwash ``w``
-and its lag states ``eta_gj``; the acceleration ``qdd`` solves
+and its lag states ``eta_gj``. With the family's optional terms (docs/time-varying.md section 7)
+the force changes accordingly: ``eulerian_apparent_mass`` adds ``-rho (2 r M_E1 qd + (a M_E1 +
+r^2 M_E2) q)``; ``convected_lags`` moves the moving-mesh downwash ``r D_E,g q`` to the
+instantaneous part with the factor ``1 + sum_j a_j`` and drops it from the lag forces (the
+lag states' own equation, ``+ r M^-1 H_E (q - x)``, changes the states, not this formula). The
+power is ``P = Q_aero' v`` in every case; the acceleration ``qdd`` solves
 ``(M + rho M_nc) qdd = F_s + Q_aero|_(qdd=0)``. The balance ``E(t) - E(0) = int (S + P) dt``
 then holds to the accuracy of the time integration (and of the spline interpolation of
 the first-order matrix between grid spans, which the simulation uses): a wrong sign or
@@ -262,16 +267,24 @@ def aero_force(fam: AeroFamily, tf: TheodorsenFit, speed: float, density: float,
     V, rho, r = float(speed), float(density), float(rate)
     asum = 1.0 + a.sum()
     ld = fam.loads(span)
-    # Q without the apparent-mass term
+    opts = fam.system_options()
+    conv = opts["convected_lags"]
+    # Q without the apparent-mass term N qdd (its Eulerian part, when modelled, is a function of qd and q)
     Q0 = -rho * V * (ae.noncirc_damping @ qd + r * ae.rate_noncirc @ q)
+    if opts["eulerian_apparent_mass"]:
+        acc = float(acceleration)
+        Q0 = Q0 - rho * (2 * r * ae.optional("rate_mass") @ qd
+                         + (acc * ae.optional("rate_mass") + r * r * ae.optional("rate2_mass")) @ q)
     n_aero = n * nl * G
     for g in range(G):
         Dg = ae.circ_damping[g]
         Kw = V * ae.circ_stiffness[g] + r * ae.rate_circ[g]   # downwash stiffness incl. moving mesh
-        Q0 = Q0 + rho * V * (asum * Dg @ qd + Kw @ q)
+        # convected lags: the moving-mesh downwash acts through C(inf) = 1 + sum a_j, the lags see V K_g only
+        Kl = V * ae.circ_stiffness[g] if conv else Kw
+        Q0 = Q0 + rho * V * (asum * Dg @ qd + (Kw + (asum - 1.0) * r * ae.rate_circ[g] if conv else Kw) @ q)
         for j in range(nl):
             x = y[2 * n + (g * nl + j) * n: 2 * n + (g * nl + j + 1) * n]
-            Q0 = Q0 + rho * V * a[j] * (Kw @ x - beta[j] * V / ae.semichords[g] * (Dg @ x))
+            Q0 = Q0 + rho * V * a[j] * (Kl @ x - beta[j] * V / ae.semichords[g] * (Dg @ x))
         gv = ld["gust"][g]
         eta = y[2 * n + n_aero + g * nl: 2 * n + n_aero + (g + 1) * nl]
         Q0 = Q0 + rho * V * gv * (asum * gust - a @ eta)
