@@ -112,10 +112,11 @@ def cmd_study(args: argparse.Namespace) -> int:
             td_kwargs["maneuver_rates"] = floats(args.maneuver_rates, "--maneuver-rates")
         if args.local_rates:
             td_kwargs["local_rates"] = floats(args.local_rates, "--local-rates")
+        td_kwargs.update(_time_domain_options(args))
         td_cfg = TimeDomainConfig(**td_kwargs)          # validated before anything runs
-    elif args.maneuver_rates or args.local_rates:
-        raise InvalidParameterError("--maneuver-rates" if args.maneuver_rates else "--local-rates",
-                                    args.maneuver_rates or args.local_rates, "they apply with --time-domain only")
+    elif any(getattr(args, k, None) is not None and getattr(args, k) != "" for k in _TD_ONLY):
+        k = next(k for k in _TD_ONLY if getattr(args, k, None) not in (None, ""))
+        raise InvalidParameterError("--" + k.replace("_", "-"), getattr(args, k), "it applies with --time-domain only")
     td = None
     try:
         result = run_study(args.out, cfg, executor=executor, workers=args.workers,
@@ -138,6 +139,27 @@ def cmd_study(args: argparse.Namespace) -> int:
         print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
               f"{td.wall_time:.1f} s -> {td.csv_path}, " + ", ".join(p.name for p in td_paths))
     return 0
+
+
+_TD_ONLY = ("maneuver_rates", "local_rates", "round_trip_rates", "floquet_rates", "norms", "cycles", "aero_terms")
+
+
+def _time_domain_options(args: argparse.Namespace) -> dict:
+    """The time-domain study's own options (rates of round trips and Floquet waves, norms, window, terms)."""
+    out: dict = {}
+    for key, name in (("round_trip_rates", "--round-trip-rates"), ("floquet_rates", "--floquet-rates")):
+        text = getattr(args, key, None)
+        if text is not None:
+            out[key] = () if text.strip().lower() == "none" else floats(text, name)
+            if key == "floquet_rates" and text.strip().lower() == "none":
+                out["floquet_sine_rates"] = ()
+    for key in ("norms", "aero_terms"):
+        text = getattr(args, key, None)
+        if text is not None:
+            out[key] = tuple(text.replace(",", " ").split())
+    if getattr(args, "cycles", None) is not None:
+        out["cycles"] = args.cycles
+    return out
 
 
 def cmd_statespace(args: argparse.Namespace) -> int:

@@ -121,8 +121,17 @@ def _add_study(sub) -> None:
                     "6.111, EA '0.13 0.33'; --spans/--outboard-ea/--spring-gj/--modes apply to both")
     st.add_argument("--maneuver-rates", help="rates of whole 6.096 <-> 7.62 m maneuvers (m/s, + extension), "
                     "default '-10 -5 -2 -1 1 2 5 10' (with --time-domain)")
-    st.add_argument("--local-rates", help="rates of the local windows (m/s), default '-1 -0.5 -0.25 0 0.25 0.5 1' "
+    st.add_argument("--local-rates", help="rates of the local windows (m/s), default '-1 -0.5 -0.2 -0.1 0 0.1 0.2 0.5 1' "
                     "(with --time-domain)")
+    st.add_argument("--round-trip-rates", help="round trips 6.096 <-> 7.62 m (m/s, sign: first leg), default "
+                    "'-5 -2 -1 1 2 5'; 'none' for none (with --time-domain)")
+    st.add_argument("--floquet-rates", help="peak rates of triangle waves over 6.096-7.62 m (Floquet, m/s), default "
+                    "'2 5' (and a sine wave at 2); 'none' for none (with --time-domain)")
+    st.add_argument("--norms", help="growth measures, default 'action energy tip_twist tip_plunge root_bending_moment' "
+                    "(with --time-domain)")
+    st.add_argument("--cycles", type=float, help="local window length in flutter cycles, default 12 (with --time-domain)")
+    st.add_argument("--aero-terms", help="optional aerodynamic terms: 'convected_lags', 'eulerian_apparent_mass' "
+                    "(with --time-domain; default none)")
     st.set_defaults(func=cmd_study)
 
 

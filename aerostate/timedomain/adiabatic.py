@@ -226,10 +226,20 @@ class AdiabaticProfile:
     min_mac: float
     status: str
     message: str
+    _splines: dict = field(default_factory=dict, repr=False, compare=False)
 
     def _interp(self, table: NDArray, speed: float, span) -> NDArray:
-        col = CubicSpline(self.speeds, table, axis=0)(speed)
-        return CubicSpline(self.spans, col)(np.asarray(span, dtype=float))
+        """Cubic spline in speed (built once per table), then in span (built once per table and speed)."""
+        key = id(table)
+        if key not in self._splines:
+            self._splines[key] = (CubicSpline(self.speeds, table, axis=0), {})
+        by_speed, cols = self._splines[key]
+        col = cols.get(speed)
+        if col is None:
+            if len(cols) > 256:
+                cols.clear()
+            col = cols[speed] = CubicSpline(self.spans, by_speed(speed))
+        return col(np.asarray(span, dtype=float))
 
     def _check(self, speed: float) -> None:
         if not self.speeds[0] - 1e-9 <= speed <= self.speeds[-1] + 1e-9:
@@ -309,11 +319,13 @@ def _root(f, speeds: NDArray) -> float | None:
 
 
 def adiabatic_profile(fam: AeroFamily, reference: NDArray, speeds, spans=None, norms: tuple[str, ...] = NORMS,
-                      density: float = SEA_LEVEL_DENSITY, anchor: float | None = None) -> AdiabaticProfile:
+                      density: float = SEA_LEVEL_DENSITY, anchor: float | None = None,
+                      reference_speed: float | None = None) -> AdiabaticProfile:
     """Tabulate :func:`adiabatic_point` on ``speeds`` x ``spans`` (default the family's range, 33 spans).
 
-    At each airspeed the mode is tracked in span by MAC continuation, starting from ``reference`` at the
-    span ``anchor`` (default the grid span closest to the middle).
+    The mode is tracked by MAC continuation: from ``reference`` at the span ``anchor`` (default the grid
+    span closest to the middle) and the speed ``reference_speed`` (default the middle of the grid) outward
+    in speed at that span, then outward in span at each speed.
     """
     norms = check_norms(norms, "adiabatic_profile")
     speeds = np.sort(np.asarray(speeds, dtype=float))
@@ -322,17 +334,25 @@ def adiabatic_profile(fam: AeroFamily, reference: NDArray, speeds, spans=None, n
         raise InvalidParameterError("speeds", speeds.size, "a profile needs at least 4 speeds and 4 spans",
                                     "adiabatic_profile")
     i0 = int(np.argmin(np.abs(spans - (0.5 * (spans[0] + spans[-1]) if anchor is None else anchor))))
+    a0 = int(np.argmin(np.abs(speeds - (np.median(speeds) if reference_speed is None else reference_speed))))
     shape = (speeds.size, spans.size)
     sig, om, rt = np.empty(shape), np.empty(shape), np.empty(shape)
     gr = {k: np.empty(shape) for k in norms}
     worst = 1.0
     n = fam.size
-    for a, V in enumerate(speeds):
-        poly = fam.system(V, density)
+    polys = {a: fam.system(V, density) for a, V in enumerate(speeds)}
+    anchors: dict[int, NDArray] = {}
+    for order in (range(a0, speeds.size), range(a0, -1, -1)):     # the anchor span, outward in speed
+        ref = np.asarray(reference, dtype=complex)
+        for a in order:
+            p = adiabatic_point(fam, polys[a], float(spans[i0]), ref, norms)
+            anchors[a], ref = p.vector[:n], p.vector[:n]
+            worst = min(worst, p.mac)
+    for a in range(speeds.size):
         for order in (range(i0, spans.size), range(i0, -1, -1)):
-            ref = np.asarray(reference, dtype=complex)
+            ref = anchors[a]
             for b in order:
-                p = adiabatic_point(fam, poly, float(spans[b]), ref, norms)
+                p = adiabatic_point(fam, polys[a], float(spans[b]), ref, norms)
                 sig[a, b], om[a, b], rt[a, b] = p.sigma, p.omega, p.rate_term
                 for k in norms:
                     gr[k][a, b] = p.growth[k]

@@ -185,7 +185,7 @@ def _interp_root(xs: list[float], ys: list[float], i: int, degree: int) -> float
 
 def norm_boundaries(f: Callable[[float], object], values: Callable[[object], dict], guesses: dict, around: float,
                     xtol: float = 0.002, spread: float = 0.004, widest: tuple[float, float] = (0.6, 1.6),
-                    max_evaluations: int = 14) -> NormBoundaries:
+                    max_evaluations: int = 14, secondary: tuple[str, ...] = ()) -> NormBoundaries:
     """Zero crossings (from below, increasing speed) of several growth measures of one family of simulations.
 
     ``f(V)`` is one evaluation (a simulation), ``values(f(V))`` a dict key -> growth (finite, or NaN
@@ -195,7 +195,9 @@ def norm_boundaries(f: Callable[[float], object], values: Callable[[object], dic
     the evaluated speeds next to its sign change; a key converges when two successive degrees agree
     within ``xtol`` (m/s); otherwise the next speed is its best root estimate. Most keys converge
     together: the measures differ by a nearly speed-independent amount, so one set of simulations
-    serves them all.
+    serves them all. ``secondary`` keys of ``values`` never ask for an evaluation of their own: their
+    roots are interpolated between the speeds the other keys needed (status ``"outside_evaluations"``
+    when those do not bracket it).
     """
     cache: dict[float, dict] = {}
     raw: dict[float, object] = {}
@@ -241,6 +243,16 @@ def norm_boundaries(f: Callable[[float], object], values: Callable[[object], dic
         if pending is None:
             break
         ev(pending)
+    xs = sorted(cache)
+    for k in secondary:
+        ys = [cache[x].get(k, math.nan) for x in xs]
+        idx = [i for i in range(len(xs) - 1) if ys[i] <= 0 < ys[i + 1]] if all(map(math.isfinite, ys)) else []
+        if not idx:
+            statuses[k], speeds[k], errors[k] = "outside_evaluations", None, None
+            continue
+        roots = [r for r in (_interp_root(xs, ys, idx[0], d) for d in (1, 2, 3)) if r is not None]
+        speeds[k], statuses[k] = roots[-1], "boundary"
+        errors[k] = abs(roots[-1] - roots[-2]) if len(roots) > 1 else math.inf
     unconverged = [k for k in keys if statuses.get(k) == "boundary" and errors[k] > xtol]
     msg = f"not converged to {xtol} m/s in {len(cache)} evaluations: {', '.join(unconverged)}" if unconverged else ""
     return NormBoundaries(speeds, statuses, errors, len(cache), msg, raw)

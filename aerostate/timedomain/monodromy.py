@@ -57,7 +57,9 @@ class FloquetResult:
     spectral_radius : float
         ``max |mu|``: above 1 some solution grows from period to period.
     flutter_multiplier : complex or None
-        The multiplier whose eigenvector matches ``reference`` best (MAC on ``q``), when given.
+        The multiplier whose eigenvector matches ``reference`` best (MAC on ``q`` times the share of
+        ``[q, qdot]``, among multipliers above 1e-6 of the spectral radius), when given; for fast
+        morphing the monodromy eigenvectors mix the frozen modes and this match is loose.
     period : float
         Period (s).
     monodromy : ndarray (N, N)
@@ -159,7 +161,9 @@ def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule
         q = vec[:n]
         mac = np.abs(ref.conj() @ q) ** 2 / (np.vdot(ref, ref).real * np.einsum("ik,ik->k", q.conj(), q).real)
         share = np.linalg.norm(vec[:2 * n], axis=0) / np.linalg.norm(vec, axis=0)
-        flutter = complex(mu[int(np.argmax(mac * share))])
+        # multipliers far inside the spectral radius have eigenvectors swamped by rounding: not candidates
+        score = np.where(np.abs(mu) > 1e-6 * np.abs(mu).max(), mac * share, -1.0)
+        flutter = complex(mu[int(np.argmax(score))])
     status = "ok" if tr.success else "step_too_large"
     return FloquetResult(status, "" if tr.success else tr.message, float(speed), T, mu, np.log(mu.astype(complex)) / T,
                          float(np.abs(mu).max()), flutter, tr.matrix, tr.steps)

@@ -34,7 +34,7 @@ from .adiabatic import NORMS, check_norms, trend_slope
 from .family import AeroFamily, SystemSplines
 from .maneuver import Simulation, simulate
 
-__all__ = ["NormGrowth", "frozen_track", "norm_growth", "norm_series", "window_schedule"]
+__all__ = ["NormGrowth", "frozen_mean_growth", "frozen_track", "norm_growth", "norm_series", "window_schedule"]
 
 _MAC_LIMIT = 0.8
 
@@ -123,6 +123,31 @@ class NormGrowth:
     rhs_calls: int
 
 
+def _schedule_track(poly: SystemSplines, schedule: Schedule, tf: NDArray, reference: NDArray,
+                    reference_span: float | None, n: int) -> tuple[NDArray, NDArray, float, NDArray]:
+    """The frozen root along ``schedule`` at times ``tf`` (continued at rate 0 from ``reference_span`` to the start)."""
+    pre, worst0 = reference, 1.0
+    L0 = float(schedule.span(0.0))
+    if reference_span is not None and abs(L0 - reference_span) > 1e-9:
+        path = np.linspace(reference_span, L0, 11)
+        _, v_path, worst0 = frozen_track(poly, path, np.zeros(11), np.zeros(11), reference, n)
+        pre = v_path[:n, -1]
+    lam, vec, worst = frozen_track(poly, schedule.span(tf), schedule.rate(tf), schedule.acceleration(tf), pre, n)
+    return lam, vec, min(worst, worst0), pre
+
+
+def frozen_mean_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray,
+                       density: float = SEA_LEVEL_DENSITY, frozen_points: int = 41,
+                       reference_span: float | None = None) -> tuple[float, float]:
+    """``(mean frozen real part along the schedule (1/s), min MAC)`` of the tracked root, without simulation:
+    the frozen-time prediction of :func:`norm_growth` (``exp(int sigma dt)`` = 1 where it vanishes)."""
+    tf = np.linspace(0.0, schedule.duration, frozen_points)
+    with blas_threads(1):
+        lam, _, worst, _ = _schedule_track(fam.system(speed, density), schedule, tf, reference, reference_span,
+                                           fam.size)
+    return float(np.trapezoid(lam.real, tf) / schedule.duration), worst
+
+
 def _modal_ratio(poly: SystemSplines, schedule: Schedule, y0: NDArray, yT: NDArray, reference: NDArray,
                  size: int) -> float | None:
     L0, LT = float(schedule.span(0.0)), float(schedule.span(schedule.duration))
@@ -136,13 +161,15 @@ def _modal_ratio(poly: SystemSplines, schedule: Schedule, y0: NDArray, yT: NDArr
 
 def norm_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: NDArray,
                 norms: tuple[str, ...] = NORMS, density: float = SEA_LEVEL_DENSITY, step: float = 5e-4,
-                frozen_points: int = 41, harmonics: int = 2) -> NormGrowth:
+                frozen_points: int = 41, harmonics: int = 2, reference_span: float | None = None) -> NormGrowth:
     """Simulate ``schedule`` from the frozen flutter-mode shape at its start; growth in every norm.
 
     The initial state is the real part of the frozen eigenvector (lag states included) of the root
     MAC-closest to ``reference`` at the start; the same root is followed along the schedule
     (``frozen_points`` eigen-solutions of the simulation's matrices) for the frozen prediction and
-    the frequency ``omega(t)`` of the action and of the amplitude measures.
+    the frequency ``omega(t)`` of the action and of the amplitude measures. With ``reference_span``
+    (the span of the reference shape) the root is first followed at rate 0 from that span to the
+    schedule's start (11 steps), so a start far from it is reached by continuation.
     """
     if not (math.isfinite(speed) and speed > 0):
         raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "norm_growth")
@@ -152,8 +179,7 @@ def norm_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: ND
     poly = fam.system(speed, density)
     tf = np.linspace(0.0, T, frozen_points)
     with blas_threads(1):
-        lam, vec, worst = frozen_track(poly, schedule.span(tf), schedule.rate(tf), schedule.acceleration(tf),
-                                       reference, n)
+        lam, vec, worst, pre = _schedule_track(poly, schedule, tf, reference, reference_span, n)
     v0 = vec[:, 0]
     k0 = int(np.argmax(np.abs(v0[n:2 * n])))
     y0 = np.real(v0 / v0[n + k0]) * 1e-3
@@ -174,7 +200,7 @@ def norm_growth(fam: AeroFamily, speed: float, schedule: Schedule, reference: ND
                           amplification=nan, endpoint_amplification=nan, modal_amplification=None, **base)
     rates = {k: 0.5 * trend_slope(sim.t, np.log(s), omega, harmonics) for k, s in series.items()}
     status, msg = ("ok", "") if worst > _MAC_LIMIT else ("tracking_failed", f"frozen-mode MAC fell to {worst:.2f}")
-    modal = _modal_ratio(poly, schedule, sim.states[:, 0], sim.states[:, -1], reference, n)
+    modal = _modal_ratio(poly, schedule, sim.states[:, 0], sim.states[:, -1], pre, n)
     return NormGrowth(status, msg, growth_rate=rates, amplification={k: math.exp(g * T) for k, g in rates.items()},
                       endpoint_amplification={k: math.sqrt(s[-1] / s[0]) for k, s in series.items()},
                       modal_amplification=modal, **base)

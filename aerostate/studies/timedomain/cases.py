@@ -54,6 +54,7 @@ from ...timedomain.norms import norm_growth, window_schedule
 from ...wing import asapp
 from ..frozen import run_group
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
+from .common import frozen_boundary
 from .periodic import floquet_rows, round_trip_rows
 
 __all__ = ["case_key", "run_case", "timed_case"]
@@ -102,8 +103,8 @@ def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomain
         return [{k: row.get(k) for k in TD_COLUMNS} for row in rows]
     fam = aero_family(fam_f, cfg.family_range(span), modes=cfg.modes, points=cfg.points, aero_terms=cfg.aero_terms)
     ref = flutter_reference(fam, span, 1.01 * v0, cfg.density)
-    prof = adiabatic_profile(fam, ref, np.linspace(0.7, 1.3, 13) * v0, norms=cfg.norms, density=cfg.density,
-                             anchor=span)
+    prof = adiabatic_profile(fam, ref, np.linspace(0.75, 1.25, 21) * v0, norms=cfg.norms, density=cfg.density,
+                             anchor=span, reference_speed=1.01 * v0)
     ctx = {"fam": fam, "ref": ref, "pk": pk, "base": base, "cfg": cfg, "profile": prof, "span": span}
     pk_ends = {L: pk_flutter(build_model(fam_f(L), modes=cfg.modes), cfg.density, max_speed=cfg.max_speed).flutter_speed
                for L in (cfg.maneuver_spans if cfg.maneuver_rates else ())}
@@ -113,29 +114,32 @@ def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomain
     return [{k: _nan_to_none(row.get(k)) for k in TD_COLUMNS} for row in rows]
 
 
-def _boundary_rows(row: dict, nb, keys: tuple[str, ...], frozen_key: str | None, prediction: dict) -> list[dict]:
+def _boundary_rows(row: dict, nb, keys: tuple[str, ...], frozen, prediction: dict) -> list[dict]:
     """One row per norm from a :class:`NormBoundaries` (status, speed, error), the frozen boundary beside it."""
     out = []
     for k in keys:
         r = dict(row, norm=k, td_boundary=nb.speeds.get(k), boundary_error=nb.errors.get(k),
                  adiabatic_boundary=prediction.get(k), evaluations=nb.evaluations)
-        if frozen_key is not None:
-            r["frozen_boundary"] = nb.speeds.get(frozen_key)
+        if frozen is not None:
+            r["frozen_boundary"] = frozen.speeds.get("frozen")
         status = nb.statuses.get(k, "failed")
         msgs = [m for m in (row.get("message"), nb.message) if m]
-        if frozen_key is not None and nb.statuses.get(frozen_key) != "boundary":
-            msgs.append(f"frozen: {nb.statuses.get(frozen_key)}")
-        at = [g for g in nb.at.values() if getattr(g, "status", "ok") != "ok"]
-        if status == "boundary" and at:
-            status = at[0].status
-            msgs.append(at[0].message)
+        if frozen is not None and frozen.statuses.get("frozen") != "boundary":
+            msgs.append(f"frozen: {frozen.statuses.get('frozen')}")
+        V = nb.speeds.get(k)
+        near = nb.at[min(nb.at, key=lambda x: abs(x - V))] if V is not None else None   # the evaluation at the root
+        if status == "boundary" and getattr(near, "status", "ok") != "ok":
+            status = near.status
+            msgs.append(near.message)
+        if near is not None and hasattr(near, "min_mac"):
+            r["min_mac"] = near.min_mac
         r.update(status=status, message="; ".join(msgs))
         out.append(r)
     return out
 
 
 def _growth_values(g) -> dict:
-    return {**g.growth_rate, "frozen": g.frozen_growth_rate}
+    return dict(g.growth_rate)
 
 
 def _local_rows(ctx: dict) -> list[dict[str, Any]]:
@@ -160,10 +164,9 @@ def _local_rows(ctx: dict) -> list[dict[str, Any]]:
             continue
         sched = window_schedule(span, r, T)
         nb = norm_boundaries(lambda V: norm_growth(fam, V, sched, ref, cfg.norms, cfg.density, cfg.local_step,
-                                                   21, cfg.harmonics),
-                             _growth_values, {**pred, "frozen": None}, v0, xtol=cfg.xtol)
-        mac = min((g.min_mac for g in nb.at.values()), default=None)
-        rows += _boundary_rows(dict(row, min_mac=mac), nb, cfg.norms, "frozen", pred)
+                                                   21, cfg.harmonics, span),
+                             _growth_values, pred, v0, xtol=cfg.xtol)
+        rows += _boundary_rows(row, nb, cfg.norms, frozen_boundary(fam, sched, ref, v0, cfg, span, 21), pred)
     zero = {x["norm"]: x for x in rows if x["rate"] == 0.0}
     for x in rows:
         z = zero.get(x["norm"], {})
@@ -191,12 +194,12 @@ def _maneuver_rows(ctx: dict, pk_ends: dict) -> list[dict[str, Any]]:
         pred = {k: prof.schedule_boundary(sched, k, harmonics=cfg.harmonics) for k in cfg.norms}
         step = maneuver_step(r, cfg.step, cfg.max_step)
         nb = norm_boundaries(lambda V: norm_growth(fam, V, sched, ref, cfg.norms, cfg.density, step,
-                                                   cfg.frozen_points, cfg.harmonics),
-                             _growth_values, {**pred, "frozen": None}, v0, xtol=max(cfg.xtol, 0.005),
-                             widest=(0.6, 1.6), max_evaluations=16)
+                                                   cfg.frozen_points, cfg.harmonics, ctx["span"]),
+                             _growth_values, pred, v0, xtol=max(cfg.xtol, 0.02), widest=(0.6, 1.6),
+                             max_evaluations=16)
         freq = np.mean([g.frequency for g in nb.at.values()])
-        mac = min(g.min_mac for g in nb.at.values())
-        for x in _boundary_rows(dict(row, frequency=freq, min_mac=mac), nb, cfg.norms, "frozen", pred):
+        fz = frozen_boundary(fam, sched, ref, v0, cfg, ctx["span"], cfg.frozen_points)
+        for x in _boundary_rows(dict(row, frequency=freq), nb, cfg.norms, fz, pred):
             x.update(td_change=_rel(x["td_boundary"], v0), frozen_change=_rel(x["frozen_boundary"], v0))
             rows.append(x)
     return rows

@@ -101,8 +101,8 @@ class TimeDomainConfig:
     spring_gj: tuple[float, ...] = (0.01, 0.1, 1.0)
     maneuver_rates: tuple[float, ...] = (-10.0, -5.0, -2.0, -1.0, 1.0, 2.0, 5.0, 10.0)
     local_rates: tuple[float, ...] = (-1.0, -0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5, 1.0)
-    round_trip_rates: tuple[float, ...] = (-10.0, -5.0, -2.0, -1.0, 1.0, 2.0, 5.0, 10.0)
-    floquet_rates: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0)
+    round_trip_rates: tuple[float, ...] = (-5.0, -2.0, -1.0, 1.0, 2.0, 5.0)
+    floquet_rates: tuple[float, ...] = (2.0, 5.0)
     floquet_sine_rates: tuple[float, ...] = (2.0,)
     floquet_amplitudes: tuple[float, ...] = (1.0,)
     norms: tuple[str, ...] = NORMS
@@ -116,7 +116,7 @@ class TimeDomainConfig:
     step: float = 2.5e-4
     max_step: float = 1.25e-3
     local_step: float = 2e-3
-    frozen_points: int = 41
+    frozen_points: int = 25
     harmonics: int = 2
     elements: tuple[int, int] = ASAPP_ELEMENTS
     modes: int = DEFAULT_MODES

@@ -30,6 +30,7 @@ from ...stability.ss import match_roots
 from ...timedomain.boundary import maneuver_step, norm_boundaries
 from ...timedomain.monodromy import averaged_systems, floquet
 from ...timedomain.norms import norm_growth
+from .common import frozen_boundary
 
 __all__ = ["FAST_CYCLES", "floquet_rows", "round_trip_rows", "round_trip_schedule", "triangle_schedule"]
 
@@ -63,29 +64,36 @@ def round_trip_rows(ctx: dict) -> list[dict[str, Any]]:
         def values(g) -> dict:
             out = {k: float(np.log(v)) for k, v in g.endpoint_amplification.items()}
             out["modal"] = float(np.log(g.modal_amplification)) if g.modal_amplification else float("nan")
-            out["frozen"] = g.frozen_growth_rate
             return out
 
         nb = norm_boundaries(lambda V: norm_growth(fam, V, sched, ref, cfg.norms, cfg.density, step,
-                                                   cfg.frozen_points, cfg.harmonics),
-                             values, {k: pred for k in keys} | {"frozen": None}, v0, xtol=max(cfg.xtol, 0.005),
-                             max_evaluations=16)
+                                                   cfg.frozen_points, cfg.harmonics, ctx["span"]),
+                             values, {"modal": pred}, v0, xtol=max(cfg.xtol, 0.005), max_evaluations=12,
+                             secondary=cfg.norms)
+        fz = frozen_boundary(fam, sched, ref, v0, cfg, ctx["span"], cfg.frozen_points)
         row = dict(ctx["base"], measure="round_trip", rate=r, pk_rate0_flutter_speed=v0,
                    start_span=float(sched.span(0.0)), end_span=float(sched.span(sched.duration)),
-                   duration=sched.duration, min_mac=min(g.min_mac for g in nb.at.values()))
-        for x in _rows(row, nb, keys, "frozen", pred):
+                   duration=sched.duration)
+        for x in _rows(row, nb, keys, fz, pred):
             x["td_change"] = None if x["td_boundary"] is None else x["td_boundary"] / v0 - 1.0
             rows.append(x)
     return rows
 
 
-def _rows(row: dict, nb, keys, frozen_key, pred) -> list[dict]:
+def _rows(row: dict, nb, keys, frozen, pred) -> list[dict]:
+    """One row per key; status and MAC from the evaluation nearest to the key's boundary."""
     out = []
     for k in keys:
         msgs = [m for m in (nb.message,) if m]
-        out.append(dict(row, norm=k, td_boundary=nb.speeds.get(k), boundary_error=nb.errors.get(k),
-                        frozen_boundary=nb.speeds.get(frozen_key) if frozen_key else None, adiabatic_boundary=pred,
-                        evaluations=nb.evaluations, status=nb.statuses.get(k, "failed"), message="; ".join(msgs)))
+        status, V = nb.statuses.get(k, "failed"), nb.speeds.get(k)
+        near = nb.at[min(nb.at, key=lambda x: abs(x - V))] if V is not None else None
+        if status == "boundary" and getattr(near, "status", "ok") not in ("ok", "step_too_large"):
+            status = near.status
+            msgs.append(near.message)
+        out.append(dict(row, norm=k, td_boundary=V, boundary_error=nb.errors.get(k),
+                        frozen_boundary=frozen.speeds.get("frozen") if frozen else None, adiabatic_boundary=pred,
+                        evaluations=nb.evaluations, status=status, message="; ".join(msgs),
+                        min_mac=getattr(near, "min_mac", None)))
     return out
 
 
