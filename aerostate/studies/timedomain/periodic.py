@@ -90,6 +90,10 @@ def _rows(row: dict, nb, keys, frozen, pred) -> list[dict]:
         if status == "boundary" and getattr(near, "status", "ok") not in ("ok", "step_too_large"):
             status = near.status
             msgs.append(near.message)
+        if status == "outside_evaluations":
+            msgs.append("this norm's end-to-end boundary lies outside the airspeeds the flutter mode's (modal) "
+                        "boundary needed; it is not searched for (at fast rates the norms also see the other "
+                        "modes excited on the way)")
         out.append(dict(row, norm=k, td_boundary=V, boundary_error=nb.errors.get(k),
                         frozen_boundary=frozen.speeds.get("frozen") if frozen else None, adiabatic_boundary=pred,
                         evaluations=nb.evaluations, status=status, message="; ".join(msgs),
