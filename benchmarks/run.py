@@ -222,6 +222,56 @@ def bench_time_domain(quick: bool) -> dict:
     return out
 
 
+def bench_norms(quick: bool, study: bool) -> dict:
+    """Norms, round trips and periodic morphing (issue 13), default ASAPP family (EA 0.33, spring 100 %).
+
+    ``floquet_monodromy_2ms``: one monodromy matrix over one period of a triangle wave 6.096 <-> 7.62 m
+    at 2 m/s (smoothed turns; Magnus step as the study's, 1.25e-3 s), 128 m/s, default model (8 modes,
+    4 lags: 48 states without the gust lags) and a small one (3 modes, 2 lags: 12 states); each
+    against one ``eigvals`` of a matrix of the same size. Target (issue): under 2 s.
+    ``adiabatic_prediction_study``: :func:`aerostate.studies.timedomain.predict` of the default study
+    (six cases, every rate and norm; no simulation). Target: under 10 s.
+    ``time_domain_study``: the whole default time-domain study (five norms, local, maneuver, round-trip
+    and Floquet rows) on two workers in a fresh folder (only without ``--no-study``; minutes).
+    """
+    import tempfile
+    from functools import partial
+
+    from aerostate.studies.timedomain import TimeDomainConfig, predict, run_time_domain
+    from aerostate.studies.timedomain.periodic import triangle_schedule
+    from aerostate.threads import blas_threads
+    from aerostate.timedomain import aero_family, floquet, maneuver_step
+
+    family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    sched = triangle_schedule(2.0, (6.096, 7.62), 1.0, 0.1)
+    out = {}
+    for tag, modes, lags in (("", 8, 4), ("_small", 3, 2)):
+        fam = aero_family(family, (6.096, 7.62), modes=modes)
+        res = floquet(fam, 128.0, sched, step=maneuver_step(2.0), lags=lags)      # warm: family system assembled
+        A = res.monodromy
+        with blas_threads(1):
+            t_eig = best_time(lambda: np.linalg.eigvals(A), 20)
+        t = best_time(lambda: floquet(fam, 128.0, sched, step=maneuver_step(2.0), lags=lags), 1 if quick else 3)
+        out.update({f"floquet_monodromy_2ms{tag}_s": t, f"floquet_monodromy_2ms{tag}_ratio": t / t_eig,
+                    f"floquet_monodromy_2ms{tag}_states": int(A.shape[0]), f"floquet_monodromy_2ms{tag}_steps": res.steps,
+                    f"floquet_baseline_eigvals{tag}_s": t_eig, f"floquet_monodromy_2ms{tag}_status": res.status})
+    out["floquet_monodromy_target_s"] = 2.0
+    t0 = time.perf_counter()
+    rows = predict()
+    t_pred = time.perf_counter() - t0
+    out.update({"adiabatic_prediction_study_s": t_pred, "adiabatic_prediction_study_ratio": t_pred / t_eig,
+                "adiabatic_prediction_study_rows": len(rows), "adiabatic_prediction_study_target_s": 10.0,
+                "adiabatic_prediction_baseline_eigvals_s": t_eig})
+    if study:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            res = run_time_domain(tmp, TimeDomainConfig(), workers=2, progress=False)
+            t_study = time.perf_counter() - t0
+        out.update({"time_domain_study_s": t_study, "time_domain_study_ratio": t_study / t_eig,
+                    "time_domain_study_rows": len(res.rows)})
+    return out
+
+
 def bench_lpv(quick: bool) -> dict:
     """LPV model and LMI certificates, default ASAPP family (EA 0.33, spring 100 %), 116 m/s.
 
@@ -278,15 +328,19 @@ def bench_lpv(quick: bool) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--no-study", action="store_true", help="skip the full default study")
+    ap.add_argument("--no-study", action="store_true", help="skip the full default studies (frozen and time-domain)")
+    ap.add_argument("--only", choices=("foundation", "morphing", "statespace", "time_domain", "norms", "lpv"),
+                    help="run one group only")
     args = ap.parse_args()
     repeat = 3 if args.quick else 15
     out = {"python": platform.python_version(), "numpy": np.__version__, "aerostate": aerostate.__version__}
-    out["foundation"] = bench_foundation(repeat)
-    out["morphing"] = bench_morphing(repeat, study=not args.no_study)
-    out["statespace"] = bench_statespace(repeat)
-    out["time_domain"] = bench_time_domain(args.quick)
-    out["lpv"] = bench_lpv(args.quick)
+    groups = {"foundation": lambda: bench_foundation(repeat),
+              "morphing": lambda: bench_morphing(repeat, study=not args.no_study),
+              "statespace": lambda: bench_statespace(repeat), "time_domain": lambda: bench_time_domain(args.quick),
+              "norms": lambda: bench_norms(args.quick, study=not args.no_study), "lpv": lambda: bench_lpv(args.quick)}
+    for name, run in groups.items():
+        if args.only in (None, name):
+            out[name] = run()
     print(json.dumps(out, indent=2))
 
 

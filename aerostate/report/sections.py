@@ -156,11 +156,53 @@ def morphing_section(out: Path) -> list[str]:
 
 #: The report's subset of the time-domain study (the full one: ``aerostate study --out DIR --time-domain``).
 REPORT_TIME_DOMAIN = {"outboard_ea": (0.13, 0.33), "spring_gj": (0.01, 1.0), "maneuver_rates": (-10.0, -2.0, 2.0, 10.0),
-                      "local_rates": (-0.5, -0.25, 0.0, 0.25, 0.5)}
+                      "local_rates": (-0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5), "round_trip_rates": (-2.0, -1.0, 1.0, 2.0),
+                      "floquet_rates": (2.0,), "floquet_sine_rates": (2.0,)}
+
+
+def _norm_statement(rows: list[dict]) -> list[str]:
+    """Sentences on the direction of the rate effect, each naming its norm (generated from the rows)."""
+    from ..studies.timedomain import rate_effect, round_trip_fit
+
+    eff = [e for e in rate_effect(rows) if e["local"]]
+    if not eff:
+        return []
+    label = {"action": "the action E/omega", "energy": "the energy E", "tip_twist": "the tip-twist amplitude",
+             "tip_plunge": "the tip-plunge amplitude", "root_bending_moment": "the root-bending-moment amplitude"}
+    n = len(eff)
+    parts = []
+    for k, name in label.items():
+        vals = [e["local"][k]["td"] for e in eff if k in e["local"] and e["local"][k]["td"] is not None]
+        if vals:
+            up = sum(v > 0 for v in vals)
+            parts.append(f"in {name} extension raises the local boundary in {up} of {len(vals)} cases "
+                         f"(slopes {min(vals):+.2f} to {max(vals):+.2f} m/s per m/s)")
+    pk = [e["local_pk"] for e in eff if e.get("local_pk") is not None]
+    lines = [("**What the paper's claim means here** (\"extension raises, retraction lowers the flutter speed\"; "
+              f"local 12-cycle windows at {n} cases): as a frozen-time statement it holds (frozen p-k slopes "
+              f"{min(pk):+.2f} to {max(pk):+.2f} m/s per m/s); in the time domain its sign depends on the measure: "
+              + "; ".join(parts) + ". The measures differ by 1/2 d/dL ln(N1/N2) of the frozen flutter mode: a "
+              "reversible redistribution between measures, not damping (docs/time-varying.md section 3)."), ""]
+    fit = round_trip_fit(rows)
+    if fit:
+        b = [d["linear"] for d in fit.values()]
+        c = [d["curvature"] for d in fit.values()]
+        fl = [r for r in rows if r["measure"] in ("floquet", "floquet_sine") and r["td_boundary"] is not None
+              and r["adiabatic_boundary"] is not None]
+        gap = max((abs(r["td_boundary"] - r["adiabatic_boundary"]) for r in fl), default=None)
+        lines += [(f"**Norm-independent**: round trips back to the starting span (modal amplification of the "
+                   f"flutter mode): fitted linear coefficients {min(b):+.4f} to {max(b):+.4f} m/s per m/s over "
+                   f"{min(d['rates'] for d in fit.values())} rates, against one-way local slopes of up to "
+                   f"{max(abs(v['td']) for e in eff for v in e['local'].values() if v['td'] is not None):.2f}; "
+                   f"curvatures {min(c):+.4f} to {max(c):+.4f} m/s per (m/s)^2"
+                   + ("" if gap is None else f"; periodic morphing's Floquet boundary within {gap:.3f} m/s of its "
+                      "slow-rate (time-averaged frozen) limit at the rates shown") + "."), ""]
+    return lines
 
 
 def time_varying_section(out: Path) -> list[str]:
-    """Time-domain boundaries (simulated growth of the flutter mode) beside the frozen-time p-k curves."""
+    """Time-domain boundaries in five norms (simulated and adiabatic) beside the frozen-time p-k curves, and the
+    norm-independent measures (round trips, Floquet)."""
     from ..studies.frozen import read_csv
     from ..studies.timedomain import TimeDomainConfig, run_time_domain, summarize_time_domain
     from .outputs import write_time_domain_outputs as write_td
@@ -172,21 +214,27 @@ def time_varying_section(out: Path) -> list[str]:
     frozen = read_csv(frozen_csv) if frozen_csv.exists() else None
     write_td(res, td_dir, frozen_rows=frozen)
     c = cfg
-    lines = ["## Time-varying: growth in time simulations against the frozen-time flutter speed", "",
+    lines = ["## Time-varying: growth in time simulations, norm by norm", "",
              ("The flutter speeds above are frozen-time quantities; frozen-time eigenvalues are not growth rates of "
               "the morphing wing (docs/model.md section 3). Here the flutter mode is simulated with the time-varying "
               "equations (unsteady aerodynamics by Roger lags on a fixed multi-span basis, fourth-order Magnus "
-              "integrator; docs/time-varying.md) and its growth is measured directly."), "",
+              "integrator; docs/time-varying.md) and its growth is measured in five norms: the action E/omega, the "
+              "energy E, and the tip-twist, tip-plunge and root-bending-moment amplitudes. Beside each simulated "
+              "boundary stands the first-order adiabatic prediction of the same norm, from frozen eigenvectors "
+              "alone. A one-way statement names its norm; round trips and Floquet multipliers need none."), "",
              (f"**Subset shown** (to keep the report short): span {c.spans[0]:g} m, EA "
               f"{' and '.join(f'{e:g}' for e in c.outboard_ea)}, spring GJ "
-              f"{' and '.join(f'{100 * g:g} %' for g in c.spring_gj)}, local rates "
-              f"{list(c.local_rates)} m/s and whole maneuvers at {list(c.maneuver_rates)} m/s; {len(res.rows)} rows "
-              f"in {res.wall_time:.1f} s ({res.computed} cases computed, {res.reused} reused from "
-              "`time_domain/time_domain_cases`). The full study (spring GJ 1 / 10 / 100 %, maneuvers at +/-1, 2, 5, "
-              "10 m/s, local rates -1..1 m/s) is `aerostate study --out DIR --time-domain`; table: "
-              "`time_domain/time_domain.csv`."), ""]
+              f"{' and '.join(f'{100 * g:g} %' for g in c.spring_gj)}, local rates {list(c.local_rates)} m/s "
+              f"({c.cycles:g}-cycle windows), whole maneuvers at {list(c.maneuver_rates)} m/s, round trips at "
+              f"{list(c.round_trip_rates)} m/s, triangle and sine waves at {list(c.floquet_rates)} m/s; "
+              f"{len(res.rows)} rows in {res.wall_time:.1f} s ({res.computed} cases computed, {res.reused} reused "
+              "from `time_domain/time_domain_cases`). The full study (spring GJ 1 / 10 / 100 %, maneuvers at +/-1, "
+              "2, 5, 10 m/s, round trips at +/-1, 2, 5 m/s) is `aerostate study --out DIR --time-domain`; table: "
+              "`time_domain/time_domain.csv`, one row per case, measure, rate and norm."), ""]
+    lines += _norm_statement(res.rows)
     lines += summarize_time_domain(res.rows, cfg)
     lines += [f"![time domain span {s:g}](time_domain/time_domain_span_{s:g}.png)" for s in c.spans]
+    lines += [f"![time domain maneuvers span {s:g}](time_domain/time_domain_maneuvers_span_{s:g}.png)" for s in c.spans]
     lines.append("")
     return lines
 

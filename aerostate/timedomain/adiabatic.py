@@ -309,13 +309,20 @@ class AdiabaticProfile:
 
 
 def _root(f, speeds: NDArray) -> float | None:
-    """Zero of ``f`` (increasing with the speed) on the speed grid, or None when it does not change sign."""
+    """First zero crossing from below of ``f`` on the speed grid, or None when there is none.
+
+    ``f`` is linear in the profile's tables, which are cubic splines in the speed through the grid
+    values, so ``f`` is itself the cubic spline through its values at the grid speeds: its roots are
+    found on that spline, exactly, without evaluating ``f`` anywhere else.
+    """
     vals = np.array([f(V) for V in speeds])
+    spline = CubicSpline(speeds, vals)
     idx = np.nonzero((vals[:-1] <= 0) & (vals[1:] > 0))[0]
     if idx.size == 0:
         return None
     i = int(idx[0])
-    return float(brentq(f, speeds[i], speeds[i + 1], xtol=1e-6))
+    roots = [x for x in spline.roots(extrapolate=False) if speeds[i] - 1e-9 <= x <= speeds[i + 1] + 1e-9]
+    return float(roots[0]) if roots else float(brentq(spline, speeds[i], speeds[i + 1], xtol=1e-9))
 
 
 def adiabatic_profile(fam: AeroFamily, reference: NDArray, speeds, spans=None, norms: tuple[str, ...] = NORMS,

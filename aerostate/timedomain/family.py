@@ -109,15 +109,16 @@ class AeroFamily:
         key = (float(density), tuple(tf.lags), tuple(tf.coefficients))
         nodes = self._cache.get(key)
         if nodes is None:
-            nodes = [self._assemble(V, density, tf) for V in _SPEED_NODES]
+            parts = [self._assemble(V, density, tf) for V in _SPEED_NODES]
+            nodes = (np.stack([p[0] for p in parts]), np.stack([p[1] for p in parts]), parts[0][2])
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[key] = nodes
         V = float(speed)
-        w = [np.prod([(V - b) / (a - b) for b in _SPEED_NODES if b != a]) for a in _SPEED_NODES]
-        A = PPoly.construct_fast(sum(wi * n[0] for wi, n in zip(w, nodes)), self.spans)
-        B = PPoly.construct_fast(sum(wi * n[1] for wi, n in zip(w, nodes)), self.spans)
-        return SystemSplines(A, B, nodes[0][2], V, float(density), self)
+        w = np.array([np.prod([(V - b) / (a - b) for b in _SPEED_NODES if b != a]) for a in _SPEED_NODES])
+        A = PPoly.construct_fast(np.tensordot(w, nodes[0], axes=1), self.spans)
+        B = PPoly.construct_fast(np.tensordot(w, nodes[1], axes=1), self.spans)
+        return SystemSplines(A, B, nodes[2], V, float(density), self)
 
     def _assemble(self, speed: float, density: float, tf: TheodorsenFit) -> tuple:
         """Spline coefficients of the rate polynomial and of ``B`` at one airspeed, and the state names."""

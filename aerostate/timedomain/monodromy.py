@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
+from ..aero.rfa import DEFAULT_LAGS
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
 from ..threads import blas_threads
@@ -104,7 +105,7 @@ def _family(family, schedule: Schedule, modes: int, points: int) -> AeroFamily:
 
 def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule: Schedule,
             density: float = SEA_LEVEL_DENSITY, step: float | None = None, reference: NDArray | None = None,
-            modes: int = DEFAULT_MODES, points: int = 13) -> FloquetResult:
+            modes: int = DEFAULT_MODES, points: int = 13, lags: int = DEFAULT_LAGS) -> FloquetResult:
     """Floquet multipliers of ``schedule`` (one period) at ``speed``: eigenvalues of the monodromy matrix.
 
     Parameters
@@ -122,6 +123,8 @@ def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule
     reference : ndarray, optional
         Structural shape ``q`` of the flutter mode: ``flutter_multiplier`` is the multiplier of the
         monodromy eigenvector that matches it (MAC).
+    lags : int
+        Roger lag terms of the aerodynamics (default 4).
 
     Examples
     --------
@@ -144,7 +147,7 @@ def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule
         raise InvalidParameterError("schedule", (L0, LT), "one period must end at the span and rate it starts "
                                     "with (round_trip, sine)", "floquet")
     fam = _family(family, schedule, modes, points)
-    poly, _ = fam.system(speed, density).free()   # the gust lag states decouple (multipliers exp(-beta V T / b))
+    poly, _ = fam.system(speed, density, lags=lags).free()   # the gust lags decouple (multipliers exp(-beta V T/b))
     h = floquet_step(schedule) if step is None else float(step)
 
     def many(ts: NDArray) -> NDArray:

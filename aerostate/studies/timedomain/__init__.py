@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import Any
 
 from ..runner import run_cached
-from .cases import case_key, run_case, timed_case
+from .cases import case_key, predict_case, run_case, timed_case
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
-from .summary import describe, rate_effect, rate_effect_lines, summarize_time_domain
+from .summary import describe, rate_effect, rate_effect_lines, round_trip_fit, summarize_time_domain
 
 __all__ = ["TD_COLUMNS", "TD_MEASURES", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
-           "rate_effect_lines", "read_time_domain_csv", "run_case", "run_time_domain", "summarize_time_domain"]
+           "predict", "predict_case", "rate_effect_lines", "read_time_domain_csv", "round_trip_fit", "run_case", "run_time_domain",
+           "summarize_time_domain"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,13 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
             w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in TD_COLUMNS})
     os.replace(tmp, csv_path)
     return TimeDomainResult(rows, csv_path, computed, reused, time.perf_counter() - t0, cfg)
+
+
+def predict(config: TimeDomainConfig | None = None) -> list[dict[str, Any]]:
+    """The adiabatic prediction of the whole study, every case and rate, without simulation (seconds: a p-k point,
+    a family and an adiabatic profile per case; docs/time-varying.md section 3)."""
+    cfg = config or TimeDomainConfig()
+    return [row for case in cfg.cases() for row in predict_case(*case, cfg)]
 
 
 def read_time_domain_csv(path: str | Path) -> list[dict[str, Any]]:

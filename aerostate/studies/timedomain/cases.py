@@ -55,9 +55,9 @@ from ...wing import asapp
 from ..frozen import run_group
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
 from .common import frozen_boundary
-from .periodic import floquet_rows, round_trip_rows
+from .periodic import floquet_rows, predicted_rows, round_trip_rows
 
-__all__ = ["case_key", "run_case", "timed_case"]
+__all__ = ["case_key", "predict_case", "run_case", "timed_case"]
 
 
 def _pk(span: float, ea: float, gj: float, rates: Iterable[float], cfg: TimeDomainConfig) -> dict[float, dict]:
@@ -85,6 +85,35 @@ def run_case(span: float, outboard_ea: float, spring_gj: float, config: TimeDoma
         return _run_case(span, outboard_ea, spring_gj, config)
 
 
+def predict_case(span: float, outboard_ea: float, spring_gj: float, config: TimeDomainConfig) -> list[dict[str, Any]]:
+    """The first-order adiabatic prediction of every row of one case, without simulation (status "predicted").
+
+    What the study's ``adiabatic_boundary`` column holds, at every configured rate, from frozen eigenvectors:
+    a p-k flutter point at rate 0 (the reference mode), the family and one :class:`AdiabaticProfile`.
+    """
+    cfg = config
+    with blas_threads(1):
+        fam_f = partial(asapp, outboard_ea=outboard_ea, spring_gj=spring_gj, elements=cfg.elements,
+                        density=cfg.density)
+        pk0 = pk_flutter(build_model(fam_f(span), modes=cfg.modes), cfg.density, max_speed=cfg.max_speed)
+        if pk0.flutter_speed is None:
+            return []
+        fam, ref, prof = _family_and_profile(fam_f, span, pk0.flutter_speed, cfg)
+        ctx = {"cfg": cfg, "profile": prof, "span": span, "pk": {0.0: {"flutter_speed": pk0.flutter_speed}},
+               "base": {"span": span, "outboard_ea": outboard_ea, "spring_gj": spring_gj}}
+        rows = predicted_rows(ctx)
+    return [{k: _nan_to_none(row.get(k)) for k in TD_COLUMNS} for row in rows]
+
+
+def _family_and_profile(fam_f, span: float, v0: float, cfg: TimeDomainConfig):
+    """The case's aerodynamic family, the flutter mode's reference shape and its adiabatic profile."""
+    fam = aero_family(fam_f, cfg.family_range(span), modes=cfg.modes, points=cfg.points, aero_terms=cfg.aero_terms)
+    ref = flutter_reference(fam, span, 1.01 * v0, cfg.density)
+    prof = adiabatic_profile(fam, ref, np.linspace(0.75, 1.2, 16) * v0, np.linspace(fam.spans[0], fam.spans[-1], 25),
+                             norms=cfg.norms, density=cfg.density, anchor=span, reference_speed=1.01 * v0)
+    return fam, ref, prof
+
+
 def _measures(cfg: TimeDomainConfig) -> list[tuple[str, float]]:
     return ([("local", r) for r in cfg.local_rates] + [("maneuver", r) for r in cfg.maneuver_rates]
             + [("round_trip", r) for r in cfg.round_trip_rates] + [("floquet", r) for r in cfg.floquet_rates]
@@ -101,10 +130,7 @@ def _run_case(span: float, outboard_ea: float, spring_gj: float, cfg: TimeDomain
         rows = [dict(base, measure=m, rate=r, norm=k, status="no_pk_flutter", message=msg)
                 for m, r in _measures(cfg) for k in cfg.norms]
         return [{k: row.get(k) for k in TD_COLUMNS} for row in rows]
-    fam = aero_family(fam_f, cfg.family_range(span), modes=cfg.modes, points=cfg.points, aero_terms=cfg.aero_terms)
-    ref = flutter_reference(fam, span, 1.01 * v0, cfg.density)
-    prof = adiabatic_profile(fam, ref, np.linspace(0.75, 1.25, 21) * v0, norms=cfg.norms, density=cfg.density,
-                             anchor=span, reference_speed=1.01 * v0)
+    fam, ref, prof = _family_and_profile(fam_f, span, v0, cfg)
     ctx = {"fam": fam, "ref": ref, "pk": pk, "base": base, "cfg": cfg, "profile": prof, "span": span}
     pk_ends = {L: pk_flutter(build_model(fam_f(L), modes=cfg.modes), cfg.density, max_speed=cfg.max_speed).flutter_speed
                for L in (cfg.maneuver_spans if cfg.maneuver_rates else ())}

@@ -32,7 +32,7 @@ from ...timedomain.monodromy import averaged_systems, floquet
 from ...timedomain.norms import norm_growth
 from .common import frozen_boundary
 
-__all__ = ["FAST_CYCLES", "floquet_rows", "round_trip_rows", "round_trip_schedule", "triangle_schedule"]
+__all__ = ["FAST_CYCLES", "floquet_rows", "predicted_rows", "round_trip_rows", "round_trip_schedule", "triangle_schedule"]
 
 #: Periods (in cycles of the flutter mode) up to which the averaged system's boundary is reported.
 FAST_CYCLES = 1.0
@@ -143,4 +143,31 @@ def floquet_rows(ctx: dict) -> list[dict[str, Any]]:
                 x.update(status="step_too_large", message=bad[0].message)
             x["td_change"] = None if x["td_boundary"] is None else x["td_boundary"] / v0 - 1.0
             rows.append(x)
+    return rows
+
+
+def predicted_rows(ctx: dict) -> list[dict[str, Any]]:
+    """The adiabatic prediction alone for every measure of the study (no simulation; ``status`` "predicted")."""
+    cfg, prof, pk, span = ctx["cfg"], ctx["profile"], ctx["pk"], ctx["span"]
+    v0 = pk[0.0]["flutter_speed"]
+    base = dict(ctx["base"], pk_rate0_flutter_speed=v0, status="predicted", message="adiabatic prediction only")
+    rows = [dict(base, measure="local", rate=r, norm=k, adiabatic_boundary=prof.local_boundary(span, r, k))
+            for r in cfg.local_rates for k in cfg.norms]
+    from ...schedule import maneuver_schedule
+
+    for r in cfg.maneuver_rates:
+        sched = maneuver_schedule(r, cfg.maneuver_spans, cfg.smoothing_fraction)
+        rows += [dict(base, measure="maneuver", rate=r, norm=k, duration=sched.duration,
+                      adiabatic_boundary=prof.schedule_boundary(sched, k, harmonics=cfg.harmonics)) for k in cfg.norms]
+    for r in cfg.round_trip_rates:
+        sched = round_trip_schedule(r, cfg.maneuver_spans, cfg.smoothing_fraction)
+        rows.append(dict(base, measure="round_trip", rate=r, norm="modal", duration=sched.duration,
+                         adiabatic_boundary=prof.schedule_boundary(sched, "modal", endpoint=True)))
+    ms = cfg.maneuver_spans
+    waves = [("floquet", r, a, triangle_schedule(r, ms, a, cfg.smoothing_fraction))
+             for a in cfg.floquet_amplitudes for r in cfg.floquet_rates]
+    waves += [("floquet_sine", r, 1.0, sine(ms[0], ms[1], np.pi * (ms[1] - ms[0]) / r, phase=-0.5 * np.pi))
+              for r in cfg.floquet_sine_rates]
+    rows += [dict(base, measure=m, rate=r, amplitude=a, norm="spectral_radius", duration=s.duration,
+                  adiabatic_boundary=prof.schedule_boundary(s, "modal", endpoint=True)) for m, r, a, s in waves]
     return rows
