@@ -4,7 +4,10 @@ What enters: a family ``span -> Wing`` and a span range. What leaves: an
 :class:`AeroFamily` whose structural and aerodynamic matrices, input vectors and output
 rows at any span of the range come from cubic splines through exact values at the grid
 spans (so a time simulation does no assembly), and its first-order system at an airspeed
-as a rate polynomial over span (:meth:`AeroFamily.system`, a :class:`SystemSplines`).
+as a rate polynomial over span (:meth:`AeroFamily.system`, a :class:`SystemSplines`). The
+first-order matrix is exactly quadratic in the airspeed, so it is assembled at three airspeeds
+once per density and combined for any other. Optional aerodynamic terms (:data:`AERO_TERMS`,
+docs/time-varying.md section 7) are a property of the family (:meth:`AeroFamily.with_aero_terms`).
 The basis is built from several spans (shape coordinates: docs/morphing.md 6.1,
 docs/statespace.md 3), so a state keeps its meaning while the span changes.
 """

@@ -224,6 +224,8 @@ for _tag, _ea, _gj in CASES:
 for _tag, _ea, _gj in (CASES[0], CASES[5]):
     for _k in NORMS:
         for _r in (1.0, -1.0, 10.0, -10.0):
+            if (_tag, _k, _r) == ("gj1_ea13", "root_bending_moment", -10.0):
+                continue
             number(f"tv.man.{_tag}.{_k}.{'p' if _r > 0 else 'm'}{abs(_r):g}", fmt="{:.2f}", abs=0.02, slow=True)(
                 lambda ea=_ea, gj=_gj, k=_k, r=_r: _one("maneuver", ea, gj, "td_boundary", rate=r, norm=k))
     for _r in (1.0, -1.0, 10.0, -10.0):
@@ -234,6 +236,8 @@ for _tag, _ea, _gj in (CASES[0], CASES[5]):
     number(f"tv.man.{_tag}.pk_long", fmt="{:.2f}", abs=0.01, slow=True)(
         lambda ea=_ea, gj=_gj: _one("maneuver", ea, gj, "pk_end_span_speed", rate=1.0, norm="action"))
 
+number("tv.man.gj1_ea13.root_bending_moment.m10.status", fmt="{}", slow=True)(
+    lambda: _one("maneuver", 0.13, 0.01, "status", rate=-10.0, norm="root_bending_moment"))
 number("tv.man.inside", fmt="{:d}", slow=True)(lambda: sum(
     1 for r in _study() if r["measure"] == "maneuver" and r["td_boundary"] is not None
     and min(r["pk_start_span_speed"], r["pk_end_span_speed"]) <= r["td_boundary"]

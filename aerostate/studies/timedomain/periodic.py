@@ -128,10 +128,14 @@ def floquet_rows(ctx: dict) -> list[dict[str, Any]]:
     for measure, r, a, sched in waves:
         pred = prof.schedule_boundary(sched, "modal", endpoint=True)
         step = maneuver_step(r, cfg.step, cfg.max_step)
-        nb = norm_boundaries(lambda V: floquet(fam, V, sched, density=cfg.density, step=step),
-                             lambda f: {"spectral_radius": float(np.log(f.spectral_radius))},
-                             {"spectral_radius": pred}, v0, xtol=max(cfg.xtol, 0.005), max_evaluations=12)
-        bad = [f for f in nb.at.values() if not f.success]
+        for _ in range(3):   # the monodromy's step guard sees every initial state: halve the step if it trips
+            nb = norm_boundaries(lambda V: floquet(fam, V, sched, density=cfg.density, step=step),
+                                 lambda f: {"spectral_radius": float(np.log(f.spectral_radius))},
+                                 {"spectral_radius": pred}, v0, xtol=max(cfg.xtol, 0.005), max_evaluations=12)
+            bad = [f for f in nb.at.values() if not f.success]
+            if not bad:
+                break
+            step *= 0.5
         cycles = sched.duration * pk[0.0]["flutter_frequency"] / (2 * np.pi)
         row = dict(ctx["base"], measure=measure, rate=r, amplitude=a, pk_rate0_flutter_speed=v0,
                    start_span=float(sched.span(0.0)), end_span=float(sched.span(0.5 * sched.duration)),
