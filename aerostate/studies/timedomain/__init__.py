@@ -1,8 +1,10 @@
-"""The time-domain study: simulated growth of the flutter mode against the morphing rate.
+"""The time-domain study: simulated growth of the flutter mode against the morphing rate, norm by norm.
 
-What enters: a :class:`TimeDomainConfig`. What leaves: one row per case, measure and rate
-(``time_domain.csv``, keys :data:`TD_COLUMNS`), cached per case so that a rerun resumes
-(:func:`run_time_domain`), and markdown summaries (:mod:`.summary`). The figures are
+What enters: a :class:`TimeDomainConfig`. What leaves: one row per case, measure (local window,
+whole maneuver, round trip, periodic wave), rate and norm (``time_domain.csv``, keys
+:data:`TD_COLUMNS`; simulated, frozen-time and first-order adiabatic boundaries side by side),
+cached per case so that a rerun resumes (:func:`run_time_domain`), the adiabatic prediction alone
+without simulation (:func:`predict`), and markdown summaries (:mod:`.summary`). The figures are
 drawn by :mod:`aerostate.report`.
 """
 
