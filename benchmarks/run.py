@@ -245,17 +245,19 @@ def bench_norms(quick: bool, study: bool) -> dict:
     family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
     sched = triangle_schedule(2.0, (6.096, 7.62), 1.0, 0.1)
     out = {}
+    baselines = {}
     for tag, modes, lags in (("", 8, 4), ("_small", 3, 2)):
         fam = aero_family(family, (6.096, 7.62), modes=modes)
         res = floquet(fam, 128.0, sched, step=maneuver_step(2.0), lags=lags)      # warm: family system assembled
         A = res.monodromy
         with blas_threads(1):
-            t_eig = best_time(lambda: np.linalg.eigvals(A), 20)
+            t_eig = baselines[tag] = best_time(lambda: np.linalg.eigvals(A), 20)
         t = best_time(lambda: floquet(fam, 128.0, sched, step=maneuver_step(2.0), lags=lags), 1 if quick else 3)
         out.update({f"floquet_monodromy_2ms{tag}_s": t, f"floquet_monodromy_2ms{tag}_ratio": t / t_eig,
                     f"floquet_monodromy_2ms{tag}_states": int(A.shape[0]), f"floquet_monodromy_2ms{tag}_steps": res.steps,
                     f"floquet_baseline_eigvals{tag}_s": t_eig, f"floquet_monodromy_2ms{tag}_status": res.status})
     out["floquet_monodromy_target_s"] = 2.0
+    t_eig = baselines[""]                     # the default model's size for the study-level timings
     t0 = time.perf_counter()
     rows = predict()
     t_pred = time.perf_counter() - t0
