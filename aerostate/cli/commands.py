@@ -139,10 +139,11 @@ def cmd_study(args: argparse.Namespace) -> int:
             td_kwargs["maneuver_rates"] = args.maneuver_rates
         if args.local_rates is not None:
             td_kwargs["local_rates"] = args.local_rates
-        td_cfg = TimeDomainConfig(**td_kwargs)
-    elif args.maneuver_rates is not None or args.local_rates is not None:
-        flag = "--maneuver-rates" if args.maneuver_rates is not None else "--local-rates"
-        raise InvalidParameterError(flag, args.maneuver_rates or args.local_rates, "it applies with --time-domain only")
+        td_kwargs.update(_time_domain_options(args))
+        td_cfg = TimeDomainConfig(**td_kwargs)                 # validated before anything runs
+    elif any(getattr(args, k, None) is not None for k in _TD_ONLY):
+        k = next(k for k in _TD_ONLY if getattr(args, k, None) is not None)
+        raise InvalidParameterError("--" + k.replace("_", "-"), getattr(args, k), "it applies with --time-domain only")
     args.out.mkdir(parents=True, exist_ok=True)
     client = _client(args.scheduler) if args.scheduler else None
     executor = client.get_executor() if client is not None else None
@@ -170,6 +171,21 @@ def cmd_study(args: argparse.Namespace) -> int:
         paths += write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
     print("figures and summaries: " + ", ".join(p.name for p in paths))
     return EXIT_OK
+
+
+_TD_ONLY = ("maneuver_rates", "local_rates", "round_trip_rates", "floquet_rates", "norms", "cycles", "aero_terms")
+
+
+def _time_domain_options(args: argparse.Namespace) -> dict:
+    """The time-domain study's own options (rates of round trips and Floquet waves, norms, window, terms)."""
+    out: dict = {}
+    for key in ("round_trip_rates", "floquet_rates", "norms", "aero_terms", "cycles"):
+        value = getattr(args, key, None)
+        if value is not None:
+            out[key] = value
+    if out.get("floquet_rates") == ():           # 'none': no periodic morphing at all
+        out["floquet_sine_rates"] = ()
+    return out
 
 
 def cmd_statespace(args: argparse.Namespace) -> int:

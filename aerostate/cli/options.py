@@ -21,8 +21,8 @@ from ..checks import is_number
 from ..errors import InvalidParameterError
 from ..wing import ASAPP_ELEMENTS, Wing, asapp, resolve_wing
 
-__all__ = ["clean", "count", "json_default", "number", "numbers", "output_dir", "output_file", "rate_range",
-           "scheduler", "span_pair", "speed_list", "wing_from_args"]
+__all__ = ["clean", "count", "json_default", "number", "numbers", "numbers_or_none", "output_dir", "output_file",
+           "rate_range", "scheduler", "span_pair", "speed_list", "wing_from_args", "words"]
 
 
 def _bad(flag: str, text: str, allowed: str) -> argparse.ArgumentTypeError:
@@ -92,6 +92,28 @@ def numbers(flag: str, **limits: Any) -> Callable[[str], tuple[float, ...]]:
             return tuple(one(p) for p in parts)
         except argparse.ArgumentTypeError as exc:
             raise _bad(flag, text, "every value: " + str(exc).split("is not allowed; ", 1)[-1]) from None
+
+    return convert
+
+
+def numbers_or_none(flag: str, **limits: Any) -> Callable[[str], tuple[float, ...]]:
+    """Like :func:`numbers`, or ``none`` for an empty tuple (switch a measure off)."""
+    many = numbers(flag, **limits)
+
+    def convert(text: str) -> tuple[float, ...]:
+        return () if text.strip().lower() == "none" else many(text)
+
+    return convert
+
+
+def words(flag: str, allowed: tuple[str, ...]) -> Callable[[str], tuple[str, ...]]:
+    """A list of names separated by spaces or commas, each one of ``allowed``."""
+    def convert(text: str) -> tuple[str, ...]:
+        parts = tuple(text.replace(",", " ").split())
+        bad = [w for w in parts if w not in allowed]
+        if not parts or bad:
+            raise _bad(flag, text, f"choose one or more of {', '.join(allowed)}")
+        return parts
 
     return convert
 

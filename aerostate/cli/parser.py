@@ -10,8 +10,10 @@ from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import DEFAULT_MODES
 from ..wing import PRESETS
 from .commands import cmd_flutter, cmd_modes, cmd_rate_limits, cmd_report, cmd_simulate, cmd_statespace, cmd_study
-from .options import (count, number, numbers, output_dir, output_file, rate_range, scheduler, span_pair,
-                      speed_list)
+from ..timedomain.adiabatic import NORMS
+from ..timedomain.family import AERO_TERMS
+from .options import (count, number, numbers, numbers_or_none, output_dir, output_file, rate_range, scheduler,
+                      span_pair, speed_list, words)
 
 __all__ = ["Parser", "build_parser"]
 
@@ -171,7 +173,22 @@ def _add_study(sub) -> None:
                     help="rates of whole 6.096 <-> 7.62 m maneuvers (m/s, + extension), "
                     "default '-10 -5 -2 -1 1 2 5 10' (with --time-domain)")
     st.add_argument("--local-rates", type=numbers("--local-rates", unit="m/s"),
-                    help="rates of the local windows (m/s), default '-1 -0.5 -0.25 0 0.25 0.5 1' (with --time-domain)")
+                    help="rates of the local windows (m/s), default '-1 -0.5 -0.2 -0.1 0 0.1 0.2 0.5 1' "
+                    "(with --time-domain)")
+    st.add_argument("--round-trip-rates", type=numbers_or_none("--round-trip-rates", unit="m/s"),
+                    help="round trips 6.096 <-> 7.62 m (m/s, sign: first leg), default '-5 -2 -1 1 2 5'; 'none' for "
+                    "none (with --time-domain)")
+    st.add_argument("--floquet-rates", type=numbers_or_none("--floquet-rates", low=0.0, low_open=True, unit="m/s"),
+                    help="peak rates of triangle waves over 6.096-7.62 m (Floquet, m/s), default '2 5' (and a sine "
+                    "wave at 2); 'none' for none (with --time-domain)")
+    st.add_argument("--norms", type=words("--norms", NORMS),
+                    help="growth measures, default 'action energy tip_twist tip_plunge root_bending_moment' "
+                    "(with --time-domain)")
+    st.add_argument("--cycles", type=number("--cycles", low=1.0),
+                    help="local window length in flutter cycles, default 12 (with --time-domain)")
+    st.add_argument("--aero-terms", type=words("--aero-terms", AERO_TERMS),
+                    help="optional aerodynamic terms: 'convected_lags', 'eulerian_apparent_mass' "
+                    "(with --time-domain; default none)")
     st.set_defaults(func=cmd_study)
 
 

@@ -1,8 +1,10 @@
-"""The time-domain study: simulated growth of the flutter mode against the morphing rate.
+"""The time-domain study: simulated growth of the flutter mode against the morphing rate, norm by norm.
 
-What enters: a :class:`TimeDomainConfig`. What leaves: one row per case, measure and rate
-(``time_domain.csv``, keys :data:`TD_COLUMNS`), cached per case so that a rerun resumes
-(:func:`run_time_domain`), and markdown summaries (:mod:`.summary`). The figures are
+What enters: a :class:`TimeDomainConfig`. What leaves: one row per case, measure (local window,
+whole maneuver, round trip, periodic wave), rate and norm (``time_domain.csv``, keys
+:data:`TD_COLUMNS`; simulated, frozen-time and first-order adiabatic boundaries side by side),
+cached per case so that a rerun resumes (:func:`run_time_domain`), the adiabatic prediction alone
+without simulation (:func:`predict`), and markdown summaries (:mod:`.summary`). The figures are
 drawn by :mod:`aerostate.report`.
 """
 
@@ -17,12 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from ..runner import Task, run_cached
-from .cases import case_identity, case_key, case_rows, run_case, timed_case
-from .config import TD_COLUMNS, TD_VERSION, TimeDomainConfig
-from .summary import describe, rate_effect, rate_effect_lines, summarize_time_domain
+from .cases import case_identity, case_key, case_rows, predict_case, run_case, timed_case
+from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
+from .summary import describe, rate_effect, rate_effect_lines, round_trip_fit, summarize_time_domain
 
-__all__ = ["TD_COLUMNS", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
-           "rate_effect_lines", "read_time_domain_csv", "run_case", "run_time_domain", "summarize_time_domain"]
+__all__ = ["TD_COLUMNS", "TD_MEASURES", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
+           "predict", "predict_case", "rate_effect_lines", "read_time_domain_csv", "round_trip_fit", "run_case", "run_time_domain",
+           "summarize_time_domain"]
 
 
 @dataclass(frozen=True)
@@ -63,11 +66,18 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
     return TimeDomainResult(rows, csv_path, computed, reused, time.perf_counter() - t0, cfg)
 
 
+def predict(config: TimeDomainConfig | None = None) -> list[dict[str, Any]]:
+    """The adiabatic prediction of the whole study, every case and rate, without simulation (seconds: a p-k point,
+    a family and an adiabatic profile per case; docs/time-varying.md section 3)."""
+    cfg = config or TimeDomainConfig()
+    return [row for case in cfg.cases() for row in predict_case(*case, cfg)]
+
+
 def read_time_domain_csv(path: str | Path) -> list[dict[str, Any]]:
     """Read ``time_domain.csv`` back (numbers as float, empty cells as None)."""
     out = []
     with Path(path).open(newline="") as fh:
         for row in csv.DictReader(fh):
-            out.append({k: (None if v == "" else v if k in ("measure", "status", "message") else float(v))
+            out.append({k: (None if v == "" else v if k in ("measure", "norm", "status", "message") else float(v))
                         for k, v in row.items()})
     return out
