@@ -58,3 +58,15 @@ def test_a_study_does_not_trust_a_group_file_copied_from_another_group(tmp_path)
     key = lambda r: (r["outboard_ea"], r["rate"])  # noqa: E731
     assert sorted(map(key, again.rows)) == sorted(map(key, first.rows))
     assert len({key(r) for r in again.rows}) == len(again.rows) == 6
+
+
+def test_a_record_that_lost_rows_is_caught_without_a_stated_row_count(tmp_path):
+    """Tasks whose row count is not known in advance: the count written with the record is checked."""
+    tasks = [Task("k0", (0, 3), {"case": 0})]
+    run_cached(tasks, _fn, tmp_path, workers=1)
+    path = tmp_path / "k0.json"
+    rec = json.loads(path.read_text())
+    rec["rows"] = rec["rows"][:2]
+    path.write_text(json.dumps(rec))
+    _, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+    assert (computed, reused) == (1, 0)

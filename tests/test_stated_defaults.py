@@ -192,6 +192,10 @@ CLI_RESOLVED = {
     ("study", "--time-domain"): lambda: (_td_default("spans")[0],),
     ("study", "--maneuver-rates"): lambda: (_td_default("maneuver_rates"),),
     ("study", "--local-rates"): lambda: (_td_default("local_rates"),),
+    ("study", "--round-trip-rates"): lambda: (_td_default("round_trip_rates"),),
+    ("study", "--floquet-rates"): lambda: (_td_default("floquet_rates"),),
+    ("study", "--norms"): lambda: (" ".join(_td_default("norms")),),
+    ("study", "--cycles"): lambda: (float(_td_default("cycles")),),
 }
 
 

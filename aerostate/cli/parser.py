@@ -188,7 +188,7 @@ def _add_study(sub) -> None:
                     help="local window length in flutter cycles, default 12 (with --time-domain)")
     st.add_argument("--aero-terms", type=words("--aero-terms", AERO_TERMS),
                     help="optional aerodynamic terms: 'convected_lags', 'eulerian_apparent_mass' "
-                    "(with --time-domain; default none)")
+                    "(with --time-domain; off unless named)")
     st.set_defaults(func=cmd_study)
 
 

@@ -48,7 +48,8 @@ class Task:
         JSON-serialisable description of the case and its settings; a cached record must
         carry exactly this to be reused.
     rows : int or None
-        Number of rows the record must hold (None: any).
+        Number of rows the record must hold (None: the count it was written with, stored in the
+        record, so a truncated file is still caught).
     """
 
     key: str
@@ -86,9 +87,10 @@ def _cached(task: Task, path: Path, desc: str) -> dict | None:
     if rec.get("identity") != _normalised(task.identity):
         log.warning("%s: cached case %s was computed with other settings; recomputing it", desc, path.name)
         return None
-    if task.rows is not None and len(rows) != task.rows:
-        log.warning("%s: cached case %s holds %d rows instead of %d; recomputing it", desc, path.name, len(rows),
-                    task.rows)
+    expected = task.rows if task.rows is not None else rec.get("row_count")
+    if expected is None or len(rows) != expected:
+        log.warning("%s: cached case %s holds %d rows instead of %s; recomputing it", desc, path.name, len(rows),
+                    expected)
         return None
     return rec
 
@@ -124,7 +126,7 @@ def run_cached(tasks: Sequence[Task | tuple[str, tuple]], fn: Callable[..., dict
         bar = tqdm(total=len(todo), unit=what.rstrip("s") or "case", desc=desc, file=sys.stderr)
 
     def store(task: Task, rec: dict) -> None:
-        rec = {"key": task.key, "identity": _normalised(task.identity), **rec}
+        rec = {"key": task.key, "identity": _normalised(task.identity), "row_count": len(rec["rows"]), **rec}
         atomic_write(cache / f"{task.key}.json", json.dumps(rec))
         done[task.key] = rec
         if bar is not None:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..runner import Task, run_cached
-from .cases import case_identity, case_key, case_rows, predict_case, run_case, timed_case
+from .cases import case_identity, case_key, predict_case, run_case, timed_case
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
 from .summary import describe, rate_effect, rate_effect_lines, round_trip_fit, summarize_time_domain
 
@@ -51,7 +51,7 @@ def run_time_domain(out: str | Path, config: TimeDomainConfig | None = None, exe
     cfg = config or TimeDomainConfig()
     out = Path(out)
     t0 = time.perf_counter()
-    tasks = [Task(case_key(cfg, *c), (*c, cfg), case_identity(cfg, *c), case_rows(cfg)) for c in cfg.cases()]
+    tasks = [Task(case_key(cfg, *c), (*c, cfg), case_identity(cfg, *c)) for c in cfg.cases()]
     done, computed, reused = run_cached(tasks, timed_case, out / "time_domain_cases", executor, workers, progress,
                                         "time-domain", "cases")
     rows = [row for t in tasks for row in done[t.key]["rows"]]

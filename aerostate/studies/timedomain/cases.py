@@ -57,7 +57,7 @@ from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
 from .common import frozen_boundary
 from .periodic import floquet_rows, predicted_rows, round_trip_rows
 
-__all__ = ["case_identity", "case_key", "case_rows", "predict_case", "run_case", "timed_case"]
+__all__ = ["case_identity", "case_key", "predict_case", "run_case", "timed_case"]
 
 
 def _pk(span: float, ea: float, gj: float, rates: Iterable[float], cfg: TimeDomainConfig) -> dict[float, dict]:
@@ -251,11 +251,6 @@ def case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
     """Cache key of one case: a hash of :func:`case_identity`."""
     payload = json.dumps(case_identity(cfg, span, ea, gj), sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
-
-
-def case_rows(cfg: TimeDomainConfig) -> int:
-    """Rows of one case: one per local rate and one per maneuver rate."""
-    return len(cfg.local_rates) + len(cfg.maneuver_rates)
 
 
 def _config_json(cfg: TimeDomainConfig) -> dict:
