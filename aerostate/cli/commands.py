@@ -221,32 +221,42 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:
-    from ..lmi.envelope import morphing_envelope
+    import tempfile
 
-    fam, ea, gj = _family(args)
-    speeds, spans = args.speeds, args.spans
+    from ..studies.envelope import EnvelopeConfig, run_envelopes
+
+    _, ea, gj = _family(args)
     if not args.tolerance < args.search_limit:
         raise InvalidParameterError("--tolerance", args.tolerance, f"it must be below --search-limit "
                                     f"({args.search_limit:g} m/s)")
+    if args.gamma is not None and args.amplification is not None:
+        raise InvalidParameterError("--gamma", args.gamma, "give --amplification or --gamma, not both "
+                                    "(gamma = amplification^2)")
+    if args.ramp_time is not None and args.acceleration:
+        raise InvalidParameterError("--ramp-time", args.ramp_time, "give --ramp-time or --acceleration, not both")
+    amp = args.amplification if args.gamma is None else math.sqrt(args.gamma)
     opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
-    executor = None
-    if args.workers > 1 and len(speeds) > 1:
-        from ..lmi.envelope import sdp_pool
-
-        executor = sdp_pool(args.workers)
+    cfg = EnvelopeConfig(wings=((ea, gj),), speeds=args.speeds, spans=args.spans, decay=args.decay,
+                         amplification=amp, decay_fraction=args.decay_fraction, gamma_factor=args.gamma_factor,
+                         acceleration=args.acceleration, ramp_time=args.ramp_time, search_limit=args.search_limit,
+                         tolerance=args.tolerance, truth=args.truth, pk=not args.no_pk,
+                         solver=args.solver, **opts)     # validated before anything runs
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+    client = _client(args.scheduler) if args.scheduler else None
     try:
-        env = morphing_envelope(fam, speeds, spans=spans, decay=args.decay, decay_fraction=args.decay_fraction,
-                                gamma=args.gamma, gamma_factor=args.gamma_factor, acceleration=args.acceleration,
-                                tolerance=args.tolerance, search_limit=args.search_limit, pk=not args.no_pk,
-                                executor=executor, label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ", **opts)
+        with tempfile.TemporaryDirectory() as tmp:
+            run = run_envelopes(args.out or tmp, cfg, executor=client.get_executor() if client else None,
+                                workers=args.workers, progress=False if args.quiet else None)
     finally:
-        if executor is not None:
-            executor.shutdown(cancel_futures=True)
+        if client is not None:
+            client.close()
+    [env] = run.envelopes
     records = env.records()
     if args.json:
         print(json.dumps([{k: clean(v) for k, v in r.items()} for r in records], indent=2, default=json_default))
     else:
-        _print_limits(records, args, ea, gj, spans)
+        _print_limits(records, env, run)
     sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_envelope
@@ -255,21 +265,33 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     return EXIT_NO_ANSWER if any(r["status"] == "solver_failed" for r in records) else EXIT_OK
 
 
-def _print_limits(records: list[dict], args: argparse.Namespace, ea: float, gj: float, spans) -> None:
-    gam = f"{args.gamma:g}" if args.gamma is not None else f"{args.gamma_factor:g} x frozen"
-    dec = f"{args.decay:g} 1/s" if args.decay is not None else f"{args.decay_fraction:g} x frozen"
-    print(f"rate limits, ASAPP EA {ea:g}c spring {100 * gj:g}% GJ, spans {spans[0]:g}-{spans[1]:g} m, "
-          f"decay {dec}, gamma {gam} (retraction as a positive rate)")
-    print(f"{'speed':>8} {'extension':>10} {'retraction':>11} {'frozen ss ext/ret':>19} {'frozen pk ext/ret':>19}"
-          "  status")
+def _print_limits(records: list[dict], env, run) -> None:
+    """The envelope as a table: every lower bound marked ">=", the specification in words above it."""
+    print(f"rate limits, {env.label}: {env.spec_words} (retraction as a positive rate; '>=': a lower bound, nothing "
+          f"limits up to the search limit {env.search_limit:g} m/s)")
+    print(f"{len(records)} airspeeds in {run.wall_time:.1f} s ({run.computed} computed, {run.reused} reused)")
+    extra = [k for k in ("floquet", "profile") if any(r.get(f"{k}_status") or r.get(f"{k}_extension_status")
+                                                     for r in records)]
+    head = f"{'speed':>8} {'certified ext/ret':>18} {'transit ext/ret':>16}"
+    head += "".join(f" {'floquet +-r':>12}" if k == "floquet" else f" {'profiles ext/ret':>17}" for k in extra)
+    print(head + f" {'frozen ss ext/ret':>18} {'frozen pk ext/ret':>18}  status")
 
-    def fmt(x: float | None) -> str:  # ">=": nothing found up to the search limit (a lower bound)
-        return "-" if x is None else (">=" if x >= args.search_limit else "") + f"{x:.2f}"
+    def fmt(x, status: str | None) -> str:
+        if x is None:
+            return "none" if status in ("no stable rate", "frozen not certified") else "-"
+        return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
+
+    def pair(r: dict, key: str) -> str:
+        parts = [fmt(r.get(key.format(d)), r.get(key.format(d).replace("_limit", "_status") if key.endswith("_limit")
+                                               else key.format(d) + "_status")) for d in ("extension", "retraction")]
+        return "/".join(parts)
 
     for r in records:
-        print(f"{r['speed']:8.2f} {fmt(r['extension_limit']):>10} {fmt(r['retraction_limit']):>11} "
-              f"{fmt(r['frozen_ss_extension']) + '/' + fmt(r['frozen_ss_retraction']):>19} "
-              f"{fmt(r['frozen_pk_extension']) + '/' + fmt(r['frozen_pk_retraction']):>19}  {r['status']}")
+        line = f"{r['speed']:8.2f} {pair(r, '{}_limit'):>18} {pair(r, 'simulated_{}_limit'):>16}"
+        for k in extra:
+            line += (f" {fmt(r.get('floquet_limit'), r.get('floquet_status')):>12}" if k == "floquet" else
+                     f" {pair(r, 'profile_{}_limit'):>17}")
+        print(line + f" {pair(r, 'frozen_ss_{}'):>18} {pair(r, 'frozen_pk_{}'):>18}  {r['status']}")
 
 
 def cmd_report(args: argparse.Namespace) -> int:

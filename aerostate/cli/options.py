@@ -21,8 +21,8 @@ from ..checks import is_number
 from ..errors import InvalidParameterError
 from ..wing import ASAPP_ELEMENTS, Wing, asapp, resolve_wing
 
-__all__ = ["clean", "count", "json_default", "number", "numbers", "output_dir", "output_file", "rate_range",
-           "scheduler", "span_pair", "speed_list", "wing_from_args"]
+__all__ = ["choices", "clean", "count", "json_default", "number", "numbers", "output_dir", "output_file",
+           "rate_range", "scheduler", "span_pair", "speed_list", "wing_from_args"]
 
 
 def _bad(flag: str, text: str, allowed: str) -> argparse.ArgumentTypeError:
@@ -92,6 +92,19 @@ def numbers(flag: str, **limits: Any) -> Callable[[str], tuple[float, ...]]:
             return tuple(one(p) for p in parts)
         except argparse.ArgumentTypeError as exc:
             raise _bad(flag, text, "every value: " + str(exc).split("is not allowed; ", 1)[-1]) from None
+
+    return convert
+
+
+def choices(flag: str, options: tuple[str, ...]) -> Callable[[str], tuple[str, ...]]:
+    """A list of words separated by spaces or commas, each one of ``options`` (no repeats)."""
+    allowed = "give one or more of " + ", ".join(options) + " separated by spaces or commas"
+
+    def convert(text: str) -> tuple[str, ...]:
+        parts = text.replace(",", " ").split()
+        if not parts or any(p not in options for p in parts) or len(set(parts)) != len(parts):
+            raise _bad(flag, text, allowed)
+        return tuple(parts)
 
     return convert
 

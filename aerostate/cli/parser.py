@@ -10,7 +10,7 @@ from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import DEFAULT_MODES
 from ..wing import PRESETS
 from .commands import cmd_flutter, cmd_modes, cmd_rate_limits, cmd_report, cmd_simulate, cmd_statespace, cmd_study
-from .options import (count, number, numbers, output_dir, output_file, rate_range, scheduler, span_pair,
+from .options import (choices, count, number, numbers, output_dir, output_file, rate_range, scheduler, span_pair,
                       speed_list)
 
 __all__ = ["Parser", "build_parser"]
@@ -177,33 +177,54 @@ def _add_study(sub) -> None:
 
 def _add_rate_limits(sub) -> None:
     """The ``rate-limits`` subcommand."""
-    rl = sub.add_parser("rate-limits", help="LMI-certified extension/retraction rate limits against airspeed")
+    from ..lmi.envelope import TRUTHS
+
+    rl = sub.add_parser("rate-limits", help="LMI-certified extension/retraction rate limits against airspeed, beside "
+                        "the simulated and frozen-time limits")
     _family_args(rl)
-    rl.add_argument("--speeds", type=speed_list("--speeds"), required=True, help="airspeeds LO:HI:N or a list (m/s)")
+    rl.add_argument("--speeds", type=speed_list("--speeds"),
+                    help="airspeeds LO:HI:N or a list (m/s); default 13 airspeeds from 60 to 100 %% of the lowest "
+                    "frozen p-k flutter speed over the span range")
     rl.add_argument("--spans", type=span_pair("--spans"), default=(6.096, 7.62),
                     help="span range LO:HI (m), default 6.096:7.62")
     rl.add_argument("--decay", type=number("--decay", low=0.0, unit="1/s"),
-                    help="required decay rate alpha (1/s); default --decay-fraction times the frozen wing's own "
-                    "decay rate")
+                    help="required decay rate alpha of |z| (1/s, absolute); default (relative) --decay-fraction times "
+                    "the frozen wing's own decay rate")
     rl.add_argument("--decay-fraction", type=number("--decay-fraction", low=0.0, high=1.0),
                     default=DEFAULT_DECAY_FRACTION, help=f"see --decay (default {DEFAULT_DECAY_FRACTION:g})")
+    rl.add_argument("--amplification", type=number("--amplification", low=1.0),
+                    help="bound on the transient growth |z(t)|/|z(0)| (absolute; = sqrt(gamma)); default (relative) "
+                    "sqrt(--gamma-factor) times the frozen wing's own bound")
     rl.add_argument("--gamma", type=number("--gamma", low=1.0),
-                    help="amplification bound on P (|x| grows at most sqrt(gamma)); default --gamma-factor times "
-                    "the frozen wing's own bound")
+                    help="the same bound as gamma = amplification^2 (I <= P <= gamma I)")
     rl.add_argument("--gamma-factor", type=number("--gamma-factor", low=1.0), default=DEFAULT_GAMMA_FACTOR,
-                    help=f"ratio of gamma to the frozen wing's bound when --gamma is not given "
-                    f"(default {DEFAULT_GAMMA_FACTOR:g})")
+                    help=f"ratio of gamma to the frozen wing's bound when neither --amplification nor --gamma is "
+                    f"given (default {DEFAULT_GAMMA_FACTOR:g})")
+    rl.add_argument("--ramp-time", type=number("--ramp-time", low=0.0, low_open=True, unit="s"),
+                    help="time in which a maneuver reaches its rate r (s): certificates cover |a| <= (pi/2) r / "
+                    "ramp-time (the half-sine ramp)")
     rl.add_argument("--acceleration", type=number("--acceleration", low=0.0, unit="m/s^2"), default=0.0,
-                    help="bound on the morphing acceleration (m/s^2), default 0 (constant-rate segments only)")
+                    help="instead of --ramp-time, a fixed bound on the morphing acceleration (m/s^2); default 0 "
+                    "(constant-rate segments only)")
     rl.add_argument("--tolerance", type=number("--tolerance", low=0.0, low_open=True, unit="m/s"), default=0.25,
-                    help="rate tolerance of the search (m/s), default 0.25")
+                    help="rate tolerance of the searches (m/s), default 0.25")
     rl.add_argument("--search-limit", type=number("--search-limit", low=0.0, low_open=True, unit="m/s"), default=10.0,
                     help="largest rate searched (m/s), default 10")
+    rl.add_argument("--truth", type=choices("--truth", TRUTHS), default=("transit",),
+                    help="simulated limits beside the certificates: transit (one-way constant-rate transits, "
+                    "default), floquet (triangle wave +-r), profiles (worst searched rate profiles; slow)")
+    rl.add_argument("--solver", choices=("structured", "clarabel"), default="structured",
+                    help="SDP solver of the certificates (default structured; clarabel: the reference)")
     rl.add_argument("--modes", type=count("--modes"), help="LPV modal basis size (default 3)")
     rl.add_argument("--lags", type=count("--lags", high=16), help="Roger lags of the LPV model (default 2)")
     rl.add_argument("--points", type=count("--points", low=2), help="LPV grid spans (default 5)")
     rl.add_argument("--workers", type=count("--workers", high=256), default=2,
                     help="processes over airspeeds (default 2; 1: in this process)")
+    rl.add_argument("--scheduler", type=scheduler("--scheduler"), metavar="ADDRESS",
+                    help="dask.distributed scheduler address [tcp://]HOST:PORT (instead of --workers)")
+    rl.add_argument("--out", type=output_dir("--out"),
+                    help="folder caching every finished airspeed (reruns resume); default a temporary folder")
+    rl.add_argument("--quiet", action="store_true", help="no progress bar")
     rl.add_argument("--no-pk", action="store_true", help="skip the frozen-time p-k limits")
     rl.add_argument("--json", action="store_true", help="JSON list of records")
     rl.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of the morphing envelope")

@@ -39,13 +39,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..checks import integer, interval, real, reals
+from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from .lpvmodel import LPVModel
-from .solver import SDPSolution, rate_vertices, solve_clarabel
+from .solver import SOLVERS, SDPSolution, rate_vertices, solve_sdp
 
-__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "certificate_of", "certify", "check_certificate",
-           "decay_rate", "initial_grid", "rate_vertices", "solve_grid", "validate_box"]
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DenseCheck", "certificate_of", "certify",
+           "check_certificate", "decay_rate", "describe_maneuvers", "initial_grid", "rate_vertices", "solve_grid",
+           "validate_box"]
 
 log = logging.getLogger(__name__)
 
@@ -103,6 +104,17 @@ class Certificate:
     def feasible(self) -> bool:
         return self.status == "feasible"
 
+    @property
+    def amplification(self) -> float:
+        """The proven bound on ``|z(t)| / |z(0)|`` (``sqrt(gamma_proven)``; NaN when not feasible)."""
+        return float(np.sqrt(self.gamma_proven)) if self.feasible else np.nan
+
+    def statement(self) -> str:
+        """What the certificate proves, in words (or why it proves nothing)."""
+        if not self.feasible:
+            return f"not certified ({self.status}): {self.message}"
+        return describe_maneuvers(self.spans, self.rates, self.alpha, self.amplification, self.acceleration)
+
     def lyapunov(self, span: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(P, dP/dspan)`` at ``span``, in the LPV model's coordinates (``dP`` per metre).
 
@@ -123,6 +135,33 @@ def _interp_P(grid: NDArray, P: NDArray, span: float) -> tuple[NDArray, NDArray]
     h = grid[k + 1] - grid[k]
     w = (span - grid[k]) / h
     return (1 - w) * P[k] + w * P[k + 1], (P[k + 1] - P[k]) / h
+
+
+def describe_maneuvers(spans, rates, decay: float, amplification: float, acceleration: float | None,
+                       ramp_time: float | None = None) -> str:
+    """A certificate's (or a specification's) statement in words.
+
+    >>> describe_maneuvers((6.096, 7.62), (0.0, 4.0), 0.5, 12.0, 0.0)
+    'every extension in 6.096-7.62 m at up to 4 m/s, constant-rate segments only (acceleration 0), decays at >= 0.5 1/s with at most 12x transient growth'
+    >>> describe_maneuvers((6.096, 7.62), (-4.0, 0.0), 0.5, 12.0, 98.2, ramp_time=0.064)
+    'every retraction in 6.096-7.62 m at up to 4 m/s, accelerating at up to 98.2 m/s^2 (full rate reached in 0.064 s), decays at >= 0.5 1/s with at most 12x transient growth'
+    """
+    lo, hi = float(rates[0]), float(rates[1])
+    where = f"{spans[0]:.4g}-{spans[1]:.4g} m"
+    if lo == hi == 0:
+        what = f"the frozen wing at every span in {where}"
+    elif lo == 0 or hi == 0:
+        what = f"every {'extension' if hi > 0 else 'retraction'} in {where} at up to {max(-lo, hi):.3g} m/s"
+    else:
+        what = f"every maneuver in {where} at rates {lo:.3g} to {hi:.3g} m/s"
+    if lo == hi == 0:
+        how = ""
+    elif not acceleration:
+        how = ", constant-rate segments only (acceleration 0),"
+    else:
+        how = f", accelerating at up to {acceleration:.3g} m/s^2" + (
+            f" (full rate reached in {ramp_time:.3g} s)," if ramp_time else ",")
+    return f"{what}{how} decays at >= {decay:.3g} 1/s with at most {amplification:.3g}x transient growth"
 
 
 def validate_box(model: LPVModel, rates, spans, decay: float, gamma: float, acceleration: float):
@@ -155,12 +194,14 @@ def initial_grid(model: LPVModel, spans: tuple[float, float]) -> NDArray:
 def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
             decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
-            dense_spans: int = 8, dense_rates: int = 11) -> Certificate:
+            dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
+            early: bool = True) -> Certificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
 
     Parameters
     ----------
     model : LPVModel
+        Open or closed loop (:meth:`LPVModel.with_feedback`).
     rates : (float, float)
         Morphing-rate box ``[r_lo, r_hi]`` (m/s, extension positive).
     spans : (float, float), optional
@@ -183,6 +224,15 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         Strictness of the grid conditions (``<= -margin I`` in the scaled problem).
     dense_spans, dense_rates : int
         Points per interval and rates of the dense re-check.
+    solver : {"structured", "clarabel"}
+        The structured interior-point method (default; docs/sdp-solver.md) or Clarabel through
+        cvxpy (the reference). A failed structured solve is handed to Clarabel, and
+        ``solver["fallback"]`` and ``message`` say so.
+    early : bool
+        Structured solver, given ``gamma``: stop each solve as soon as its verdict is settled,
+        i.e. an iterate's ``P`` passes the dense re-check with ``lambda_max / lambda_min <= gamma``
+        (certified) or the proven lower bound on the margin exceeds ``-margin`` (not
+        certified). The returned ``P`` is then that iterate, not the optimum.
 
     Examples
     --------
@@ -200,6 +250,9 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
     dense_spans = integer(dense_spans, "dense_spans", "certify", low=2)
     dense_rates = integer(dense_rates, "dense_rates", "certify", low=2)
+    choice(solver, "solver", SOLVERS, "certify")
+    if not isinstance(early, (bool, np.bool_)):
+        raise InvalidParameterError("early", early, "it must be True or False", "certify")
     g = initial_grid(model, spans) if grid is None else np.asarray(reals(grid, "grid", "certify", min_size=2,
                                                                          increasing=True, unit="m"))
     if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
@@ -208,16 +261,23 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     cert = None
     for it in range(int(refinements) + 1):
         t0 = time.perf_counter()
-        cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin)
+        check = DenseCheck(model, g, rates, acceleration, decay, dense_spans, dense_rates)
+        accept = None
+        if early and gamma is not None and solver == "structured":
+            def accept(P: NDArray, check=check) -> bool:
+                ev = np.linalg.eigvalsh(P)
+                return bool(ev[:, 0].min() > 0 and ev[:, -1].max() <= gamma * ev[:, 0].min()
+                            and check(P)[0] < 0)
+        cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin, solver=solver, accept=accept,
+                          stop_above=-margin if accept is not None else None)
+        if cert.status == "feasible":
+            worst, bad = check(cert._P)
+            ev = np.linalg.eigvalsh(cert._P)  # lambda_max is convex, lambda_min concave: extremes at nodes
+            cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()))
         total += time.perf_counter() - t0
         cert.solver["refinements"] = it
         cert.solver["total_time"] = total
-        if cert.status != "feasible":
-            return cert
-        worst, bad = check_certificate(model, cert, dense_spans, dense_rates, _raw=True)
-        ev = np.linalg.eigvalsh(cert._P)  # lambda_max is convex, lambda_min concave: extremes at nodes
-        cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()))
-        if worst < 0:
+        if cert.status != "feasible" or cert.worst_margin < 0:
             return cert
         if it == int(refinements):
             break
@@ -234,60 +294,78 @@ def _with(cert: Certificate, **kw) -> Certificate:
 
 
 def solve_grid(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | None, acceleration: float,
-           margin: float) -> Certificate:
+               margin: float, solver: str = "structured", accept=None, stop_above: float | None = None) -> Certificate:
     """One SDP solve on the grid ``g``, as a (not yet re-checked) :class:`Certificate`."""
-    sol = solve_clarabel(model, rates, g, decay, gamma, acceleration, margin)
+    sol = solve_sdp(model, rates, g, decay, gamma, acceleration, margin, solver=solver, accept=accept,
+                    stop_above=stop_above)
     return certificate_of(sol, rates, g, decay, acceleration)
 
 
 def certificate_of(sol: SDPSolution, rates, g: NDArray, decay: float, acceleration: float) -> Certificate:
     """The :class:`Certificate` of an SDP solution (status and ``P`` as solved; not yet re-checked)."""
     span = (float(g[0]), float(g[-1]))
-    return Certificate(sol.status, sol.message, rates, span, acceleration, decay, sol.gamma, g, sol.grid_margin,
+    gamma = np.nan if sol.gamma is None else sol.gamma
+    return Certificate(sol.status, sol.message, rates, span, acceleration, decay, gamma, g, sol.grid_margin,
                        sol.info, sol.P)
+
+
+class DenseCheck:
+    """The dense eigenvalue re-check of a piecewise-affine ``P`` on a grid, independent of the solver.
+
+    On ``dense_spans`` points per grid interval (ends included), ``dense_rates`` rates in the
+    box and the acceleration bounds: the largest eigenvalue of ``(A'P + PA + r dP/dL + 2 alpha
+    P) / omega_ref`` (with ``P`` and ``dP/dL`` of the interval), and that ``P > 0`` (infinite
+    margin if not). The model's matrices are evaluated once; calling the check with a stack of
+    grid matrices ``P`` (g, f, f) returns ``(worst margin, failing intervals)`` (``< 0``: verified).
+    """
+
+    def __init__(self, model: LPVModel, grid: NDArray, rates, acceleration: float, alpha: float,
+                 dense_spans: int = 8, dense_rates: int = 11) -> None:
+        f, g = model.free_states, np.asarray(grid, dtype=float)
+        s = np.linspace(0.0, 1.0, max(int(dense_spans), 2))
+        rs = np.linspace(rates[0], rates[1], max(int(dense_rates), 2))
+        accs = np.array([0.0] if acceleration == 0 else [-acceleration, acceleration])
+        k = np.repeat(np.arange(g.size - 1), s.size)
+        t = np.tile(s, g.size - 1)
+        c = np.asarray([model.rate_polynomial(L)[:, :f, :f] for L in g[k] + t * (g[k + 1] - g[k])])
+        A = (c[:, None, None, 0] + rs[None, :, None, None, None] * c[:, None, None, 1]
+             + (rs ** 2)[None, :, None, None, None] * c[:, None, None, 2]
+             + accs[None, None, :, None, None] * c[:, None, None, 3])
+        self.n_points, self.per_point = k.size, rs.size * accs.size
+        self.A = A.reshape(-1, f, f)
+        self.r = np.repeat(np.repeat(rs, accs.size)[None, :], k.size, axis=0).ravel()
+        self.k, self.t, self.h = k, t, np.diff(g)
+        self.alpha, self.w, self.intervals = float(alpha), float(model.omega_ref), g.size - 1
+
+    def __call__(self, P: NDArray) -> tuple[float, list[int]]:
+        k, t = self.k, self.t[:, None, None]
+        Pk = (1 - t) * P[k] + t * P[k + 1]
+        S = (P[k + 1] - P[k]) / self.h[k][:, None, None]
+        positive = np.linalg.eigvalsh(Pk)[:, 0] > 0
+        Pr = np.repeat(Pk, self.per_point, axis=0)
+        Sr = np.repeat(S, self.per_point, axis=0)
+        AP = np.swapaxes(self.A, 1, 2) @ Pr
+        M = AP + np.swapaxes(AP, 1, 2) + self.r[:, None, None] * Sr + 2 * self.alpha * Pr
+        lam = np.linalg.eigvalsh(M / self.w)[:, -1].reshape(self.n_points, self.per_point).max(axis=1)
+        lam = np.where(positive, lam, np.inf)
+        per_interval = np.full(self.intervals, -np.inf)
+        np.maximum.at(per_interval, k, lam)
+        return float(per_interval.max()), [int(i) for i in np.flatnonzero(per_interval >= 0)]
 
 
 def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, dense_rates: int = 11,
                       _raw: bool = False):
-    """Re-check a certificate by eigenvalues, independently of the solver.
+    """Re-check a certificate by eigenvalues, independently of the solver (:class:`DenseCheck`).
 
-    On ``dense_spans`` points per grid interval (ends included), ``dense_rates`` rates in
-    the box and the acceleration bounds: the largest eigenvalue of ``(A'P + PA + r dP/dL +
-    2 alpha P) / omega_ref`` (with ``P`` and ``dP/dL`` of the interval), and that ``P > 0``
-    (infinite margin if not). Returns the worst margin (``< 0``: verified), and with ``_raw``
-    also the indices of the failing intervals. The amplification bound proven is
-    :attr:`Certificate.gamma_proven`.
+    Returns the worst margin (``< 0``: verified), and with ``_raw`` also the indices of the
+    failing intervals. The amplification bound proven is :attr:`Certificate.gamma_proven`.
     """
     if cert._P is None:
         raise InvalidParameterError("certificate", cert.status, "only a solved certificate can be checked",
                                     "check_certificate")
-    f = model.free_states
-    w = model.omega_ref
-    g, P = cert.grid, cert._P
-    rs = np.linspace(cert.rates[0], cert.rates[1], max(int(dense_rates), 2))
-    accs = (0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)
-    worst = -np.inf
-    bad = []
-    for k in range(g.size - 1):
-        S = (P[k + 1] - P[k]) / (g[k + 1] - g[k])
-        wk = -np.inf
-        for s in np.linspace(0.0, 1.0, max(int(dense_spans), 2)):
-            L = g[k] + s * (g[k + 1] - g[k])
-            Pk = (1 - s) * P[k] + s * P[k + 1]
-            if np.linalg.eigvalsh(Pk)[0] <= 0:
-                wk = max(wk, np.inf)
-            c = model.rate_polynomial(L)[:, :f, :f]
-            Ms = []
-            for r in rs:
-                for a in accs:
-                    A = c[0] + r * c[1] + r * r * c[2] + a * c[3]
-                    M = A.T @ Pk + Pk @ A + r * S + 2 * cert.alpha * Pk
-                    Ms.append(0.5 * (M + M.T) / w)
-            wk = max(wk, float(np.linalg.eigvalsh(np.asarray(Ms))[:, -1].max()))
-        if wk >= 0:
-            bad.append(k)
-        worst = max(worst, wk)
-    return (float(worst), bad) if _raw else float(worst)
+    worst, bad = DenseCheck(model, cert.grid, cert.rates, cert.acceleration, cert.alpha, dense_spans,
+                            dense_rates)(cert._P)
+    return (worst, bad) if _raw else worst
 
 
 def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,

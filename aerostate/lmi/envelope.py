@@ -1,8 +1,12 @@
-"""The morphing envelope: certified rate limits against airspeed, beside the frozen-time ones.
+"""The morphing envelope: certified rate limits against airspeed, beside the frozen-time and simulated ones.
 
 For each airspeed :func:`morphing_envelope` gives
 
-- the LMI-certified extension and retraction limits (:func:`aerostate.lmi.rate_limits`);
+- the LMI-certified extension and retraction limits (:func:`aerostate.lmi.rate_limits`) with
+  the specification in words, and the simulated one-way transit limits of the same model;
+- optionally more truth (``truth=``): the Floquet limit of the triangle wave at ``+-r``
+  (:func:`aerostate.lmi.truth.floquet_limit`) and the worst searched rate profiles
+  (:func:`aerostate.lmi.profiles.profile_limit`);
 - the frozen-time limits of the same LPV model: the smallest constant rate at which a
   frozen eigenvalue of ``A(L, r)`` reaches ``Re = -decay`` somewhere in the span range
   (:func:`frozen_limits`);
@@ -11,13 +15,16 @@ For each airspeed :func:`morphing_envelope` gives
   (:func:`pk_flutter_table`, :func:`pk_limits`) -- "the rate at which p-k says the frozen
   wing flutters".
 
-The frozen-time limits say nothing about a maneuver (docs/time-varying.md); they are drawn
-beside the certificate so the user sees its conservatism.
+A frozen-time or simulated limit that nothing reaches within its search is reported as the
+search limit with a status saying so (``"beyond search limit"``): a lower bound, drawn and
+printed as such, never a property of the wing. The frozen-time limits say nothing about a
+maneuver (docs/time-varying.md); they are drawn beside the certificate for comparison.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
@@ -25,27 +32,36 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
-from ..workers import process_pool
 from ..stability import flutter
 from ..wing import Wing
+from ..workers import process_pool
 from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
-from .lpvmodel import LPVModel, lpv
+from .lpvmodel import lpv
+from .spec import spec_words
 
-__all__ = ["Envelope", "frozen_limits", "morphing_envelope", "pk_flutter_table", "pk_limits"]
+__all__ = ["BEYOND", "TRUTHS", "Envelope", "envelope_row", "frozen_limits", "morphing_envelope", "pk_flutter_table",
+           "pk_limits", "sdp_pool"]
 
 log = logging.getLogger(__name__)
 
+#: Status of a frozen-time limit that nothing reached within the search: its value is a lower bound.
+BEYOND = "beyond search limit"
+#: The simulated truth an envelope can carry beside the certificates.
+TRUTHS = ("transit", "floquet", "profiles")
 
-def frozen_limits(model: LPVModel, spans: tuple[float, float] | None = None, decay: float = 0.0,
+
+def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float = 0.0,
                   search_limit: float = 20.0, rates: int = 81, span_points: int = 17) -> dict:
     """Frozen-time rate limits of an LPV model (eigenvalues at constant rate, no certificate).
 
-    Returns ``{"extension": r or None, "retraction": r or None, "status": ...}``: the
-    smallest rate magnitude (searched on ``rates`` points up to ``search_limit`` and refined
-    linearly) at which ``max Re lambda(A(L, r)) >= -decay`` for some span; the search limit
-    when none; None and status ``"no stable rate"`` when the frozen wing already fails at
-    rate 0.
+    Returns ``{"extension": r, "retraction": r, "extension_status": ..., "retraction_status":
+    ..., "status": ...}``: the smallest rate magnitude (searched on ``rates`` points up to
+    ``search_limit`` and refined linearly) at which ``max Re lambda(A(L, r)) >= -decay`` for
+    some span, status ``"limited"``; the search limit with status ``"beyond search limit"``
+    (a lower bound) when no searched rate reaches it; None and ``"no stable rate"`` when the
+    frozen wing already fails at rate 0.
     """
     lo, hi = (model.spans[0], model.spans[-1]) if spans is None else spans
     Ls = np.linspace(lo, hi, span_points)
@@ -55,15 +71,17 @@ def frozen_limits(model: LPVModel, spans: tuple[float, float] | None = None, dec
 
     w0 = worst(0.0)
     if w0 >= 0:
-        return {"extension": None, "retraction": None, "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
+                "retraction_status": "no stable rate", "status": "no stable rate"}
     out = {"status": "limited"}
     for name, sign in (("extension", 1.0), ("retraction", -1.0)):
         prev_r, prev_w = 0.0, w0
-        out[name] = float(search_limit)
+        out[name], out[f"{name}_status"] = float(search_limit), BEYOND
         for r in np.linspace(0.0, search_limit, rates)[1:]:
             w = worst(sign * r)
             if w >= 0:
                 out[name] = float(prev_r + (r - prev_r) * (-prev_w) / (w - prev_w))
+                out[f"{name}_status"] = "limited"
                 break
             prev_r, prev_w = r, w
     return out
@@ -86,22 +104,26 @@ def pk_limits(table: NDArray, rates: NDArray, speed: float) -> dict:
 
     The frozen wing flutters at rate ``r`` when ``min over spans V_f(L, r) <= speed``; the
     limit in each direction is the smallest ``|r|`` where that happens (linear interpolation
-    between tabulated rates), the largest tabulated ``|r|`` when never, None (status "no
-    stable rate") when it does already at rate 0.
+    between tabulated rates, status ``"limited"``); the largest tabulated ``|r|`` with status
+    ``"beyond search limit"`` (a lower bound) when never; None (status ``"no stable rate"``)
+    when it does already at rate 0.
     """
     rates = np.asarray(rates, dtype=float)
     vmin = np.nanmin(np.where(np.isnan(table), np.inf, table), axis=0)
     i0 = int(np.argmin(np.abs(rates)))
     if vmin[i0] <= speed:
-        return {"extension": None, "retraction": None, "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
+                "retraction_status": "no stable rate", "status": "no stable rate"}
     out = {"status": "limited"}
     for name, idx in (("extension", range(i0 + 1, rates.size)), ("retraction", range(i0 - 1, -1, -1))):
         prev = i0
         out[name] = float(abs(rates[list(idx)[-1]])) if len(idx) else 0.0
+        out[f"{name}_status"] = BEYOND
         for j in idx:
             if vmin[j] <= speed:
                 t = (vmin[prev] - speed) / (vmin[prev] - vmin[j])
                 out[name] = float(abs(rates[prev] + t * (rates[j] - rates[prev])))
+                out[f"{name}_status"] = "limited"
                 break
             prev = j
     return out
@@ -109,31 +131,31 @@ def pk_limits(table: NDArray, rates: NDArray, speed: float) -> dict:
 
 @dataclass(frozen=True)
 class Envelope:
-    """Certified and frozen-time rate limits against airspeed (see the module docstring)."""
+    """Certified, simulated and frozen-time rate limits against airspeed (see the module docstring).
+
+    ``rows`` are the JSON records (one per airspeed, :func:`envelope_row`): what the CLI prints,
+    the report tabulates and :func:`aerostate.report.plots.plot_envelope` draws. ``certified``
+    holds the :class:`RateLimits` (with their certificates) when computed in this process
+    (empty when the rows were read from a cache).
+    """
 
     speeds: NDArray[np.float64]
-    certified: tuple[RateLimits, ...]
-    frozen_ss: tuple[dict, ...]
-    frozen_pk: tuple[dict, ...]
+    rows: tuple[dict, ...]
     spans: tuple[float, float]
-    decay: float | None
-    gamma: float | None
     search_limit: float
     label: str = ""
-    gamma_factor: float = DEFAULT_GAMMA_FACTOR
-    decay_fraction: float = DEFAULT_DECAY_FRACTION
+    spec_words: str = ""
+    certified: tuple[RateLimits, ...] = field(default=(), repr=False)
     pk_rates: NDArray | None = field(default=None, repr=False)
     pk_table: NDArray | None = field(default=None, repr=False)
 
     def records(self) -> list[dict]:
         """One JSON-ready record per airspeed."""
-        out = []
-        for r, fs, fp in zip(self.certified, self.frozen_ss, self.frozen_pk):
-            d = r.as_dict()
-            d.update(frozen_ss_extension=fs["extension"], frozen_ss_retraction=fs["retraction"],
-                     frozen_pk_extension=fp["extension"], frozen_pk_retraction=fp["retraction"])
-            out.append(d)
-        return out
+        return [dict(r) for r in self.rows]
+
+    def title(self) -> str:
+        """The label and the specification in words (the figure's title)."""
+        return f"{self.label}: {self.spec_words}" if self.label else self.spec_words
 
 
 def sdp_pool(workers: int = 2) -> Executor:
@@ -148,43 +170,93 @@ def sdp_pool(workers: int = 2) -> Executor:
     return process_pool(workers, context="spawn")
 
 
-def _one_speed(args) -> tuple[RateLimits, dict]:
-    family, V, spans, decay, fraction, gamma, factor, acceleration, tolerance, search_limit, opts = args
-    model = lpv(family, V, spans=spans, **opts)
-    [res] = rate_limits(model, [V], spans=spans, decay=decay, decay_fraction=fraction, gamma=gamma,
-                        gamma_factor=factor, acceleration=acceleration, tolerance=tolerance,
-                        search_limit=search_limit)
-    return res, frozen_limits(model, spans, res.decay, search_limit)
+def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), pk_table=None, pk_rates=None,
+                 lpv_options: dict | None = None, models: bool = False, **limit_options) -> tuple[dict, RateLimits]:
+    """Everything an envelope shows at one airspeed: ``(JSON record, RateLimits)``.
+
+    ``source`` is a wing family ``span -> Wing`` (an LPV model is built with ``lpv_options``)
+    or, with ``models=True``, a callable ``speed -> LPVModel``. ``limit_options`` are those of
+    :func:`aerostate.rate_limits`; ``truth`` (:data:`TRUTHS`) chooses the simulated limits;
+    ``pk_table`` and ``pk_rates`` (:func:`pk_flutter_table`) give the frozen-time p-k limits.
+    """
+    from .profiles import profile_limit
+    from .truth import floquet_limit
+
+    model = source(float(speed)) if models else lpv(source, float(speed), spans=spans, **(lpv_options or {}))
+    [res] = rate_limits(model, [float(speed)], spans=spans, simulate="transit" in truth, **limit_options)
+    rec = res.as_dict()
+    fz = frozen_limits(model, spans, res.decay, res.search_limit)
+    rec.update({f"frozen_ss_{k}": v for k, v in fz.items()})
+    if pk_table is not None:
+        rec.update({f"frozen_pk_{k}": v for k, v in pk_limits(pk_table, pk_rates, float(speed)).items()})
+    t0 = time.perf_counter()
+    met = res.spec is not None and np.isfinite(res.spec.gamma) and res.extension_limit is not None
+    if "floquet" in truth and met:
+        fl = floquet_limit(model, spans, res.decay, res.search_limit, res.tolerance)
+        rec.update(floquet_limit=fl.value, floquet_status=fl.status)
+    if "profiles" in truth and met:
+        for name, sign in (("extension", 1), ("retraction", -1)):
+            pl = profile_limit(model, sign, spans, res.decay, res.spec.amplification, res.acceleration,
+                               res.ramp_time, res.search_limit, res.tolerance)
+            rec.update({f"profile_{name}_limit": pl.value, f"profile_{name}_status": pl.status})
+    rec["truth_time"] = time.perf_counter() - t0 + res.simulation_time
+    return rec, res
 
 
-def morphing_envelope(family: Callable[[float], Wing], speeds, spans: tuple[float, float] = (6.096, 7.62),
-                      decay: float | None = None, decay_fraction: float = DEFAULT_DECAY_FRACTION,
-                      gamma: float | None = None,
+def _row(args) -> tuple[dict, RateLimits]:
+    source, V, spans, truth, table, rates, lpv_options, models, limit_options = args
+    return envelope_row(source, V, spans, truth, table, rates, lpv_options, models, **limit_options)
+
+
+def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None,
+                      spans: tuple[float, float] = (6.096, 7.62), decay: float | None = None,
+                      decay_fraction: float = DEFAULT_DECAY_FRACTION, gamma: float | None = None,
                       gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
                       tolerance: float = 0.25, search_limit: float = 10.0, pk: bool = True,
                       pk_spans: int = 5, pk_rates: int = 17, executor: Executor | None = None, label: str = "",
+                      *, amplification: float | None = None, ramp_time: float | None = None, models=None,
+                      truth=("transit",), solver: str = "structured", early: bool = True,
                       **lpv_options) -> Envelope:
-    """Certified and frozen-time rate limits of a wing family at each airspeed.
+    """Certified, simulated and frozen-time rate limits of a wing family at each airspeed.
 
-    ``executor`` (any ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: a process
-    pool of spawned workers; a *forked* pool created after this process solved an SDP can
-    hang) runs the airspeeds in parallel; ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates``
-    flutter solutions over ``[-search_limit, search_limit]``).
+    ``family`` (``span -> Wing``) builds one LPV model per airspeed with ``lpv_options``;
+    ``models`` (a callable ``speed -> LPVModel``, e.g. a closed loop designed per airspeed;
+    picklable for a process pool) replaces it (p-k limits then need ``family`` too, else
+    ``pk=False``). The specification arguments are those of :func:`aerostate.rate_limits`.
+    ``truth`` chooses the simulated limits beside the certificates (:data:`TRUTHS`; the profile
+    search costs tens of seconds per airspeed). ``executor`` (any
+    ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: spawned workers; a *forked* pool
+    created after this process solved an SDP can hang) runs the airspeeds in parallel.
+    ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates`` flutter solutions over
+    ``[-search_limit, search_limit]``).
     """
-    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
-    if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise InvalidParameterError("speeds", speeds, "need one or more finite airspeeds > 0 (m/s)",
-                                    "morphing_envelope")
-    jobs = [(family, float(V), spans, decay, decay_fraction, gamma, gamma_factor, acceleration, tolerance,
-             search_limit, lpv_options)
-            for V in speeds]
-    results = list(executor.map(_one_speed, jobs)) if executor is not None else [_one_speed(j) for j in jobs]
-    rts = pk_tab = None
-    frozen_pk = tuple({"extension": None, "retraction": None, "status": "not computed"} for _ in speeds)
+    where = "morphing_envelope"
+    speeds = np.asarray(reals(np.atleast_1d(speeds) if speeds is not None else speeds, "speeds", where, low=0.0,
+                              low_open=True, unit="m/s"))
+    truth = tuple(choice(t, "truth", TRUTHS, where) for t in ((truth,) if isinstance(truth, str) else truth))
+    if family is None and models is None:
+        raise InvalidParameterError("family", family, "give a wing family span -> Wing or models= "
+                                    "(a callable speed -> LPVModel)", where)
+    for name, fn in (("family", family), ("models", models)):
+        if fn is not None and not callable(fn):
+            raise InvalidParameterError(name, fn, "a callable", where)
+    if pk and family is None:
+        raise InvalidParameterError("pk", pk, "the p-k limits need the wing family (family=), or pass pk=False", where)
+    for name, v in (("pk_spans", pk_spans), ("pk_rates", pk_rates)):
+        integer(v, name, where, low=2)
+    real(search_limit, "search_limit", where, low=0.0, low_open=True, unit="m/s")
+    limit_options = {"decay": decay, "decay_fraction": decay_fraction, "gamma": gamma, "gamma_factor": gamma_factor,
+                     "acceleration": acceleration, "tolerance": tolerance, "search_limit": search_limit,
+                     "amplification": amplification, "ramp_time": ramp_time, "solver": solver, "early": early}
+    rts = tab = None
     if pk:
         rts = np.linspace(-search_limit, search_limit, int(pk_rates))
-        pk_tab = pk_flutter_table(family, np.linspace(spans[0], spans[1], int(pk_spans)), rts)
-        frozen_pk = tuple(pk_limits(pk_tab, rts, float(V)) for V in speeds)
-    return Envelope(speeds, tuple(r for r, _ in results), tuple(f for _, f in results), frozen_pk,
-                    (float(spans[0]), float(spans[1])), decay, gamma, float(search_limit), label,
-                    float(gamma_factor), float(decay_fraction), rts, pk_tab)
+        tab = pk_flutter_table(family, np.linspace(spans[0], spans[1], int(pk_spans)), rts)
+    source = models if models is not None else family
+    jobs = [(source, float(V), spans, truth, tab, rts, lpv_options, models is not None, limit_options)
+            for V in speeds]
+    results = list(executor.map(_row, jobs)) if executor is not None else [_row(j) for j in jobs]
+    words = spec_words(spans, decay, decay_fraction, gamma if amplification is None else amplification ** 2,
+                       gamma_factor, acceleration, ramp_time)
+    return Envelope(speeds, tuple(rec for rec, _ in results), (float(spans[0]), float(spans[1])), float(search_limit),
+                    label, words, tuple(r for _, r in results), rts, tab)

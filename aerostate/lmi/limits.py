@@ -1,10 +1,13 @@
 """Certified extension and retraction rate limits at each airspeed.
 
-What enters: an LPV model (or a wing family and airspeeds) and the specification
-(decay rate, amplification bound, acceleration bound, search limit). What leaves:
-:class:`RateLimits` per airspeed, each limit a proven lower bound of the true one, with
-its status (``"limited"``, ``"certified to search limit"``, ``"no stable rate"``,
-``"frozen not certified"``, ``"solver_failed"``) and the certificates at the limits.
+What enters: an LPV model (or a wing family, or a callable ``speed -> LPVModel`` such as a
+closed loop designed per airspeed) and the specification: decay rate, amplification bound
+and the accelerations a maneuver may use (:mod:`aerostate.lmi.spec`), absolute or relative to
+the frozen wing. What leaves: :class:`RateLimits` per airspeed, each limit a proven lower
+bound of the true one, with its status (``"limited"``, ``"certified to search limit"``,
+``"no stable rate"``, ``"frozen not certified"``, ``"solver_failed"``), the statement of what
+was proven in words, the certificates at the limits and, beside them, the simulated one-way
+transit limits of the same model (:mod:`aerostate.lmi.truth`).
 """
 
 from __future__ import annotations
@@ -15,20 +18,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import interval, is_number, real, reals
+from ..checks import choice, interval, is_number, real, reals
 from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
+from .solver import SOLVERS
+from .spec import Spec
 
-__all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "RateLimits", "rate_limits"]
+__all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "SEARCHES", "RateLimits", "rate_limits"]
 
 log = logging.getLogger(__name__)
 
-#: Default ratio of the certificate's amplification bound to the frozen wing's own (rate_limits).
+#: Default ratio of the certificate's amplification bound to the frozen wing's own (relative spec).
 DEFAULT_GAMMA_FACTOR = 4.0
-#: Default fraction of the frozen wing's decay rate that a maneuver must keep (rate_limits).
+#: Default fraction of the frozen wing's decay rate that a maneuver must keep (relative spec).
 DEFAULT_DECAY_FRACTION = 0.5
 #: Largest amplification bound tried when classifying a frozen wing that no P certifies.
 _GAMMA_CAP = 1e6
+#: How the limit is bracketed: bisection on the verdicts, or the Illinois variant of regula falsi
+#: on the SDP margin (needs the optimal margins: ``early=False``).
+SEARCHES = ("bisection", "illinois")
 
 
 @dataclass(frozen=True)
@@ -41,29 +49,42 @@ class RateLimits:
     extension_limit, retraction_limit : float or None
         Largest certified rate (m/s; retraction as a positive number). With status
         ``"certified to search limit"`` it is the search limit (a lower bound of the true
-        limit); None with ``"no stable rate"``.
+        limit); None when nothing is certified (``"no stable rate"``, ``"frozen not
+        certified"``: the frozen wing itself does not meet the specification; plotted at 0).
     extension_status, retraction_status : str
         ``"limited"`` (bracketed to ``tolerance``), ``"certified to search limit"``,
         ``"no stable rate"``, ``"frozen not certified"`` or ``"solver_failed"``.
     status : str
         ``"no stable rate"`` when a frozen eigenvalue (rate 0, dense spans) has
-        ``Re >= -decay`` somewhere in the span range; ``"frozen not certified"`` when the frozen
-        wing is stable but no Lyapunov matrix within ``gamma`` proves it (raise ``gamma``);
-        ``"certified to search limit"`` when both directions are; ``"limited"`` when at least
-        one limit was found; ``"solver_failed"`` when the frozen-wing solve failed. A failed
-        solve during the search counts as "not certified" (the reported limit stays a proven
-        lower bound): ``solver_failures`` counts them and ``message`` lists them.
-    decay, gamma, acceleration, tolerance, search_limit : float
+        ``Re >= -decay`` somewhere in the span range; ``"frozen not certified"`` when it does not
+        but no Lyapunov matrix within ``gamma`` proves the frozen wing; ``"certified to search
+        limit"`` when both directions are; ``"limited"`` when at least one limit was found;
+        ``"solver_failed"`` when the frozen-wing solve failed. A failed solve during the search
+        counts as "not certified" (the limit stays a proven lower bound): ``solver_failures``
+        counts them and ``message`` lists them.
+    decay, gamma : float
+        The specification used (1/s; ``I <= P <= gamma I``: amplification ``sqrt(gamma)``).
+    acceleration : float
+        Fixed acceleration bound (m/s^2) when ``ramp_time`` is None (0: constant-rate segments).
+    ramp_time : float or None
+        Time in which a maneuver reaches its rate: the bound at rate ``r`` is ``(pi/2) r / ramp_time``.
+    spec : Spec
+        The resolved specification (its kind, what a relative part is relative to, the words).
     gamma_frozen : float or None
-        Smallest amplification bound certifying the frozen wing (when ``gamma`` was derived).
+        Smallest amplification bound certifying the frozen wing (relative spec).
     frozen_growth : float
         Largest frozen real part over the span range at rate 0 (1/s).
-    certified_decay : float or None
-        Certified decay rate (1/s) at the box ``decay_box`` when asked.
+    simulated_extension_limit, simulated_retraction_limit : float or None
+        The simulated one-way limits: the smallest constant rate whose transit through the
+        span range breaks the specification (``max_t |Phi(t, 0)| e^{decay t} > sqrt(gamma)``,
+        :func:`aerostate.lmi.truth.transit_limit`); the search limit with status ``"meets the
+        spec to search limit"``; None when not computed.
+    simulated_extension_status, simulated_retraction_status : str
     certificates : dict
         ``"extension"``/``"retraction"`` -> the certificate at the reported limit.
     solves : int
-    wall_time : float
+    wall_time, simulation_time : float
+        Seconds for the certificates and for the simulated limits.
     """
 
     speed: float
@@ -87,18 +108,54 @@ class RateLimits:
     certificates: dict = field(default_factory=dict, repr=False)
     solves: int = 0
     wall_time: float = 0.0
+    ramp_time: float | None = None
+    spec: Spec | None = field(default=None, repr=False)
+    simulated_extension_limit: float | None = None
+    simulated_retraction_limit: float | None = None
+    simulated_extension_status: str = "not computed"
+    simulated_retraction_status: str = "not computed"
+    simulation_time: float = 0.0
+
+    @property
+    def amplification(self) -> float | None:
+        """The specification's bound on ``|z(t)| / |z(0)|`` (``sqrt(gamma)``)."""
+        return None if self.gamma is None else float(np.sqrt(self.gamma))
+
+    def limit(self, direction: str) -> tuple[float | None, str]:
+        """``(limit, status)`` of ``"extension"`` or ``"retraction"``."""
+        choice(direction, "direction", ("extension", "retraction"), "RateLimits.limit")
+        return getattr(self, f"{direction}_limit"), getattr(self, f"{direction}_status")
+
+    def statement(self, direction: str) -> str:
+        """What is certified in ``direction``, in words (with the specification's numbers)."""
+        lim, st = self.limit(direction)
+        if lim is None or self.spec is None:
+            return f"{direction}: nothing certified ({st}). {self.message}".strip()
+        box = (0.0, lim) if direction == "extension" else (-lim, 0.0)
+        text = f"{direction} {'certified to the search limit (a lower bound)' if st != 'limited' else 'certified'}: "
+        return text + self.spec.describe(box)
 
     def as_dict(self) -> dict:
         """The JSON record of ``aerostate rate-limits``."""
-        return {"speed": self.speed, "extension_limit": self.extension_limit,
-                "retraction_limit": self.retraction_limit, "status": self.status,
-                "extension_status": self.extension_status, "retraction_status": self.retraction_status,
-                "decay": self.decay, "gamma": self.gamma, "acceleration": self.acceleration,
-                "tolerance": self.tolerance, "search_limit": self.search_limit, "spans": list(self.spans),
-                "certified_decay": self.certified_decay, "gamma_frozen": self.gamma_frozen,
-                "frozen_growth": self.frozen_growth, "message": self.message, "solves": self.solves,
-                "solver_failures": self.solver_failures,
-                "wall_time": self.wall_time}
+        out = {"speed": self.speed, "extension_limit": self.extension_limit,
+               "retraction_limit": self.retraction_limit, "status": self.status,
+               "extension_status": self.extension_status, "retraction_status": self.retraction_status,
+               "decay": self.decay, "gamma": self.gamma, "amplification": self.amplification,
+               "acceleration": self.acceleration, "ramp_time": self.ramp_time,
+               "spec": None if self.spec is None else self.spec.kind,
+               "spec_words": None if self.spec is None else self.spec.words(),
+               "extension_statement": self.statement("extension"),
+               "retraction_statement": self.statement("retraction"),
+               "tolerance": self.tolerance, "search_limit": self.search_limit, "spans": list(self.spans),
+               "certified_decay": self.certified_decay, "gamma_frozen": self.gamma_frozen,
+               "frozen_growth": self.frozen_growth, "message": self.message, "solves": self.solves,
+               "solver_failures": self.solver_failures, "wall_time": self.wall_time,
+               "simulated_extension_limit": self.simulated_extension_limit,
+               "simulated_retraction_limit": self.simulated_retraction_limit,
+               "simulated_extension_status": self.simulated_extension_status,
+               "simulated_retraction_status": self.simulated_retraction_status,
+               "simulation_time": self.simulation_time}
+        return out
 
 
 def _score(c: Certificate) -> float:
@@ -111,20 +168,25 @@ def _score(c: Certificate) -> float:
     return max(m, 1e-12)
 
 
-def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, search_limit, counter, frozen,
-           failures: list):
+def _limit(model, sign: int, spec: Spec, tolerance, search_limit, counter, frozen, failures: list,
+           options: dict):
     """Largest certified rate magnitude in one direction (the other bound 0).
 
-    The grid margin ``s(r)`` of the SDP is continuous and increasing in the box size, so the
-    limit is bracketed and the bracket shrunk by the Illinois variant of regula falsi on
-    ``s`` (a bisection step whenever it would shrink the bracket by less than half), to
-    ``tolerance``. A box counts as certified only when its certificate passed the dense check;
-    a box whose solve failed counts as not certified (the limit stays a proven lower bound)
-    and is listed in ``failures``.
+    A box counts as certified only when its certificate passed the dense check; a failed
+    solve counts as not certified (the limit stays a proven lower bound) and is listed in
+    ``failures``. The bracket ``[certified, not
+    certified]`` is halved (``search="bisection"``:
+    the verdict is all an early-terminated solve settles, and the margin curve is flat above
+    the limit) or shrunk by the Illinois variant of regula falsi on the margin ``s(r)``
+    (``"illinois"``, a bisection step whenever it would shrink the bracket by less than 5 %).
     """
+    search = options.get("search", "bisection")
+
     def run(x: float) -> Certificate:
         counter[0] += 1
-        c = certify(model, (0.0, x) if sign > 0 else (-x, 0.0), spans, decay, gamma, acceleration)
+        box = (0.0, x) if sign > 0 else (-x, 0.0)
+        c = certify(model, box, spec.spans, spec.decay, spec.gamma, spec.acceleration_at(x),
+                    solver=options.get("solver", "structured"), early=options.get("early", True))
         if c.status == "solver_failed":  # not certified; the search goes on below it (counted, reported)
             failures.append(f"{x:.3g} m/s: {c.message}")
         return c
@@ -136,34 +198,36 @@ def _limit(model, sign: int, spans, decay, gamma, acceleration, tolerance, searc
     f_lo, f_hi = _score(frozen), _score(top)
     best, side = frozen, 0
     while hi - lo > tolerance:
-        x = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
-        if not (lo + 0.05 * (hi - lo) <= x <= hi - 0.05 * (hi - lo)):
-            x = 0.5 * (lo + hi)
+        x = 0.5 * (lo + hi)
+        if search == "illinois" and f_hi != f_lo:
+            x = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            if not (lo + 0.05 * (hi - lo) <= x <= hi - 0.05 * (hi - lo)):
+                x = 0.5 * (lo + hi)
         c = run(x)
         fx = _score(c)
         if c.feasible:
             lo, f_lo, best = x, fx, c
-            if side == -1:
-                f_hi *= 0.5
+            f_hi *= 0.5 if side == -1 else 1.0
             side = -1
         else:
             hi, f_hi = x, fx
-            if side == +1:
-                f_lo *= 0.5
+            f_lo *= 0.5 if side == +1 else 1.0
             side = +1
     return lo, "limited", best
 
 
-def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.62), decay: float | None = None,
-                decay_fraction: float = DEFAULT_DECAY_FRACTION, gamma: float | None = None,
-                gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
+def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = (6.096, 7.62),
+                decay: float | None = None, decay_fraction: float = DEFAULT_DECAY_FRACTION,
+                gamma: float | None = None, gamma_factor: float = DEFAULT_GAMMA_FACTOR, acceleration: float = 0.0,
                 tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
-                executor=None, **lpv_options) -> list[RateLimits]:
+                executor=None, *, amplification: float | None = None, ramp_time: float | None = None,
+                models=None, solver: str = "structured", early: bool = True, search: str = "bisection",
+                simulate: bool = True, **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
     Parameters
     ----------
-    model_or_family : LPVModel or callable
+    model_or_family : LPVModel or callable, optional
         An LPV model (then ``speeds`` must be its airspeed) or a wing family
         ``span -> Wing`` (an LPV model is built per airspeed with ``lpv_options``).
     speeds : float or sequence of float
@@ -171,23 +235,29 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
     spans : (float, float)
         Span range of the maneuvers (m).
     decay : float, optional
-        Required decay rate (1/s). Default ``decay_fraction`` times the frozen wing's own
-        decay rate over the span range (``-max Re lambda`` at rate 0): the maneuver may
-        use up the rest of the frozen margin. Near the flutter boundary the frozen margin
-        goes to zero, and so do the limits (docs/lpv.md explains the choice).
+        Required decay rate of ``|z|`` (1/s, absolute). Default (relative): ``decay_fraction``
+        times the frozen wing's own decay rate over the span range (``-max Re lambda`` at rate
+        0): the maneuver may use up the rest of the frozen margin.
     decay_fraction : float
         See ``decay``.
-    acceleration : float
-        As in :func:`certify`.
+    amplification : float, optional
+        Bound on the transient growth ``|z(t)| / |z(0)|`` (absolute; ``gamma = amplification^2``).
     gamma : float, optional
-        Amplification bound of the certificates. Default: ``gamma_factor`` times the smallest
-        bound that certifies the frozen wing (rate 0) over the span range, ``gamma_frozen``:
-        the maneuver may cost at most ``sqrt(gamma_factor)`` in amplitude over what the
-        frozen wing itself needs (docs/lpv.md explains the choice).
+        The same as a bound on ``P`` (``I <= P <= gamma I``). Default (relative, when neither is
+        given): ``gamma_factor`` times the smallest bound that certifies the frozen wing
+        (rate 0) over the span range, ``gamma_frozen``: the maneuver may cost at most
+        ``sqrt(gamma_factor)`` in amplitude over what the frozen wing itself needs.
     gamma_factor : float
         See ``gamma``.
+    acceleration : float
+        Fixed bound on the morphing acceleration (m/s^2); 0 (default) certifies constant-rate
+        segments only.
+    ramp_time : float, optional
+        Instead of ``acceleration``: maneuvers reach their rate ``r`` in this time (s), so the
+        certificate of a box up to ``r`` covers ``|a| <= (pi/2) r / ramp_time`` (the peak of the
+        half-sine ramp of :func:`aerostate.schedule.ramp` with ``smoothing=ramp_time``).
     tolerance : float
-        Bisection tolerance on the rates (m/s).
+        Width (m/s) to which each limit is bracketed.
     search_limit : float
         Largest rate searched (m/s).
     decay_box : (float, float), optional
@@ -196,6 +266,17 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
         Runs the extension and the retraction search of each airspeed concurrently (e.g.
         :func:`aerostate.lmi.envelope.sdp_pool`; a *forked* pool created after this process
         solved an SDP can hang); default both in this process.
+    models : callable, optional
+        ``speed -> LPVModel`` (e.g. a closed loop with a controller designed per airspeed),
+        instead of ``model_or_family``.
+    solver : {"structured", "clarabel"}
+        SDP solver of the certificates (:func:`aerostate.certify`).
+    early : bool
+        Stop each solve once its verdict is settled (structured solver; :func:`aerostate.certify`).
+    search : {"bisection", "illinois"}
+        How each limit is bracketed (``"illinois"`` needs ``early=False``).
+    simulate : bool
+        Also the simulated one-way transit limits (``simulated_extension_limit``, ...).
 
     Examples
     --------
@@ -203,100 +284,159 @@ def rate_limits(model_or_family, speeds, spans: tuple[float, float] = (6.096, 7.
     >>> from functools import partial
     >>> fam = partial(aerostate.asapp, outboard_ea=0.33)
     >>> [r] = rate_limits(fam, [90.0], spans=(6.096, 6.6), gamma=1e3, search_limit=2.0, tolerance=0.5,
-    ...                   modes=2, lags=1, points=3)
+    ...                   modes=2, lags=1, points=3, simulate=False)
     >>> r.status
     'certified to search limit'
     """
     from .lpvmodel import lpv  # the family path builds one model per airspeed
 
-    speeds = np.asarray([real(speeds, "speeds", "rate_limits", low=0.0, low_open=True, unit="m/s")]
-                        if is_number(speeds) else
-                        reals(speeds, "speeds", "rate_limits", low=0.0, low_open=True, unit="m/s"))
-    spans = interval(spans, "spans", "rate_limits", low=0.0, low_open=True, unit="m",
+    where = "rate_limits"
+    if speeds is None:
+        raise InvalidParameterError("speeds", speeds, "give one or more airspeeds (m/s)", where)
+    speeds = np.asarray([real(speeds, "speeds", where, low=0.0, low_open=True, unit="m/s")] if is_number(speeds)
+                        else reals(speeds, "speeds", where, low=0.0, low_open=True, unit="m/s"))
+    spans = interval(spans, "spans", where, low=0.0, low_open=True, unit="m",
                      grid_hint="for an LPV grid pass points= or grid= (lpv options)")
-    tolerance = real(tolerance, "tolerance", "rate_limits", low=0.0, low_open=True, unit="m/s")
-    search_limit = real(search_limit, "search_limit", "rate_limits", low=tolerance, low_open=True, unit="m/s",
-                        allowed=f"it must be a rate > tolerance = {tolerance:g} (m/s)")
-    if decay is not None:
-        decay = real(decay, "decay", "rate_limits", low=0.0, unit="1/s")
-    decay_fraction = real(decay_fraction, "decay_fraction", "rate_limits", low=0.0, high=1.0)
-    if gamma is not None:
-        gamma = real(gamma, "gamma", "rate_limits", low=1.0)
-    gamma_factor = real(gamma_factor, "gamma_factor", "rate_limits", low=1.0)
-    acceleration = real(acceleration, "acceleration", "rate_limits", low=0.0, unit="m/s^2")
+    settings = _settings(decay, decay_fraction, gamma, gamma_factor, amplification, acceleration, ramp_time,
+                         tolerance, search_limit, solver, early, search, simulate)
+    if (models is None) == (model_or_family is None):
+        raise InvalidParameterError("models", models, "give either an LPV model / wing family or models= "
+                                    "(a callable speed -> LPVModel)", where)
+    if models is not None and not callable(models):
+        raise InvalidParameterError("models", models, "a callable speed -> LPVModel", where)
     out = []
     for V in speeds:
-        if hasattr(model_or_family, "coefficients_grid"):
+        if models is not None:
+            model = models(float(V))
+            _check_model(model, V, "models")
+        elif hasattr(model_or_family, "coefficients_grid"):
             model = model_or_family
-            if abs(model.speed - V) > 1e-9 * V:
-                raise InvalidParameterError("speeds", float(V), f"an LPV model is built at one airspeed "
-                                            f"({model.speed} m/s); pass the wing family for several", "rate_limits")
+            _check_model(model, V, "speeds")
         elif callable(model_or_family):
             model = lpv(model_or_family, float(V), spans=spans, **lpv_options)
         else:
             raise InvalidParameterError("model_or_family", type(model_or_family).__name__,
-                                        "pass an LPVModel or a wing family span -> Wing", "rate_limits")
-        out.append(_limits_at(model, float(V), spans, decay, decay_fraction, gamma, gamma_factor, acceleration,
-                              tolerance, search_limit, decay_box, executor))
+                                        "pass an LPVModel or a wing family span -> Wing", where)
+        out.append(limits_at(model, float(V), spans, settings, decay_box, executor))
     return out
 
 
-def _direction(sign: int, model, spans, decay, gamma, acceleration, tolerance, search_limit, frozen):
+def _check_model(model, V: float, field_name: str) -> None:
+    if not hasattr(model, "coefficients_grid"):
+        raise InvalidParameterError(field_name, type(model).__name__, "models(speed) must return an LPVModel",
+                                    "rate_limits")
+    if abs(model.speed - V) > 1e-9 * V:
+        raise InvalidParameterError("speeds", float(V), f"an LPV model is built at one airspeed ({model.speed} m/s); "
+                                    "pass the wing family (or models=) for several", "rate_limits")
+
+
+def _settings(decay, decay_fraction, gamma, gamma_factor, amplification, acceleration, ramp_time, tolerance,
+              search_limit, solver, early, search, simulate) -> dict:
+    """The validated search settings of :func:`rate_limits` (every argument checked; one line per problem)."""
+    where = "rate_limits"
+    tolerance = real(tolerance, "tolerance", where, low=0.0, low_open=True, unit="m/s")
+    out = {"tolerance": tolerance,
+           "search_limit": real(search_limit, "search_limit", where, low=tolerance, low_open=True, unit="m/s",
+                                allowed=f"it must be a rate > tolerance = {tolerance:g} (m/s)"),
+           "decay": None if decay is None else real(decay, "decay", where, low=0.0, unit="1/s"),
+           "decay_fraction": real(decay_fraction, "decay_fraction", where, low=0.0, high=1.0),
+           "gamma_factor": real(gamma_factor, "gamma_factor", where, low=1.0),
+           "acceleration": real(acceleration, "acceleration", where, low=0.0, unit="m/s^2"),
+           "ramp_time": None if ramp_time is None else real(ramp_time, "ramp_time", where, low=0.0, low_open=True,
+                                                             unit="s"),
+           "solver": choice(solver, "solver", SOLVERS, where), "search": choice(search, "search", SEARCHES, where)}
+    if gamma is not None and amplification is not None:
+        raise InvalidParameterError("amplification", amplification, "give amplification or gamma, not both "
+                                    "(gamma = amplification^2)", where)
+    out["gamma"] = None if gamma is None else real(gamma, "gamma", where, low=1.0)
+    if amplification is not None:
+        out["gamma"] = real(amplification, "amplification", where, low=1.0,
+                            allowed="it must be a finite bound >= 1 on |z(t)|/|z(0)|") ** 2
+    if out["ramp_time"] is not None and out["acceleration"] != 0:
+        raise InvalidParameterError("ramp_time", ramp_time, "give ramp_time or a fixed acceleration, not both", where)
+    for name, v in (("early", early), ("simulate", simulate)):
+        if not isinstance(v, (bool, np.bool_)):
+            raise InvalidParameterError(name, v, "it must be True or False", where)
+    if search == "illinois" and early:
+        raise InvalidParameterError("search", search, "the Illinois search needs the optimal margins: early=False",
+                                    where)
+    return {**out, "early": bool(early), "simulate": bool(simulate)}
+
+
+def _direction(sign: int, model, spec: Spec, tolerance, search_limit, frozen, options):
     """One direction's search (module level, so that a process pool can run it)."""
     counter, failures = [0], []
-    lim, st, cert = _limit(model, sign, spans, decay, gamma, acceleration, tolerance, search_limit, counter, frozen,
-                           failures)
+    lim, st, cert = _limit(model, sign, spec, tolerance, search_limit, counter, frozen, failures, options)
     return lim, st, cert, counter[0], failures
 
 
-def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_factor, acceleration, tolerance,
-               search_limit, decay_box, executor=None) -> RateLimits:
-    """:func:`rate_limits` at one airspeed for one LPV model."""
-    t0 = time.perf_counter()
-    counter = [0]
-    lo_, hi_ = validate_box(model, (0.0, 0.0), spans, 0.0 if decay is None else decay, 1.0, acceleration)[1]
+def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, float | None, Certificate | None, str]:
+    """Resolve the specification at this airspeed and classify the frozen wing.
+
+    Returns ``(spec, max Re, gamma_frozen, frozen certificate, status)``: status "" when the
+    frozen wing meets the specification (its certificate at rate 0 is returned), else the
+    reason (``spec`` may then be None when it could not be resolved).
+    """
+    lo_, hi_ = spans
     worst_re = max(float(np.max(model.frozen_eigenvalues(L).real)) for L in np.linspace(lo_, hi_, 33))
-    requested = decay
-    decay = max(0.0, -decay_fraction * worst_re) if requested is None else float(decay)
-    common = {"decay": decay, "acceleration": acceleration, "tolerance": tolerance, "search_limit": search_limit,
-              "spans": (lo_, hi_), "frozen_growth": worst_re}
+    relative_decay = s["decay"] is None
+    decay = max(0.0, -s["decay_fraction"] * worst_re) if relative_decay else s["decay"]
+    notes = [f"decay {s['decay_fraction']:g} x the frozen wing's {-worst_re:.3g} 1/s"] if relative_decay else []
 
-    def stop(st: str, msg: str, g, certs: dict) -> RateLimits:
-        return RateLimits(float(V), None, None, st, st, st, gamma=g, message=msg, certificates=certs,
-                          solves=counter[0], wall_time=time.perf_counter() - t0, **common)
+    def spec(gamma: float) -> Spec:
+        kind = "relative" if notes else "absolute"
+        return Spec(decay, gamma, s["acceleration"], s["ramp_time"], spans, kind, "; ".join(notes))
 
-    if worst_re >= -decay and not (requested is None and worst_re < 0):
-        return stop("no stable rate", f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -decay "
-                    f"somewhere in [{lo_:g}, {hi_:g}] m", gamma, {})
-    g, g0 = gamma, None
-    if gamma is None:
-        # the smallest bound on the grid (one SDP; the certificate at gamma_factor times it
-        # is then solved and re-checked densely like any other)
+    if worst_re >= -decay and not (relative_decay and worst_re < 0):
+        return spec(s["gamma"] or np.nan), worst_re, None, None, "no stable rate"
+    g0 = None
+    if s["gamma"] is None:
+        # the smallest bound on the grid (one SDP); the certificate at gamma_factor times it is then
+        # solved and re-checked densely like any other
         counter[0] += 1
-        c0 = solve_grid(model, (0.0, 0.0), initial_grid(model, (lo_, hi_)), decay, None, acceleration, 1e-6)
+        c0 = solve_grid(model, (0.0, 0.0), initial_grid(model, spans), decay, None, s["acceleration"], 1e-6,
+                        solver=s["solver"])
         g0 = c0.solver.get("gamma_min")
         if c0.status == "solver_failed" or g0 is None:
-            # Clarabel does not always detect an infeasible gamma minimisation; classify with
-            # the (always feasible) margin formulation at a generous bound
-            counter[0] += 1
-            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, acceleration)
-            if big.status == "solver_failed":
-                return stop("solver_failed", f"{c0.message}; {big.message}", None, {"frozen": big})
+            counter[0] += 1  # classify with the (always feasible) margin form at a generous bound
+            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"])
             if not big.feasible:
-                return stop("frozen not certified", f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no "
-                            f"P with I <= P <= {_GAMMA_CAP:g} I proves it on this grid. {big.message}", None,
-                            {"frozen": big})
+                st = "solver_failed" if big.status == "solver_failed" else "frozen not certified"
+                return spec(np.nan), worst_re, None, big, st
             g0 = big.gamma_proven
-        g = gamma_factor * max(g0, 1.0)
+        gamma = s["gamma_factor"] * max(g0, 1.0)
+        notes.append(f"growth bound sqrt({s['gamma_factor']:g}) x the frozen wing's {np.sqrt(max(g0, 1.0)):.3g}x")
+    else:
+        gamma = s["gamma"]
     counter[0] += 1
-    frozen = certify(model, (0.0, 0.0), spans, decay, g, acceleration)
-    common["gamma_frozen"] = g0
+    frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"])
     if not frozen.feasible:
-        st = "solver_failed" if frozen.status == "solver_failed" else "frozen not certified"
-        return stop(st, f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with "
-                    f"I <= P <= {g:g} I proves it on this grid; raise gamma. {frozen.message}", g,
-                    {"frozen": frozen})
-    args = (model, spans, decay, g, acceleration, tolerance, search_limit, frozen)
+        return spec(gamma), worst_re, g0, frozen, "solver_failed" if frozen.status == "solver_failed" else \
+            "frozen not certified"
+    return spec(gamma), worst_re, g0, frozen, ""
+
+
+def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) -> RateLimits:
+    """:func:`rate_limits` at one airspeed for one LPV model and validated settings (:func:`_settings`)."""
+    t0 = time.perf_counter()
+    counter = [0]
+    spans = validate_box(model, (0.0, 0.0), spans, 0.0 if s["decay"] is None else s["decay"], 1.0,
+                         s["acceleration"])[1]
+    spec, worst_re, g0, frozen, why = _frozen_spec(model, spans, s, counter)
+    common = {"decay": spec.decay, "acceleration": s["acceleration"], "ramp_time": s["ramp_time"],
+              "tolerance": s["tolerance"], "search_limit": s["search_limit"], "spans": spans,
+              "frozen_growth": worst_re, "spec": spec, "gamma_frozen": g0}
+    gamma = None if not np.isfinite(spec.gamma) else spec.gamma
+    if why:
+        msg = (f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -{spec.decay:.3g} somewhere in "
+               f"[{spans[0]:g}, {spans[1]:g}] m" if why == "no stable rate" else
+               f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with I <= P <= "
+               f"{spec.gamma:g} I proves it on this grid (raise the amplification bound). "
+               + (frozen.message if frozen is not None else ""))
+        return RateLimits(float(V), None, None, why, why, why, gamma=gamma, message=msg,
+                          certificates={"frozen": frozen} if frozen is not None else {}, solves=counter[0],
+                          wall_time=time.perf_counter() - t0, **common)
+    args = (model, spec, s["tolerance"], s["search_limit"], frozen, s)
     if executor is not None:  # the two directions are independent searches
         futs = [executor.submit(_direction, sign, *args) for sign in (+1, -1)]
         (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (fu.result() for fu in futs)
@@ -307,11 +447,27 @@ def _limits_at(model, V: float, spans, decay, decay_fraction, gamma, gamma_facto
     status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
     cd = None
     if decay_box is not None:
-        cd, _ = decay_rate(model, decay_box, spans, g, acceleration)
+        cd, _ = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box))))
     log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
              counter[0])
     msg = f"{len(failures)} solve(s) failed, counted as not certified: " + "; ".join(failures) if failures else ""
-    return RateLimits(float(V), ext, ret, ext_st, ret_st, status, gamma=g, certified_decay=cd, decay_box=decay_box,
-                      message=msg, solver_failures=len(failures),
+    wall = time.perf_counter() - t0
+    sim = _simulated(model, spec, s) if s["simulate"] else {}
+    return RateLimits(float(V), ext, ret, ext_st, ret_st, status, gamma=spec.gamma, certified_decay=cd,
+                      decay_box=decay_box, message=msg, solver_failures=len(failures),
                       certificates={"extension": ext_c or frozen, "retraction": ret_c or frozen},
-                      solves=counter[0], wall_time=time.perf_counter() - t0, **common)
+                      solves=counter[0], wall_time=wall, **common, **sim)
+
+
+def _simulated(model, spec: Spec, s: dict) -> dict:
+    """The simulated one-way transit limits of the specification (:func:`aerostate.lmi.truth.transit_limit`)."""
+    from .truth import transit_limit
+
+    t0 = time.perf_counter()
+    out = {}
+    for name, sign in (("extension", 1), ("retraction", -1)):
+        lim = transit_limit(model, sign, spec.spans, spec.decay, spec.amplification, s["search_limit"], s["tolerance"])
+        out[f"simulated_{name}_limit"] = lim.value
+        out[f"simulated_{name}_status"] = lim.status
+    out["simulation_time"] = time.perf_counter() - t0
+    return out

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 
-__all__ = ["FORMS", "STATUSES", "SDPProblem", "SDPResult", "build_problem"]
+__all__ = ["FORMS", "STATUSES", "SDPProblem", "SDPResult", "build_problem", "rate_vertices", "sample_points"]
 
 log = logging.getLogger(__name__)
 
@@ -219,8 +219,16 @@ class SDPProblem:
                        bound_E=self.bound_E * cong, info={**self.info, "congruence": d.tolist()})
 
 
-def _rate_vertices(r_lo: float, r_hi: float) -> NDArray[np.float64]:
-    """Vertices ``(v1, v2)`` of the triangle containing ``{(r, r^2)}`` (as :func:`aerostate.lmi.rate_vertices`)."""
+def rate_vertices(r_lo: float, r_hi: float) -> NDArray[np.float64]:
+    """Vertices ``(v1, v2)`` of a triangle containing ``{(r, r^2) : r in [r_lo, r_hi]}``.
+
+    The chord and the two tangents at the ends bound the arc; the tangents meet at
+    ``((r_lo + r_hi) / 2, r_lo r_hi)``. Coinciding vertices (a point box) appear once.
+
+    >>> rate_vertices(0.0, 2.0).tolist()
+    [[0.0, 0.0], [2.0, 4.0], [1.0, 0.0]]
+    """
+    r_lo, r_hi = float(r_lo), float(r_hi)
     v = [(r_lo, r_lo**2), (r_hi, r_hi**2), (0.5 * (r_lo + r_hi), r_lo * r_hi)]
     out: list[tuple[float, float]] = []
     for p in v:
@@ -229,9 +237,36 @@ def _rate_vertices(r_lo: float, r_hi: float) -> NDArray[np.float64]:
     return np.asarray(out, dtype=float)
 
 
+def sample_points(g: NDArray, interior: int = 1) -> list[tuple[float, int, float, list[tuple[int, int]]]]:
+    """Where the LMIs of a piecewise-affine Lyapunov matrix on the grid ``g`` are imposed.
+
+    Every grid span with each neighbouring slope, and ``interior`` points inside each interval
+    (the matrix there is the affine combination of its two ends). Returns
+    ``(span, k, t, slopes)``: the matrix is ``(1 - t) X_k + t X_{k+1}`` and ``slopes`` lists the
+    ``(i, j)`` pairs whose ``(X_j - X_i) / (g_j - g_i)`` is ``dX/dL`` there.
+
+    >>> [(L, k, t, sl) for L, k, t, sl in sample_points(np.array([0.0, 1.0]))]
+    [(0.0, 0, 0.0, [(0, 1)]), (1.0, 1, 0.0, [(0, 1)]), (0.5, 0, 0.5, [(0, 1)])]
+    """
+    g = np.asarray(g, dtype=float)
+    n_g = g.size
+    samples = []
+    for k in range(n_g):
+        sl = ([(k - 1, k)] if k > 0 else []) + ([(k, k + 1)] if k < n_g - 1 else [])
+        samples.append((float(g[k]), k, 0.0, sl))
+    for k in range(n_g - 1):
+        for t in np.arange(1, interior + 1) / (interior + 1):
+            samples.append((float(g[k] + t * (g[k + 1] - g[k])), k, float(t), [(k, k + 1)]))
+    return samples
+
+
 def build_problem(model, rates: tuple[float, float], grid: NDArray, decay: float, gamma: float | None,
                   acceleration: float, margin: float = 1e-6, interior: int = 1, floor: float = 1.0) -> SDPProblem:
-    """Long because it states every block of the SDP in one place, in the order of the constraint list. The SDP of :func:`aerostate.lmi.solver.solve_clarabel` for one rate box, as structured blocks.
+    """The certificate SDP of one rate box as structured blocks: the one statement of it.
+
+    Long because it states every block of the SDP in one place, in the order of the
+    constraint list. Both solvers (:func:`aerostate.lmi.ipm.solve_structured`,
+    :func:`aerostate.lmi.sdp_reference.solve_clarabel`) consume what it returns.
 
     Parameters
     ----------
@@ -297,17 +332,11 @@ def build_problem(model, rates: tuple[float, float], grid: NDArray, decay: float
     w = float(model.omega_ref)
     n_g = g.size
     minimise = gamma is not None
-    verts = _rate_vertices(r_lo, r_hi)
+    verts = rate_vertices(r_lo, r_hi)
     accs = (0.0,) if acceleration == 0 else (-float(acceleration), float(acceleration))
     a_s = float(decay) / w
     I = np.eye(f)
-    samples = []  # (span, k_left, weight of P_{k+1}, slopes as (k_lo, k_hi) pairs), as solve_clarabel of aerostate.lmi.solver
-    for k in range(n_g):
-        sl = ([(k - 1, k)] if k > 0 else []) + ([(k, k + 1)] if k < n_g - 1 else [])
-        samples.append((g[k], k, 0.0, sl))
-    for k in range(n_g - 1):
-        for t in np.arange(1, interior + 1) / (interior + 1):
-            samples.append((g[k] + t * (g[k + 1] - g[k]), k, float(t), [(k, k + 1)]))
+    samples = sample_points(g, int(interior))
     index, Bs = [], []
     for L, k, t, sl in samples:
         c = np.asarray(model.rate_polynomial(L), dtype=float)[:, :f, :f] / w

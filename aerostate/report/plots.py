@@ -203,41 +203,71 @@ def plot_time_domain(rows: list[dict], frozen_study_rows: list[dict] | None = No
 
 
 def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: str | None = None) -> Any:
-    """The morphing envelope: certified extension/retraction rate limits against airspeed.
+    """The morphing envelope: certified, simulated and frozen-time rate limits against airspeed.
 
-    Retraction is drawn as negative rates. The certified limits (filled markers; an open
-    triangle marks "certified to search limit", a lower bound) are shown beside the
-    frozen-time limits of the same LPV model (state-space eigenvalues at constant rate,
-    dashed) and of p-k (the rate at which p-k says the frozen wing flutters, dotted).
-    Airspeeds without a certificate (no stable rate, frozen not certified) leave a gap.
+    Retraction is drawn as negative rates. Certified limits: a curve with filled markers;
+    open triangles mark "certified to the search limit" (a lower bound: the true limit is
+    higher); crosses at 0 mark airspeeds where nothing is certified (the frozen wing fails
+    the specification). Beside them: the simulated limits of the same LPV model (one-way
+    transits, squares; worst searched rate profiles, stars; the Floquet limit of the
+    triangle wave at +-r, diamonds, drawn on both sides), and the frozen-time limits (LPV
+    eigenvalues at constant rate, dashed; p-k, dotted). A simulated or frozen-time limit
+    that its search did not reach is drawn at the search limit with an open marker (a lower
+    bound). The title states the specification in words.
     """
+    import textwrap
+
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 4.6))
-    V = np.asarray(envelope.speeds)
+    fig, ax = plt.subplots(figsize=(7.6, 5.4))
+    rows = envelope.records()
+    V = np.array([r["speed"] for r in rows], dtype=float)
 
-    def series(items, key):
-        return np.array([np.nan if it[key] is None else it[key] for it in items], dtype=float)
+    def get(key: str) -> tuple[np.ndarray, np.ndarray]:
+        """Values of ``X_limit`` (NaN when None) and the statuses ``X_status``."""
+        y = np.array([np.nan if r.get(key) is None else r[key] for r in rows], dtype=float)
+        return y, np.array([str(r.get(key[:-len("_limit")] + "_status", "")) for r in rows])
 
-    cert = [r.as_dict() for r in envelope.certified]
-    for key, sign, color in (("extension", 1.0, "C0"), ("retraction", -1.0, "C3")):
-        y = sign * series(cert, f"{key}_limit")
-        capped = np.array([c[f"{key}_status"] == "certified to search limit" for c in cert])
-        ax.plot(V, y, "-", color=color, label=f"certified {key}")
-        ax.plot(V[~capped], y[~capped], "o", color=color)
-        ax.plot(V[capped], y[capped], "^" if sign > 0 else "v", color=color, mfc="none")
-        ax.plot(V, sign * series(envelope.frozen_ss, key), "--", color=color, alpha=0.8,
-                label=f"frozen-time (LPV eigenvalues) {key}")
-        if any(d["status"] != "not computed" for d in envelope.frozen_pk):
-            ax.plot(V, sign * series(envelope.frozen_pk, key), ":", color=color, alpha=0.8,
-                    label=f"frozen-time p-k {key}")
+    for name, sign, color in (("extension", 1.0, "C0"), ("retraction", -1.0, "C3")):
+        y, st = get(f"{name}_limit")
+        none = np.isnan(y)
+        capped = st == "certified to search limit"
+        ax.plot(V, sign * np.where(none, 0.0, y), "-", color=color, lw=1.6, label=f"certified {name}")
+        ax.plot(V[~capped & ~none], sign * y[~capped & ~none], "o", color=color, ms=5)
+        ax.plot(V[capped], sign * y[capped], "^" if sign > 0 else "v", color=color, mfc="none", ms=7,
+                label=f"certified to the search limit ({name}, lower bound)")
+        ax.plot(V[none], 0.0 * V[none], "x", color=color, ms=7, label="nothing certified" if sign > 0 else None)
+        for key, mark, style, what in (("simulated_{}_limit", "s", "-", "simulated one-way transit"),
+                                       ("profile_{}_limit", "*", "-", "worst searched profile")):
+            y2, st2 = get(key.format(name))
+            if np.all(np.isnan(y2)):
+                continue
+            low = st2 != "limited"
+            ax.plot(V, sign * y2, style, color=color, lw=0.7, alpha=0.6)
+            ax.plot(V[~low], sign * y2[~low], mark, color=color, ms=5, alpha=0.7, label=f"{what} ({name})")
+            ax.plot(V[low], sign * y2[low], mark, color=color, ms=5, mfc="none", alpha=0.7)
+        for key, style, what in (("frozen_ss_{}", "--", "frozen-time (LPV eigenvalues)"),
+                                 ("frozen_pk_{}", ":", "frozen-time p-k")):
+            k = key.format(name)
+            if all(r.get(k) is None for r in rows):
+                continue
+            y3 = np.array([np.nan if r.get(k) is None else r[k] for r in rows], dtype=float)
+            low = np.array([r.get(f"{k}_status") != "limited" for r in rows])
+            ax.plot(V, sign * y3, style, color=color, alpha=0.8, label=f"{what} {name}")
+            ax.plot(V[low], sign * y3[low], "o", color=color, mfc="none", ms=4, alpha=0.6)
+    fq = np.array([np.nan if r.get("floquet_limit") is None else r["floquet_limit"] for r in rows], dtype=float)
+    if np.any(np.isfinite(fq)):
+        low = np.array([r.get("floquet_status") != "limited" for r in rows])
+        for sign in (1.0, -1.0):
+            ax.plot(V[~low], sign * fq[~low], "D", color="C2", ms=4, label="Floquet limit (triangle wave +-r)"
+                    if sign > 0 else None)
+            ax.plot(V[low], sign * fq[low], "D", color="C2", ms=4, mfc="none")
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("airspeed (m/s)")
     ax.set_ylabel("allowed morphing rate (m/s; + extension, - retraction)")
-    gam = f"{envelope.gamma:g}" if envelope.gamma else f"{envelope.gamma_factor:g} x frozen"
-    dec = f"{envelope.decay:g} 1/s" if envelope.decay is not None else f"{envelope.decay_fraction:g} x frozen"
-    ax.set_title(title or f"{envelope.label} spans {envelope.spans[0]:g}-{envelope.spans[1]:g} m, "
-                 f"decay {dec}, gamma {gam}", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    text = title or envelope.title()
+    ax.set_title("\n".join(textwrap.wrap(text + "; open markers: lower bounds (search limit "
+                                          f"{envelope.search_limit:g} m/s)", 95)), fontsize=8)
+    ax.legend(fontsize=6, loc="lower left", ncol=2)
     ax.grid(alpha=0.3)
     return _finish(fig, path, 120)
 
