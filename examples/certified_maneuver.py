@@ -1,15 +1,18 @@
-"""Certified extension limit at one airspeed, checked by simulating maneuvers at and beyond it.
+"""Certified extension limit at one airspeed, checked by flying the ramp it certifies (and one beyond it).
 
-    python examples/certified_maneuver.py [--speed 100] [--quick]
+    python examples/certified_maneuver.py [--speed 100] [--ramp-time 0.2] [--quick]
 
 1. Build the LPV model of the ASAPP wing (EA 0.33c, spring 100 %) at the airspeed.
-2. Certify the largest extension rate over 6.096-7.62 m (default decay and gamma:
-   half the frozen wing's decay rate, 4x its amplification bound).
-3. Re-certify that rate with the acceleration bound of a smooth ramp, then simulate the
-   ramp with the maneuver module (same basis and lags, its own spline matrices and
-   integrator) at the certified rate and at twice it, from each basis mode's velocity.
-   Report ``max_t |z(t)| exp(alpha t) / |z(0)|`` (the certificate says <= sqrt(gamma))
-   and the measured decay rate of ``|z|`` over the maneuver.
+2. Certify the largest extension rate over the span range for maneuvers that reach their
+   rate in ``--ramp-time`` seconds: each certificate of a box up to ``r`` covers the peak
+   acceleration ``(pi/2) r / ramp_time`` of the half-sine ramp (default specification: half
+   the frozen wing's decay rate, twice its transient-growth bound; both relative to the
+   frozen wing and printed as numbers).
+3. Fly that ramp (``aerostate.schedule.ramp(..., smoothing=ramp_time)``, whose peak acceleration
+   is exactly the one certified; checked) with the maneuver module (same basis and lags, its
+   own spline matrices and integrator) at the certified rate and at twice it, from each basis
+   mode's velocity. Report ``max_t |z(t)| exp(alpha t) / |z(0)|`` (the certificate says at most
+   its amplification bound) and the measured decay rate of ``|z|`` over the maneuver.
 """
 
 from __future__ import annotations
@@ -22,15 +25,14 @@ from functools import partial
 import numpy as np
 
 import aerostate
-from aerostate.lmi import certify, rate_limits
-from aerostate.timedomain import aero_family, simulate
+from aerostate.lmi import rate_limits
 from aerostate.schedule import ramp
+from aerostate.timedomain import aero_family, simulate
 
 
-def measure(lpv_model, fam, rate: float, spans, alpha: float, smoothing: float) -> tuple[float, float]:
+def measure(lpv_model, fam, sched, alpha: float) -> tuple[float, float]:
     """Worst ``max |z| exp(alpha t) / |z0|`` and the slowest fitted decay rate over the basis modes."""
-    sched = ramp(spans[0], spans[1], rate, smoothing=smoothing)
-    Ti = np.linalg.inv(lpv_model.transform(spans[0]))
+    Ti = np.linalg.inv(lpv_model.transform(sched.bounds[0]))
     f, n = lpv_model.free_states, lpv_model.basis.size
     worst_ratio, slowest = 0.0, np.inf
     for k in range(n):
@@ -43,40 +45,52 @@ def measure(lpv_model, fam, rate: float, spans, alpha: float, smoothing: float) 
     return worst_ratio, slowest
 
 
+def certified_ramp(speed: float, ramp_time: float, quick: bool = False):
+    """``(model, rate limits, the certified ramp, its certificate)`` at ``speed`` (the test checks coverage)."""
+    family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    spans = (6.096, 6.6) if quick else (6.096, 7.62)
+    opts = {"modes": 2, "lags": 1, "points": 3} if quick else {}
+    model = aerostate.lpv(family, speed, spans=spans, **opts)
+    [lim] = rate_limits(model, [speed], spans=spans, ramp_time=ramp_time, search_limit=4.0 if quick else 10.0,
+                        tolerance=0.5 if quick else 0.25, simulate=False)
+    if lim.extension_limit is None or lim.extension_limit <= 0:
+        return model, lim, None, None
+    sched = ramp(spans[0], spans[1], lim.extension_limit, smoothing=ramp_time)
+    return model, lim, sched, lim.certificates["extension"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--speed", type=float, default=100.0)
+    p.add_argument("--ramp-time", type=float, default=None, help="time to reach the rate (s), default 0.2 "
+                   "(0.05 with --quick)")
     p.add_argument("--quick", action="store_true", help="small model and span range (the test suite)")
     args = p.parse_args(argv)
-    warnings.simplefilter("ignore")  # cvxpy's "solution may be inaccurate" is re-checked by eigenvalues
+    if args.ramp_time is None:
+        args.ramp_time = 0.05 if args.quick else 0.2
+    warnings.simplefilter("ignore")
     logging.basicConfig(level=logging.WARNING)
-    family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
-    spans = (6.096, 6.6) if args.quick else (6.096, 7.62)
-    opts = {"modes": 2, "lags": 1, "points": 3} if args.quick else {}
-    model = aerostate.lpv(family, args.speed, spans=spans, **opts)
-    [lim] = rate_limits(model, [args.speed], spans=spans, search_limit=4.0 if args.quick else 10.0,
-                        tolerance=0.5 if args.quick else 0.25)
-    print(f"V = {args.speed:g} m/s, {model.free_states} aeroelastic states, spans {spans[0]}-{spans[1]} m: "
-          f"alpha {lim.decay:.3f} 1/s, gamma {lim.gamma:.4g} (frozen needs {lim.gamma_frozen:.4g})")
-    print(f"  certified extension {lim.extension_limit} m/s ({lim.extension_status}), "
-          f"retraction {lim.retraction_limit} m/s ({lim.retraction_status}); {lim.solves} solves, "
-          f"{lim.wall_time:.1f} s")
-    if lim.extension_limit is None or lim.extension_limit <= 0:
+    model, lim, sched, cert = certified_ramp(args.speed, args.ramp_time, args.quick)
+    print(f"V = {args.speed:g} m/s, {model.free_states} aeroelastic states: {lim.spec.words()}")
+    print("  " + lim.statement("extension"))
+    print("  " + lim.statement("retraction"))
+    print(f"  {lim.solves} solves, {lim.wall_time:.1f} s")
+    if sched is None:
         return 0
+    a_ramp = sched.peak_acceleration
+    covered = a_ramp <= cert.acceleration * (1 + 1e-12) and lim.extension_limit <= cert.rates[1]
+    print(f"  the ramp flown: {sched.bounds[0]:g} -> {sched.bounds[1]:g} m at {lim.extension_limit:.3g} m/s, "
+          f"peak |a| {a_ramp:.3g} m/s^2; certificate assumes |a| <= {cert.acceleration:.3g} m/s^2: "
+          + ("covered" if covered else "NOT covered"))
+    fam = aero_family(model.family, sched.bounds, basis=model.basis, points=9)
+    print(f"  {'rate':>6} {'max |z| e^(at)/|z0|':>20} {'bound':>7} {'decay of |z| (1/s)':>19}")
     r = float(lim.extension_limit)
-    smoothing = 0.25 * (spans[1] - spans[0]) / r
-    sched = ramp(spans[0], spans[1], r, smoothing=smoothing)
-    a_max = float(np.max(np.abs(sched.acceleration(np.linspace(0.0, sched.duration, 4001)))))
-    c = certify(model, (0.0, r), spans, lim.decay, lim.gamma, acceleration=a_max)
-    print(f"  with the ramp's acceleration (|a| <= {a_max:.3g} m/s^2): {c.status}, "
-          f"gamma proven {c.gamma_proven:.4g}, sqrt = {np.sqrt(c.gamma_proven):.3g}")
-    fam = aero_family(family, spans, basis=model.basis, points=9)
-    print(f"  {'rate':>6} {'max |z| e^(at)/|z0|':>20} {'decay of |z| (1/s)':>19}")
     for rate in (r, 2.0 * r):
-        ratio, slowest = measure(model, fam, rate, spans, lim.decay, 0.25 * (spans[1] - spans[0]) / rate)
-        tag = "certified" if rate == r else "2x certified"
-        print(f"  {rate:6.2f} {ratio:20.3f} {slowest:19.3f}   {tag}")
-    return 0
+        s = ramp(sched.bounds[0], sched.bounds[1], rate, smoothing=min(args.ramp_time, 0.5 * (sched.bounds[1] - sched.bounds[0]) / rate))
+        ratio, slowest = measure(model, fam, s, lim.decay)
+        tag = "certified" if rate == r else "2x the certified rate: not certified"
+        print(f"  {rate:6.2f} {ratio:20.3f} {np.sqrt(cert.gamma_proven):7.3g} {slowest:19.3f}   {tag}")
+    return 0 if covered else 1
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """The structured SDP solver of the certificates (aerostate.lmi.ipm) against independent references.
 
-References, none of them the code under test: today's ``aerostate.lmi.certificate.solve_grid`` (cvxpy +
-Clarabel, for the problem builder), Clarabel on the same SDP (the project's reference
+References, none of them the code under test: an independent statement of the certificate SDP
+in cvxpy from the model's public ``A(L, r, a)`` (``reference_sdp`` below, for the problem builder),
+Clarabel on the same SDP (the project's reference
 solver), each solver's rigorous dual bound against the other's primal value, and
 eigenvalues computed here (a dense span/rate check of the returned Lyapunov matrices).
 """
@@ -16,7 +17,6 @@ import pytest
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi.certificate import solve_grid as _solve
 from aerostate.lmi.ipm import solve_structured
 from aerostate.lmi.sdp import SDPProblem, build_problem
 from aerostate.lmi.sdp_reference import solve_clarabel
@@ -93,21 +93,58 @@ def assert_agree(s, c):
 # The builder states today's SDP
 # -------------------------------------------------------------------------------------
 
+def reference_sdp(model, rates, grid, decay, gamma, acceleration, margin):
+    """The certificate SDP stated directly in cvxpy (independent of ``build_problem``); returns
+    ``(number of condition LMIs, number of scalar unknowns, optimal margin or gamma_min)``.
+
+    Piecewise-affine ``P`` on ``grid``; the conditions ``A'P + PA + 2 alpha P + r dP/dL`` (time in
+    units of ``1/omega_ref``) at every grid span with each neighbouring slope and at each
+    interval's mid-point, at the rate-triangle vertices and the accelerations ``+-a_max``.
+    """
+    import cvxpy as cp
+
+    f, w = model.free_states, model.omega_ref
+    g = np.asarray(grid, dtype=float)
+    r_lo, r_hi = rates
+    verts = {(r_lo, r_lo ** 2), (r_hi, r_hi ** 2), (0.5 * (r_lo + r_hi), r_lo * r_hi)}
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    P = [cp.Variable((f, f), symmetric=True) for _ in g]
+    s = cp.Variable()
+    I = np.eye(f)
+    cons = [Pk >> I for Pk in P] + [Pk << (gamma * I if gamma is not None else s * I) for Pk in P]
+    samples = [(g[k], P[k], [(k - 1, k)] * (k > 0) + [(k, k + 1)] * (k < g.size - 1)) for k in range(g.size)]
+    samples += [(0.5 * (g[k] + g[k + 1]), 0.5 * (P[k] + P[k + 1]), [(k, k + 1)]) for k in range(g.size - 1)]
+    count = 0
+    for L, Ps, slopes in samples:
+        for v1, v2 in sorted(verts):
+            for a in accs:
+                A = (model.A(L, 0.0, 0.0) + v1 * (model.A(L, 1.0) - model.A(L, -1.0)) / 2
+                     + v2 * (model.A(L, 1.0) + model.A(L, -1.0) - 2 * model.A(L, 0.0)) / 2
+                     + a * (model.A(L, 0.0, 1.0) - model.A(L, 0.0, 0.0)))[:f, :f] / w
+                for i, j in (slopes if v1 != 0 else slopes[:1]):
+                    X = A.T @ Ps + Ps @ A + 2 * (decay / w) * Ps + (v1 / w) * (P[j] - P[i]) / (g[j] - g[i])
+                    X = 0.5 * (X + X.T)
+                    cons.append(X << (s * I if gamma is not None else -margin * I))
+                    count += 1
+    if gamma is not None:
+        cons.append(s >= -1.0)
+    cp.Problem(cp.Minimize(s), cons).solve(solver=cp.CLARABEL)
+    return count, g.size * f * (f + 1) // 2 + 1, float(s.value)
+
+
 @pytest.mark.parametrize("V, rates, decay, gamma, acc", [
     (150.0, (0.0, 5.0), 0.5, GAMMA, 1.0),   # margin form with decay and acceleration samples
     (150.0, (-4.0, 3.0), 0.0, None, 0.0),   # gamma form, a box across zero (three rate vertices)
 ])
-def test_builder_reproduces_the_sdp_of_lmi_solve(small, V, rates, decay, gamma, acc):
+def test_builder_states_the_certificate_sdp(small, V, rates, decay, gamma, acc):
     m = small[V]
     p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
-    ref = _solve(m, rates, m.spans, decay, gamma, acc, MARGIN)
-    assert p.blocks == ref.solver["lmis"]
-    assert p.variables == ref.solver["variables"]
+    lmis, variables, want = reference_sdp(m, rates, m.spans, decay, gamma, acc, MARGIN)
+    assert p.blocks == lmis
+    assert p.variables == variables
     c = solve_clarabel(p)
     assert c.status == "optimal", c.message
-    want = ref.solver["grid_margin"] if gamma is not None else ref.solver["gamma_min"]
-    # the same SDP and solver, stated with other vectorisations: equal to Clarabel's accuracy
-    # (the gamma case ends "optimal_inaccurate" in solve_clarabel, 1.8e-5 relative off _solve)
+    # the same SDP stated twice and solved by the same solver: equal to Clarabel's accuracy
     assert abs(c.value - want) <= TOL * max(1.0, abs(want)), (c.value, want)
     assert abs(solve_structured(p).value - want) <= TOL * max(1.0, abs(want))
 

@@ -405,7 +405,7 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
                 return spec(np.nan), worst_re, None, big, st
             g0 = big.gamma_proven
         gamma = s["gamma_factor"] * max(g0, 1.0)
-        notes.append(f"growth bound sqrt({s['gamma_factor']:g}) x the frozen wing's {np.sqrt(max(g0, 1.0)):.3g}x")
+        notes.append(f"growth bound {np.sqrt(s['gamma_factor']):.3g} x the frozen wing's {np.sqrt(max(g0, 1.0)):.3g}x")
     else:
         gamma = s["gamma"]
     counter[0] += 1

@@ -137,13 +137,16 @@ def _refined_max(system, tr, decay: float, peaks: int = 4, samples: int = 8) -> 
     best_k = int(np.argmax(g))
     best = (float(g[best_k]), float(tr.t[best_k]))
     inner = np.flatnonzero((g[1:-1] >= g[:-2]) & (g[1:-1] >= g[2:])) + 1
-    cand = [int(k) for k in inner[np.argsort(-g[inner])][:peaks]]
+    cand = sorted(int(k) for k in inner[np.argsort(-g[inner])][:peaks])
     h = float(tr.t[1] - tr.t[0])
+    Phi, t_at = np.eye(tr.matrix.shape[0]), 0.0  # resumed from one candidate to the next: one pass in all
     for k in cand:
         t0 = float(tr.t[k - 1])
-        Phi0 = transition_matrix(system, t0, h * (1 + 1e-12)).matrix if k > 1 else np.eye(tr.matrix.shape[0])
+        if t0 > t_at:
+            Phi = transition_matrix(lambda s, a=t_at: system(a + s), t0 - t_at, h * (1 + 1e-9)).matrix @ Phi
+            t_at = t0
         for tau in np.linspace(0.0, 2 * h, 2 * samples + 1)[1:]:
-            P = transition_matrix(lambda s, t0=t0: system(t0 + s), tau, tau).matrix @ Phi0
+            P = transition_matrix(lambda s, t0=t0: system(t0 + s), tau, tau).matrix @ Phi
             v = float(np.linalg.norm(P, 2) * math.exp(decay * (t0 + tau)))
             if v > best[0]:
                 best = (v, t0 + tau)
@@ -189,7 +192,7 @@ def transit_growth(model, rate: float, spans: tuple[float, float] | None = None,
 
 
 def scan_limit(growth_at, amplification: float, search_limit: float, tolerance: float,
-               scan: int = 8, low: float | None = None) -> Limit:
+               scan: int = 5, low: float | None = None) -> Limit:
     """The smallest rate at which ``growth_at(rate) > amplification``: a scan upwards, then bisection.
 
     The scan visits ``low`` (default ``search_limit / scan``) and ``scan`` equally spaced rates up to
@@ -222,7 +225,8 @@ def scan_limit(growth_at, amplification: float, search_limit: float, tolerance: 
 
 
 def transit_limit(model, direction: int, spans=None, decay: float = 0.0, amplification: float = np.inf,
-                  search_limit: float = 10.0, tolerance: float = 0.25, scan: int = 8) -> Limit:
+                  search_limit: float = 10.0, tolerance: float = 0.25, scan: int = 5,
+                  low: float | None = None) -> Limit:
     """The simulated one-way limit: the smallest constant rate whose transit breaks the specification.
 
     ``direction`` +1 (extension) or -1 (retraction); the specification is met when
@@ -231,7 +235,7 @@ def transit_limit(model, direction: int, spans=None, decay: float = 0.0, amplifi
     if direction not in (1, -1):
         raise InvalidParameterError("direction", direction, "+1 (extension) or -1 (retraction)", "transit_limit")
     return scan_limit(lambda r: transit_growth(model, direction * r, spans, decay).value, amplification,
-                      search_limit, tolerance, scan)
+                      search_limit, tolerance, scan, low)
 
 
 def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[NDArray[np.complex128], float]:
@@ -253,7 +257,7 @@ def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[
 
 
 def floquet_limit(model, spans=None, decay: float = 0.0, search_limit: float = 10.0, tolerance: float = 0.25,
-                  scan: int = 8) -> Limit:
+                  scan: int = 5, low: float | None = None) -> Limit:
     """The largest ``r`` of the triangle wave at ``+-r`` whose spectral radius stays below ``exp(-decay T)``.
 
     Reported through :func:`scan_limit` on ``rho(r) e^{decay T(r)}`` against 1 (``evaluations``
@@ -264,7 +268,7 @@ def floquet_limit(model, spans=None, decay: float = 0.0, search_limit: float = 1
         mu, T = floquet(model, r, spans)
         return float(np.max(np.abs(mu)) * math.exp(decay * T))
 
-    return scan_limit(ratio, 1.0, search_limit, tolerance, scan)
+    return scan_limit(ratio, 1.0, search_limit, tolerance, scan, low)
 
 
 def frozen_growth(model, spans=None, decay: float = 0.0, horizon: float = 0.5, step: float = 2e-3,

@@ -218,7 +218,7 @@ def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: s
     import textwrap
 
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.6, 5.4))
+    fig, ax = plt.subplots(figsize=(7.6, 6.4))
     rows = envelope.records()
     V = np.array([r["speed"] for r in rows], dtype=float)
 
@@ -267,7 +267,7 @@ def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: s
     text = title or envelope.title()
     ax.set_title("\n".join(textwrap.wrap(text + "; open markers: lower bounds (search limit "
                                           f"{envelope.search_limit:g} m/s)", 95)), fontsize=8)
-    ax.legend(fontsize=6, loc="lower left", ncol=2)
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, frameon=False)
     ax.grid(alpha=0.3)
     return _finish(fig, path, 120)
 

@@ -192,70 +192,58 @@ def time_varying_section(out: Path) -> list[str]:
     return lines
 
 
-#: The report's LPV envelopes: wings (outboard EA, spring GJ) and airspeeds as fractions of the
-#: lowest rate-0 p-k flutter speed over the span range.
-REPORT_LPV = {"wings": ((0.33, 1.0),), "speed_fractions": (0.85, 0.99), "spans": (6.096, 7.62)}
+#: The report's LPV envelopes: the two wings of the issue, airspeeds as fractions of each wing's lowest
+#: rate-0 p-k flutter speed over the span range (denser near it), and one absolute specification.
+REPORT_LPV = {"wings": ((0.33, 1.0), (0.13, 0.01)),
+              "fractions": (0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.95, 0.97, 0.98, 0.99, 1.0, 1.02, 1.04),
+              "spans": (6.096, 7.62), "decay": 0.5, "amplification": 20.0, "ramp_time": 0.2, "search_limit": 10.0}
+
+
+def _fmt_limit(x, status) -> str:
+    """A limit for the tables: '>=' marks a lower bound (nothing limited up to the search limit), 'none' no rate."""
+    if x is None:
+        return "none" if status in ("no stable rate", "frozen not certified") else "-"
+    return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
 
 def lpv_section(out: Path) -> list[str]:
-    """Certified morphing envelopes (LMI rate limits) beside the frozen-time limits."""
-    import json
-    from functools import partial
-
-    from ..lmi.envelope import morphing_envelope, sdp_pool
-    from ..wing import asapp
+    """Certified morphing envelopes (LMI rate limits) beside the simulated and frozen-time limits."""
+    from ..studies.envelope import EnvelopeConfig, run_envelopes
     from .plots import plot_envelope
 
     lpv_dir = out / "lpv"
     lpv_dir.mkdir(parents=True, exist_ok=True)
-    lo, hi = REPORT_LPV["spans"]
+    c = REPORT_LPV
+    cfg = EnvelopeConfig(wings=c["wings"], fractions=c["fractions"], spans=c["spans"], decay=c["decay"],
+                         amplification=c["amplification"], ramp_time=c["ramp_time"], search_limit=c["search_limit"])
+    run = run_envelopes(lpv_dir, cfg, workers=2, progress=False)
     lines = ["## LPV model and certified rate limits", "",
-             ("LMI certificates (cvxpy + Clarabel) on the LPV model scheduled on span and rate (default model: 3 "
-              "modes x (2 + 2 Roger lags) = 12 aeroelastic states on 5 grid spans; docs/lpv.md). At each airspeed: "
-              "the largest extension and retraction rate for which every maneuver in the span range keeps half the "
-              "frozen wing's decay rate with at most 4x its amplification bound, beside the frozen-time limits "
-              "(LPV eigenvalues at constant rate; p-k: the rate at which the frozen wing flutters). '>=' marks "
-              "'certified to search limit' (10 m/s), a lower bound. Shown: one wing at two airspeeds (85 and 99 % of "
-              "its lowest rate-0 p-k flutter speed over the span range; a rate limit costs 4-11 SDP solves of 2-10 s "
-              "each, docs/lpv.md section 5). Other wings and airspeeds: "
-              "`aerostate rate-limits --outboard-ea E --spring-gj G --speeds LO:HI:N --plot envelope.png`."), "",
-             "| wing | V (m/s) | V / V_f | certified ext / ret (m/s) | frozen LPV ext / ret | frozen p-k ext / ret "
-             "| alpha (1/s) | gamma | solves | status |", "|---|---|---|---|---|---|---|---|---|---|"]
-
-    def fmt(x, st=""):
-        capped = st == "certified to search limit" or (st == "frozen" and x is not None and x >= 10.0)
-        return "-" if x is None else (">=" if capped else "") + f"{x:.2f}"
-
-    for ea, gj in REPORT_LPV["wings"]:
-        family = partial(asapp, outboard_ea=ea, spring_gj=gj)
-        vf = min(flutter(family(L)).flutter_speed for L in (lo, 0.5 * (lo + hi), hi))
-        speeds = [round(f * vf, 2) for f in REPORT_LPV["speed_fractions"]]
+             ("LMI certificates (structured interior-point solver, docs/sdp-solver.md) on the LPV model scheduled on "
+              "span and rate (3 modes x (2 + 2 Roger lags) = 12 aeroelastic states on 5 grid spans; docs/lpv.md). "
+              f"Specification: {cfg.words()}; a maneuver reaching its rate r in {c['ramp_time']:g} s has |a| <= "
+              f"(pi/2) r / {c['ramp_time']:g} s, and every certificate covers that acceleration. At each airspeed: "
+              "the largest certified extension and retraction rate, the simulated one-way limit of the same LPV model "
+              "(the smallest constant rate whose transit through the span range breaks the specification, worst "
+              "initial state), and the frozen-time limits (LPV eigenvalues at constant rate; p-k: the rate at which "
+              "the frozen wing flutters). '>=' marks a lower bound (nothing limits up to the search limit, "
+              f"{c['search_limit']:g} m/s); 'none': the frozen wing itself does not meet the specification."), "",
+             (f"{sum(len(e.rows) for e in run.envelopes)} airspeeds in {run.wall_time:.1f} s ({run.computed} computed, "
+              f"{run.reused} reused from `lpv/cases`; records in `lpv/envelope.json`). Other wings and "
+              "specifications: `aerostate rate-limits --outboard-ea E --spring-gj G --decay A --amplification B "
+              "--ramp-time T --plot envelope.png` (docs/lpv.md)."), ""]
+    for env, vf, (ea, gj) in zip(run.envelopes, run.flutter_speeds, cfg.wings):
         tag = f"ea{ea:g}_gj{gj:g}"
-        cache = lpv_dir / f"envelope_{tag}.json"
-        key = {"speeds": speeds, "spans": [lo, hi]}
-        records = None
-        if cache.exists():
-            data = json.loads(cache.read_text())
-            if data.get("key") == key:
-                records = data["records"]
-        if records is None:
-            with sdp_pool(2) as ex:
-                env = morphing_envelope(family, speeds, spans=(lo, hi), executor=ex,
-                                        label=f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ")
-            plot_envelope(env, lpv_dir / f"envelope_{tag}.png")
-            records = env.records()
-            cache.write_text(json.dumps({"key": key, "records": records}, default=float, indent=1))
-        for r in records:
-            lines.append(
-                f"| EA {ea:g}c, GJ {100 * gj:g} % | {r['speed']:.1f} | {r['speed'] / vf:.2f} | "
-                f"{fmt(r['extension_limit'], r['extension_status'])} / {fmt(r['retraction_limit'], r['retraction_status'])} | "
-                f"{fmt(r['frozen_ss_extension'], 'frozen')} / {fmt(r['frozen_ss_retraction'], 'frozen')} | "
-                f"{fmt(r['frozen_pk_extension'], 'frozen')} / {fmt(r['frozen_pk_retraction'], 'frozen')} | "
-                f"{_fmt(r['decay'], 2)} | {'-' if r['gamma'] is None else format(r['gamma'], '.4g')} | "
-                f"{r['solves']} | {r['status']} |")
-    lines.append("")
-    lines += [f"![envelope EA {ea:g} GJ {gj:g}](lpv/envelope_ea{ea:g}_gj{gj:g}.png)" for ea, gj in REPORT_LPV["wings"]]
-    lines.append("")
+        plot_envelope(env, lpv_dir / f"envelope_{tag}.png")
+        lines += [f"### {env.label} (lowest frozen p-k flutter speed over the span range {vf:.2f} m/s)", "",
+                  "| V (m/s) | V / V_f | certified ext / ret (m/s) | simulated transit ext / ret | frozen LPV ext / ret "
+                  "| frozen p-k ext / ret | solves | status |", "|---|---|---|---|---|---|---|---|"]
+        for r in env.records():
+            pair = [" / ".join(_fmt_limit(r.get(k.format(d)), r.get(s_.format(d))) for d in ("extension", "retraction"))
+                    for k, s_ in (("{}_limit", "{}_status"), ("simulated_{}_limit", "simulated_{}_status"),
+                                  ("frozen_ss_{}", "frozen_ss_{}_status"), ("frozen_pk_{}", "frozen_pk_{}_status"))]
+            lines.append(f"| {r['speed']:.2f} | {r['speed'] / vf:.2f} | " + " | ".join(pair)
+                         + f" | {r['solves']} | {r['status']} |")
+        lines += ["", f"![envelope {env.label}](lpv/envelope_{tag}.png)", ""]
     return lines
 
 

@@ -1,0 +1,171 @@
+"""Certificates and rate limits by the structured solver against the Clarabel reference (issue 15).
+
+The reference is Clarabel through cvxpy on the same SDP (the project's reference solver);
+every certified box is re-checked by eigenvalues computed here, not by the solvers. Also:
+the stated fallback to Clarabel when the structured solver fails, the gamma-minimisation
+that used to crash when infeasible, and early termination giving the full solve's verdict.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import partial
+
+import numpy as np
+import pytest
+
+import aerostate
+from aerostate.errors import InvalidParameterError
+from aerostate.lmi import certify, rate_limits
+from aerostate.lmi.certificate import initial_grid, solve_grid
+from aerostate.lmi.sdp import SDPResult
+
+FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+# the Clarabel path stops "AlmostSolved" up to ~1e-4 above the optimum (docs/sdp-solver.md)
+TOL = 2e-4
+
+
+@pytest.fixture(scope="module")
+def small():
+    """6 free states on 5 grid spans over 6.096-6.858 m (its certificates pass the dense check)."""
+    return aerostate.lpv(FAM, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=5)
+
+
+@pytest.fixture(scope="module")
+def default116():
+    return aerostate.lpv(FAM, 116.0)
+
+
+def dense_margin(model, cert, per_interval=9, n_rates=9):
+    """Largest eigenvalue of A'P + PA + r dP/dL + 2 alpha P over spans and rates, computed here."""
+    f = model.free_states
+    worst = -np.inf
+    lo, hi = cert.spans
+    accs = (0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)
+    for L in np.linspace(lo, hi, per_interval * (cert.grid.size - 1) + 1):
+        P, dP = cert.lyapunov(L)
+        for r in np.linspace(*cert.rates, n_rates):
+            for a in accs:
+                A = model.A(L, r, a)[:f, :f]
+                M = A.T @ P + P @ A + r * dP + 2 * cert.alpha * P
+                worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
+    return worst
+
+
+@pytest.mark.parametrize("rates, decay, gamma, acc", [
+    ((0.0, 3.0), 0.0, 1e3, 0.0),      # feasible
+    ((-3.0, 0.0), 0.5, 1e3, 5.0),     # feasible with decay and acceleration samples
+    ((0.0, 3.0), 0.0, 1.5, 0.0),      # infeasible: the bound is far too small
+])
+def test_structured_and_clarabel_certify_alike(small, rates, decay, gamma, acc):
+    s = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, early=False)
+    c = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, solver="clarabel")
+    assert s.status == c.status, (s.message, c.message)
+    assert s.solver["solver"] == "structured" and c.solver["solver"] == "clarabel"
+    if s.feasible:
+        assert dense_margin(small, s) < 0 and dense_margin(small, c) < 0
+        assert s.gamma_proven <= gamma * (1 + 1e-6)
+    assert abs(s.solver["grid_margin"] - c.solver["grid_margin"]) <= TOL * max(1.0, abs(c.solver["grid_margin"]))
+
+
+def test_twelve_states_agree_and_early_termination_keeps_the_verdict(default116):
+    full = certify(default116, (0.0, 5.0), gamma=1e3, early=False)
+    early = certify(default116, (0.0, 5.0), gamma=1e3)
+    ref = certify(default116, (0.0, 5.0), gamma=1e3, solver="clarabel")
+    assert full.status == early.status == ref.status == "feasible"
+    assert abs(full.solver["grid_margin"] - ref.solver["grid_margin"]) <= TOL
+    assert early.solver["early"] and early.solver["iterations"] < full.solver["iterations"]
+    assert dense_margin(default116, early) < 0 and early.gamma_proven <= 1e3 * (1 + 1e-9)
+    assert "every extension in 6.096-7.62 m at up to 5 m/s" in early.statement()
+
+
+def test_borderline_boxes_get_the_same_verdict(default116):
+    """Either side of the 116 m/s retraction limit of a tight specification: same verdicts."""
+    for box in ((-6.0, 0.0), (-9.0, 0.0)):
+        s = certify(default116, box, decay=0.6, gamma=300.0)
+        c = certify(default116, box, decay=0.6, gamma=300.0, solver="clarabel")
+        assert s.status == c.status, (box, s.message, c.message)
+
+
+def test_ill_scaled_basis_same_certificate():
+    """Basis vectors scaled by 1e-4 and 1e4: the energy coordinates undo it, both solvers certify."""
+    m0 = aerostate.lpv(FAM, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=5)
+    bad = replace(m0.basis, vectors=m0.basis.vectors * np.array([1e-4, 1e4]))
+    m = aerostate.lpv(FAM, 90.0, spans=(6.096, 6.858), basis=bad, modes=2, lags=1, points=5)
+    for solver in ("structured", "clarabel"):
+        c = certify(m, (0.0, 3.0), gamma=1e3, solver=solver)
+        assert c.status == "feasible", (solver, c.message)
+
+
+def test_gamma_minimisation_reports_infeasible_instead_of_crashing():
+    """The documented case (6 states, 100 m/s, box (0, 5), decay 0.5, acceleration 2): no TypeError."""
+    m = aerostate.lpv(FAM, 100.0, modes=2, lags=1, points=3)
+    for solver in ("structured", "clarabel"):
+        c = solve_grid(m, (0.0, 5.0), initial_grid(m, (6.096, 7.62)), 0.5, None, 2.0, 1e-6, solver=solver)
+        assert c.status in ("infeasible", "solver_failed"), c.message
+        assert c.solver["gamma_min"] is None and np.isnan(c.gamma)
+    assert certify(m, (0.0, 5.0), decay=0.5, gamma=None, acceleration=2.0).status == "infeasible"
+
+
+def _failed(*args, **kwargs) -> SDPResult:
+    return SDPResult("failed", None, np.nan, None, -np.inf, 3, 0.0, "forced failure", "structured")
+
+
+def test_a_failed_structured_solve_falls_back_to_clarabel_and_says_so(small, monkeypatch):
+    import aerostate.lmi.solver as solver_module
+
+    monkeypatch.setattr(solver_module, "solve_structured", _failed)
+    c = certify(small, (0.0, 3.0), gamma=1e3)
+    assert c.status == "feasible"
+    assert c.solver["solver"] == "clarabel (fallback)" and "forced failure" in c.solver["fallback"]
+    assert "solved by Clarabel instead" in c.message
+    assert dense_margin(small, c) < 0
+
+
+def test_both_solvers_failing_is_a_solver_failure_not_an_infeasibility(small, monkeypatch):
+    import cvxpy as cp
+
+    import aerostate.lmi.solver as solver_module
+
+    def boom(self, *a, **k):
+        raise cp.error.SolverError("forced")
+
+    monkeypatch.setattr(solver_module, "solve_structured", _failed)
+    monkeypatch.setattr(cp.Problem, "solve", boom)
+    c = certify(small, (0.0, 1.0))
+    assert c.status == "solver_failed" and "forced" in c.message and "structured solver failed" in c.message
+    c = certify(small, (0.0, 1.0), solver="clarabel")
+    assert c.status == "solver_failed" and "forced" in c.message
+
+
+def test_rate_limits_of_both_solvers_agree_within_the_tolerance(small):
+    kw = dict(spans=(6.096, 6.858), decay=1.0, gamma=60.0, search_limit=6.0, tolerance=0.5, simulate=False)
+    [s] = rate_limits(small, [90.0], **kw)
+    [c] = rate_limits(small, [90.0], solver="clarabel", early=False, **kw)
+    for d in ("extension", "retraction"):
+        ls, ss = s.limit(d)
+        lc, sc = c.limit(d)
+        assert ss == sc and abs(ls - lc) <= 0.5 + 1e-9, (d, ls, lc)
+    [i] = rate_limits(small, [90.0], early=False, search="illinois", **kw)
+    assert abs(i.extension_limit - s.extension_limit) <= 0.5 + 1e-9
+
+
+@pytest.mark.parametrize("kw, field", [
+    ({"solver": "cvxopt"}, "solver"), ({"early": "yes"}, "early"), ({"search": "newton"}, "search"),
+    ({"search": "illinois"}, "search"), ({"amplification": 0.5}, "amplification"),
+    ({"amplification": 10.0, "gamma": 100.0}, "amplification"), ({"ramp_time": 0.0}, "ramp_time"),
+    ({"ramp_time": 0.1, "acceleration": 5.0}, "ramp_time"), ({"simulate": 1}, "simulate"),
+    ({"models": 3}, "models"),
+])
+def test_new_rate_limit_arguments_are_validated(small, kw, field):
+    source = {} if "models" in kw else {"model_or_family": small}
+    with pytest.raises(InvalidParameterError) as exc:
+        rate_limits(speeds=[90.0], spans=(6.096, 6.858), **source, **kw)
+    assert exc.value.field == field
+
+
+def test_certify_validates_solver_and_early(small):
+    with pytest.raises(InvalidParameterError, match="solver"):
+        certify(small, (0.0, 1.0), solver="mosek")
+    with pytest.raises(InvalidParameterError, match="early"):
+        certify(small, (0.0, 1.0), early=1)
