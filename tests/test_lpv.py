@@ -137,7 +137,7 @@ def test_solver_failure_is_not_reported_as_infeasible(small, monkeypatch):
         raise cp.error.SolverError("forced")
 
     monkeypatch.setattr(cp.Problem, "solve", boom)
-    c = certify(small, rates=(0.0, 1.0))
+    c = certify(small, rates=(0.0, 1.0), solver="clarabel")
     assert c.status == "solver_failed" and "forced" in c.message
 
 
@@ -190,7 +190,7 @@ def test_rate_limits_statuses(small):
     [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
     assert high.status == "no stable rate" and high.extension_limit is None
     [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
-    assert tight.status == "frozen not certified" and "raise gamma" in tight.message
+    assert tight.status == "frozen not certified" and "raise the amplification bound" in tight.message
     coarse = lpv(FAM, 116.0, modes=2, lags=1, points=3)   # stable at 33 spans, no common P on 3 spans
     [nop] = rate_limits(coarse, [116.0])
     assert nop.status == "frozen not certified" and nop.frozen_growth < 0
@@ -198,6 +198,10 @@ def test_rate_limits_statuses(small):
     assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
         rate_limits(small, [100.0])
+    with pytest.raises(InvalidParameterError, match="grid="):
+        rate_limits(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5))
+    with pytest.raises(InvalidParameterError, match="grid="):
+        certify(small, spans=np.linspace(6.111, 6.8, 5))
 
 
 def test_cli_rate_limits_json(capsys):

@@ -164,10 +164,10 @@ def worst_profile(model, direction: int, rate: float, spans=None, decay: float =
                   nodes: int = 8, dwells=DWELLS, starts: int = 3, sweeps: int = 3, sample: float = 5e-4) -> Profile:
     """The largest ``max_t |Phi(t, 0)| e^{alpha t}`` found over bang-bang profiles in the box (module docstring).
 
-    Coordinate ascent: from each of the ``starts`` start nodes whose plain transit is worst,
-    every node in turn takes the best of "pass through" and "stop with each dwell of
-    ``dwells``" (the start node: each dwell), for at most ``sweeps`` sweeps or until a sweep
-    gains less than 0.1 %.
+    Coordinate ascent: from each of the ``starts`` start nodes whose plain transit is worst
+    (and from the far end, where only dwells remain), every node in turn takes the best of
+    "pass through" and "stop with each dwell of ``dwells``" (the start node: each dwell), for
+    at most ``sweeps`` sweeps or until a sweep gains less than 0.1 %.
 
     Examples
     --------
@@ -189,13 +189,13 @@ def worst_profile(model, direction: int, rate: float, spans=None, decay: float =
     N = int(nodes)
     with blas_threads(1):
         first = sorted(((S.evaluate(j, {N: 0}), j) for j in range(N)), key=lambda x: -x[0][0])
-        found = []
-        for (g0, j0) in first[:starts]:
-            found.append(_ascend(S, j0, N, g0, sweeps))
+        # the best few starts, and a start at the far end (dwells only: the frozen wing there)
+        found = [_ascend(S, j0, N, g0, sweeps) for g0, j0 in first[:starts]]
+        found.append(_ascend(S, N, N, (1.0, 0.0), sweeps))
     (g, t), j0, stops = max(found, key=lambda x: x[0][0])
     x = S.x
     listed = tuple((float(x[k]), S.sample * n) for k, n in sorted(stops.items()) if k == j0 or n or acceleration)
-    transit = first[[j for _, j in first].index(j0)][0][0]
+    transit = first[[j for _, j in first].index(j0)][0][0] if j0 < N else 1.0
     what = (f"{'extension' if direction > 0 else 'retraction'} at {rate:.3g} m/s from {x[j0]:.4g} m, stops "
             + ", ".join(f"{L:.4g} m for {1e3 * d:.0f} ms" for L, d in listed))
     return Profile(g, t, float(rate), int(direction), float(acceleration), listed, transit, S.evaluations, what)

@@ -1,0 +1,228 @@
+"""Numbers of docs/lpv.md (keys ``lpv.*``).
+
+The expensive ones (certificates, rate-limit searches, simulated truth) are ``slow=True`` and
+computed once per group, cached as JSON under the system temporary directory
+(``aerostate-docs-numbers/``, keyed by the group's settings and the aerostate version), so
+``python -m docs.numbers --write`` and ``--check`` share them. Timings are never generated:
+docs/lpv.md states them as measured, noisy figures or as ratios from the benchmarks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tempfile
+from functools import lru_cache, partial
+from pathlib import Path
+
+import numpy as np
+
+import aerostate
+
+from . import number
+
+FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+SPANS = (6.096, 7.62)
+#: The report's absolute specification (aerostate/report/sections.py REPORT_LPV).
+ABS = {"decay": 0.5, "amplification": 20.0, "ramp_time": 0.2}
+#: Airspeeds of the relative-spec table (the old section 4 table) and of the truth table.
+REL_SPEEDS = (100.0, 108.0, 113.0, 116.0, 118.0)
+TRUTH_SPEEDS = (71.83, 113.72, 116.12, 117.32)
+#: The truth is searched further than the certificates (10 m/s) so that it has numbers to compare with.
+TRUTH_LIMIT = 30.0
+
+
+def _cache(name: str, settings: dict, compute):
+    """``compute()`` cached as JSON under the temp dir, keyed by ``name``, ``settings`` and the version."""
+    key = hashlib.sha256(json.dumps({"v": aerostate.__version__, "n": name, **settings}, sort_keys=True,
+                                    default=str).encode()).hexdigest()[:12]
+    path = Path(tempfile.gettempdir()) / "aerostate-docs-numbers" / f"lpv-{name}-{key}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    value = compute()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(value))
+    tmp.replace(path)
+    return value
+
+
+# ---------------------------------------------------------------------------------------------
+# interpolation error of the LPV model (fast enough without a cache: three model builds)
+# ---------------------------------------------------------------------------------------------
+
+@lru_cache(maxsize=None)
+def _interp(points: int, interpolation: str) -> dict:
+    return aerostate.lpv(FAM, 115.0, points=points, interpolation=interpolation).interpolation_error
+
+
+for _n in (3, 5, 9):
+    for _kind in ("cubic", "linear"):
+        number(f"lpv.interp.{_n}.{_kind}.A", fmt="{:.2g}", rel=0.05)(
+            lambda n=_n, k=_kind: _interp(n, k)["A"])
+        number(f"lpv.interp.{_n}.{_kind}.eig", fmt="{:.2g}", rel=0.05)(
+            lambda n=_n, k=_kind: 100 * _interp(n, k)["eig"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the relative specification: frozen bounds, solves, the rate-limit table
+# ---------------------------------------------------------------------------------------------
+
+def _relative_row(V: float) -> dict:
+    from aerostate.lmi import frozen_limits
+
+    m = aerostate.lpv(FAM, V)
+    [r] = aerostate.rate_limits(m, [V], spans=SPANS)
+    fz = frozen_limits(m, SPANS, r.decay, r.search_limit)
+    c = r.certificates.get("extension") or r.certificates.get("frozen")
+    return {**r.as_dict(), "frozen_ss": fz, "refinements": None if c is None else c.solver.get("refinements")}
+
+
+@lru_cache(maxsize=None)
+def relative() -> dict:
+    return _cache("relative", {"speeds": REL_SPEEDS}, lambda: {str(V): _relative_row(V) for V in REL_SPEEDS})
+
+
+@lru_cache(maxsize=None)
+def gamma_frozen_scan() -> dict:
+    """Smallest amplification bound of the frozen wing (rate 0, relative decay) on a 2 m/s airspeed grid."""
+    from aerostate.lmi.certificate import initial_grid, solve_grid
+
+    def compute():
+        out = {}
+        for V in np.arange(100.0, 118.1, 2.0):
+            m = aerostate.lpv(FAM, float(V))
+            worst = max(float(np.max(m.frozen_eigenvalues(L).real)) for L in np.linspace(*SPANS, 33))
+            c = solve_grid(m, (0.0, 0.0), initial_grid(m, SPANS), -0.5 * worst, None, 0.0, 1e-6)
+            out[f"{V:g}"] = c.solver.get("gamma_min")
+        return out
+    return _cache("gamma-frozen", {"grid": "100:118:2"}, compute)
+
+
+@lru_cache(maxsize=None)
+def frozen_118() -> dict:
+    """The frozen-wing certificate at 118 m/s (relative spec): refinements and grid spans it needed."""
+    def compute():
+        [r] = aerostate.rate_limits(FAM, [118.0], spans=SPANS, simulate=False)
+        c = r.certificates["extension"]
+        return {"refinements": c.solver["refinements"], "grid": int(c.grid.size)}
+    return _cache("frozen-118", {}, compute)
+
+
+def _rel(V: float, key: str):
+    return relative()[str(V)][key]
+
+
+for _V in REL_SPEEDS:
+    _t = f"{_V:g}"
+    number(f"lpv.rel.{_t}.maxre", fmt="{:.2f}", rel=0.01, slow=True)(lambda V=_V: _rel(V, "frozen_growth"))
+    number(f"lpv.rel.{_t}.alpha", fmt="{:.2f}", rel=0.01, slow=True)(lambda V=_V: _rel(V, "decay"))
+    number(f"lpv.rel.{_t}.amp", fmt="{:.1f}", rel=0.02, slow=True)(lambda V=_V: math.sqrt(_rel(V, "gamma")))
+    number(f"lpv.rel.{_t}.ext", fmt="{}", slow=True)(lambda V=_V: _limit_text(relative()[str(V)], "extension"))
+    number(f"lpv.rel.{_t}.ret", fmt="{}", slow=True)(lambda V=_V: _limit_text(relative()[str(V)], "retraction"))
+    number(f"lpv.rel.{_t}.ss", fmt="{}", slow=True)(lambda V=_V: _frozen_text(relative()[str(V)]["frozen_ss"]))
+    number(f"lpv.rel.{_t}.solves", fmt="{:d}", slow=True)(lambda V=_V: int(_rel(V, "solves")))
+
+
+def _limit_text(rec: dict, d: str) -> str:
+    x, st = rec[f"{d}_limit"], rec[f"{d}_status"]
+    if x is None:
+        return "none"
+    return (">=" if st != "limited" else "") + f"{x:.2f}"
+
+
+def _frozen_text(fz: dict) -> str:
+    return " / ".join("none" if fz[d] is None else (">=" if fz[f"{d}_status"] != "limited" else "") + f"{fz[d]:.2f}"
+                      for d in ("extension", "retraction"))
+
+
+number("lpv.gamma_frozen.100", fmt="{:.0f}", rel=0.01, slow=True)(lambda: gamma_frozen_scan()["100"])
+number("lpv.gamma_frozen.118", fmt="{:.0f}", rel=0.01, slow=True)(lambda: gamma_frozen_scan()["118"])
+number("lpv.gamma_frozen.fails_300", fmt="{:g}", slow=True)(
+    lambda: min(float(V) for V, g in gamma_frozen_scan().items() if g is None or g > 300.0))
+number("lpv.frozen118.refinements", fmt="{:d}", slow=True)(lambda: frozen_118()["refinements"])
+number("lpv.frozen118.grid", fmt="{:d}", slow=True)(lambda: frozen_118()["grid"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the truth table: the report's absolute specification, EA 0.33c / GJ 100 %
+# ---------------------------------------------------------------------------------------------
+
+def _truth_row(V: float) -> dict:
+    """Certified limits (one-sided and symmetric), transit, worst searched profile and Floquet limits at ``V``."""
+    from aerostate.lmi import certify, floquet_limit, transit_limit
+    from aerostate.lmi.profiles import profile_limit
+    from aerostate.lmi.spec import ramp_acceleration
+
+    m = aerostate.lpv(FAM, V)
+    [r] = aerostate.rate_limits(m, [V], spans=SPANS, simulate=False, **ABS)
+    out = {"ext": r.extension_limit, "ret": r.retraction_limit, "ext_status": r.extension_status,
+           "ret_status": r.retraction_status, "status": r.status}
+    if r.extension_limit is None:
+        return out
+    amp, dec, t = r.spec.amplification, r.decay, ABS["ramp_time"]
+    for d, sign in (("ext", 1), ("ret", -1)):
+        tl = transit_limit(m, sign, SPANS, dec, amp, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
+        pl = profile_limit(m, sign, SPANS, dec, amp, ramp_time=t, search_limit=TRUTH_LIMIT, tolerance=0.25)
+        out.update({f"transit_{d}": tl.value, f"transit_{d}_status": tl.status,
+                    f"profile_{d}": pl.value, f"profile_{d}_status": pl.status})
+    fl = floquet_limit(m, SPANS, dec, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
+    lo, hi = 0.0, 10.0  # the certified symmetric box (-r, r), by bisection to 0.25 m/s
+    if certify(m, (-hi, hi), SPANS, dec, amp ** 2, ramp_acceleration(hi, t)).feasible:
+        lo = hi
+    while hi - lo > 0.25:
+        mid = 0.5 * (lo + hi)
+        if certify(m, (-mid, mid), SPANS, dec, amp ** 2, ramp_acceleration(mid, t)).feasible:
+            lo = mid
+        else:
+            hi = mid
+    out.update(floquet=fl.value, floquet_status=fl.status, symmetric=lo, symmetric_status="limited" if lo < 10 else
+               "certified to search limit")
+    return out
+
+
+@lru_cache(maxsize=None)
+def truth() -> dict:
+    return _cache("truth", {"speeds": TRUTH_SPEEDS, "abs": ABS, "limit": TRUTH_LIMIT},
+                  lambda: {f"{V:g}": _truth_row(V) for V in TRUTH_SPEEDS})
+
+
+def _truth_text(V: float, key: str) -> str:
+    row = truth()[f"{V:g}"]
+    x, st = row.get(key), row.get(f"{key}_status", "limited")
+    if x is None:
+        return "none"
+    return (">=" if st != "limited" else "") + f"{x:.2f}"
+
+
+for _V in TRUTH_SPEEDS:
+    for _k in ("ext", "ret", "transit_ext", "transit_ret", "profile_ext", "profile_ret", "floquet", "symmetric"):
+        number(f"lpv.truth.{_V:g}.{_k}", fmt="{}", slow=True)(lambda V=_V, k=_k: _truth_text(V, k))
+
+
+# ---------------------------------------------------------------------------------------------
+# the certificate grid: finer P grids against the default 5 spans
+# ---------------------------------------------------------------------------------------------
+
+GRID_CASES = ((116.12, "abs"), (117.32, "abs"), (100.0, "rel"))
+
+
+@lru_cache(maxsize=None)
+def grids() -> dict:
+    def compute():
+        out = {}
+        for V, kind in GRID_CASES:
+            for points in (5, 9):
+                spec = ABS if kind == "abs" else {}
+                [r] = aerostate.rate_limits(FAM, [V], spans=SPANS, simulate=False, points=points, **spec)
+                out[f"{V:g}.{points}"] = {"ext": _limit_text(r.as_dict(), "extension"),
+                                          "ret": _limit_text(r.as_dict(), "retraction"), "solves": r.solves}
+        return out
+    return _cache("grids", {"cases": GRID_CASES, "abs": ABS}, compute)
+
+
+for _V, _kind in GRID_CASES:
+    for _p in (5, 9):
+        for _d in ("ext", "ret"):
+            number(f"lpv.grid.{_V:g}.{_p}.{_d}", fmt="{}", slow=True)(lambda V=_V, p=_p, d=_d: grids()[f"{V:g}.{p}"][d])

@@ -1,0 +1,167 @@
+"""The simulated truth beside the certificates (issue 15): transits, worst profiles, Floquet, soundness.
+
+References independent of the code under test: scipy's DOP853 on the matrix ODE of the LPV
+model (for the Magnus transition matrices), the frozen wing's own transient (a dwell), and the
+certificates themselves, which must lie below every simulated limit (a certificate proves a
+bound for every maneuver in its box, so no simulated maneuver in the box may break it).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import aerostate
+from aerostate.lmi import certify, floquet, floquet_limit, rate_limits, transit_growth, transit_limit, worst_profile
+from aerostate.lmi.profiles import profile_limit
+from aerostate.lmi.truth import frozen_growth
+from aerostate.schedule import ramp
+
+FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+SPANS = (6.096, 6.858)
+
+
+@pytest.fixture(scope="module")
+def small():
+    return aerostate.lpv(FAM, 90.0, spans=SPANS, modes=2, lags=1, points=5)
+
+
+def phi_dop853(model, L0, rate, T, ts):
+    """``|Phi(t, 0)|_2`` at ``ts`` by DOP853 on ``Phi' = A(L0 + r t, r) Phi`` (the reference)."""
+    f = model.free_states
+
+    def rhs(t, y):
+        L = min(max(L0 + rate * t, model.spans[0]), model.spans[-1])
+        return (model.A(L, rate)[:f, :f] @ y.reshape(f, f)).ravel()
+
+    sol = solve_ivp(rhs, (0.0, T), np.eye(f).ravel(), method="DOP853", t_eval=ts, rtol=1e-10, atol=1e-12)
+    return np.array([np.linalg.norm(sol.y[:, k].reshape(f, f), 2) for k in range(ts.size)]), sol
+
+
+@pytest.mark.parametrize("rate", [3.0, -5.0])
+def test_transit_growth_matches_an_independent_integration(small, rate):
+    decay = 0.7
+    g = transit_growth(small, rate, SPANS, decay)
+    ts = np.linspace(0.0, g.duration, 4001)
+    norms, _ = phi_dop853(small, SPANS[0] if rate > 0 else SPANS[1], rate, g.duration, ts)
+    ref = float(np.max(norms * np.exp(decay * ts)))
+    assert g.value == pytest.approx(ref, rel=5e-3)
+    assert 0.0 <= g.time <= g.duration and "6.096-6.858 m" in g.what
+
+
+def test_floquet_multipliers_match_an_independent_monodromy(small):
+    mu, T = floquet(small, 4.0, SPANS)
+    d = SPANS[1] - SPANS[0]
+    _, out = phi_dop853(small, SPANS[0], 4.0, d / 4.0, np.array([d / 4.0]))
+    _, back = phi_dop853(small, SPANS[1], -4.0, d / 4.0, np.array([d / 4.0]))
+    f = small.free_states
+    M = back.y[:, -1].reshape(f, f) @ out.y[:, -1].reshape(f, f)
+    assert T == pytest.approx(2 * d / 4.0)
+    assert np.max(np.abs(mu)) == pytest.approx(np.max(np.abs(np.linalg.eigvals(M))), rel=1e-5)
+
+
+def test_worst_profile_is_at_least_the_transit_and_the_frozen_transient(small):
+    decay = 0.5
+    p = worst_profile(small, +1, 3.0, SPANS, decay, nodes=4, starts=2, sweeps=2)
+    assert p.growth >= p.transit * (1 - 1e-12)
+    assert p.growth >= transit_growth(small, 3.0, SPANS, decay).value * (1 - 1e-3)
+    # a long dwell at a node reproduces that span's frozen transient (the search may find more)
+    fz = frozen_growth(small, SPANS, decay, span_points=5)
+    assert p.growth >= 0.98 * fz.value
+    assert p.stops and "extension at 3 m/s" in p.what
+
+
+def test_worst_profile_with_acceleration_ramps(small):
+    p0 = worst_profile(small, -1, 3.0, SPANS, 0.5, acceleration=0.0, nodes=3, starts=1, sweeps=1)
+    pa = worst_profile(small, -1, 3.0, SPANS, 0.5, acceleration=60.0, nodes=3, starts=1, sweeps=1)
+    assert np.isfinite(p0.growth) and np.isfinite(pa.growth) and pa.acceleration == 60.0
+
+
+@pytest.fixture(scope="module")
+def tight():
+    """A specification the simulated maneuvers break within the search: growth bound 1.15 x the frozen wing's."""
+    m = aerostate.lpv(FAM, 90.0, spans=SPANS, modes=2, lags=1, points=5)
+    decay = 1.0
+    amp = 1.15 * frozen_growth(m, SPANS, decay).value
+    return m, decay, amp
+
+
+def test_certificates_lie_below_every_simulated_limit(tight):
+    """Soundness: certified <= one-way transit, worst searched profile and (symmetric box) Floquet limits."""
+    m, decay, amp = tight
+    search, tol = 30.0, 1.0
+    [lim] = rate_limits(m, [90.0], spans=SPANS, decay=decay, amplification=amp, search_limit=search, tolerance=tol,
+                        simulate=True)
+    assert lim.status != "frozen not certified", lim.message
+    for d, sign in (("extension", 1), ("retraction", -1)):
+        cert, st = lim.limit(d)
+        sim = getattr(lim, f"simulated_{d}_limit")
+        prof = profile_limit(m, sign, SPANS, decay, amp, search_limit=search, tolerance=tol, nodes=4, starts=1,
+                             sweeps=1)
+        assert cert <= sim + 1e-9 and cert <= prof.value + 1e-9, (d, cert, sim, prof.value)
+        box = (0.0, cert) if sign > 0 else (-cert, 0.0)
+        c = lim.certificates[d]
+        assert c.rates == box and np.sqrt(c.gamma_proven) <= amp * (1 + 1e-9)
+        if cert > 0:  # inside the certified box every maneuver obeys the proven bound
+            for r in np.linspace(cert / 3, cert, 3):
+                assert transit_growth(m, sign * r, SPANS, decay).value <= np.sqrt(c.gamma_proven) * (1 + 1e-3)
+            assert worst_profile(m, sign, cert, SPANS, decay, nodes=4, starts=1, sweeps=1).growth <= \
+                np.sqrt(c.gamma_proven) * (1 + 1e-3)
+    fl = floquet_limit(m, SPANS, decay, search, tol)
+    sym = [r for r in np.linspace(1.0, search, 8)
+           if certify(m, (-r, r), SPANS, decay, amp ** 2).feasible]
+    if sym:
+        r = max(sym)
+        assert r <= fl.value + 1e-9
+        mu, T = floquet(m, r, SPANS)
+        assert np.max(np.abs(mu)) <= np.exp(-decay * T) * (1 + 1e-6)
+
+
+def test_transit_limit_brackets_the_first_breaking_rate(tight):
+    m, decay, amp = tight
+    lim = transit_limit(m, +1, SPANS, decay, amp, search_limit=30.0, tolerance=1.0)
+    if lim.status == "limited":
+        assert lim.broken - lim.value <= 1.0 + 1e-9
+        assert transit_growth(m, lim.broken, SPANS, decay).value > amp
+        assert all(g <= amp for r, g in lim.evaluations if r <= lim.value + 1e-12)
+    else:
+        assert lim.value == 30.0 and all(g <= amp for _, g in lim.evaluations)
+
+
+def test_a_ramp_flown_is_covered_by_the_acceleration_its_certificate_assumed(small):
+    """With ramp_time, the certificate of the box up to r covers the half-sine ramp reaching r in that time."""
+    t_ramp = 0.05
+    [lim] = rate_limits(small, [90.0], spans=SPANS, gamma=1e3, ramp_time=t_ramp, search_limit=4.0, tolerance=0.5,
+                        simulate=False)
+    for d in ("extension", "retraction"):
+        r, _ = lim.limit(d)
+        cert = lim.certificates[d]
+        sched = ramp(SPANS[0], SPANS[1], r, smoothing=t_ramp)
+        assert sched.peak_acceleration <= cert.acceleration * (1 + 1e-12)
+        assert sched.peak_rate <= max(abs(x) for x in cert.rates) * (1 + 1e-12)
+        assert "accelerating at up to" in lim.statement(d)
+
+
+def test_the_example_certifies_the_ramp_it_flies():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "certified_maneuver.py"
+    spec = importlib.util.spec_from_file_location("certified_maneuver", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    model, lim, sched, cert = mod.certified_ramp(100.0, 0.05, quick=True)
+    assert sched is not None and cert.feasible
+    assert sched.peak_acceleration <= cert.acceleration * (1 + 1e-12) and sched.peak_rate <= cert.rates[1]
+
+
+def test_constant_rate_certificates_say_so(small):
+    c = certify(small, (0.0, 2.0), gamma=1e3)
+    assert "constant-rate segments only (acceleration 0)" in c.statement()
+    [lim] = rate_limits(small, [90.0], spans=SPANS, search_limit=2.0, tolerance=1.0, simulate=False)
+    assert lim.spec.kind == "relative" and "frozen wing" in lim.spec.note
+    assert "constant-rate segments only" in lim.statement("extension")
+    assert "constant-rate segments only" in lim.spec.words()
