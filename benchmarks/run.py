@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from typing import Callable
@@ -222,56 +223,83 @@ def bench_time_domain(quick: bool) -> dict:
     return out
 
 
+def median_time(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
+    """Median wall time of ``repeat`` calls (s) and the last result."""
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out
+
+
 def bench_lpv(quick: bool) -> dict:
-    """LPV model and LMI certificates, default ASAPP family (EA 0.33, spring 100 %), 116 m/s.
+    """LPV model and LMI certificates, default ASAPP family (EA 0.33, spring 100 %).
 
     Default model: 3 modes x (2 + 2 lags) = 12 aeroelastic states on 5 grid spans over
-    6.096-7.62 m (``--quick``: 2 modes, 1 lag). ``certificate_solve``: one
-    ``certify`` of the extension box (0, 5) m/s with gamma 1e3 (one SDP plus the dense
-    re-check, refinements included); ``rate_limit_pair``: ``rate_limits`` at the airspeed
-    with the defaults (both directions, search limit 10 m/s, tolerance 0.25 m/s).
-    Target (issue): a pair in under 10 s for about 20 states.
+    6.096-7.62 m (``--quick``: 2 modes, 1 lag). ``certificate_*``: one ``certify`` of the
+    extension box (0, 5) m/s at 116 m/s with gamma 1e3 (SDP plus dense re-check, refinements
+    included), median of 3 (Clarabel: of 2), by the structured solver with early termination
+    (the default), without it, and by Clarabel (the reference path). ``rate_limit_pair_*``:
+    ``rate_limits`` with the default (relative) specification at 116 and 100 m/s, both
+    directions, certificates only (``simulate=False``), median of 2; the Illinois search of
+    the earlier code on the optimal margins for the solve count. ``certificate_20_states``:
+    4 modes x (2 + 3 lags), box (0, 5) at 116 m/s. ``transit_limits``: the simulated one-way
+    limits of the 116 m/s pair. Targets (issue 15): certificate >= 10x faster than Clarabel,
+    pair <= 1 s at 116 m/s and <= 3 s at 100 m/s, 20-state certificate <= 2 s.
     """
     import warnings
     from functools import partial
 
     from aerostate.lmi import certify, rate_limits
+    from aerostate.lmi.truth import transit_limit
 
     warnings.simplefilter("ignore")  # cvxpy's "may be inaccurate": every certificate is re-checked
     family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
     opts = {"modes": 2, "lags": 1} if quick else {}
-    V = 116.0
     t0 = time.perf_counter()
-    model = aerostate.lpv(family, V, **opts)
+    model = aerostate.lpv(family, 116.0, **opts)
     t_build = time.perf_counter() - t0
+    m100 = aerostate.lpv(family, 100.0, **opts)
     f = model.free_states
     A = model.A(6.858)[:f, :f]
     t_eig = best_time(lambda: np.linalg.eigvals(A), 50)
-    t0 = time.perf_counter()
-    c = certify(model, (0.0, 5.0), gamma=1e3)
-    t_cert = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    [lim] = rate_limits(model, [V])
-    t_pair = time.perf_counter() - t0
-    from aerostate.lmi.envelope import sdp_pool
-
-    with sdp_pool(2) as ex:  # the two directions on two spawned workers
-        list(ex.map(abs, [0, 0]))  # start the workers outside the timing
-        t0 = time.perf_counter()
-        rate_limits(model, [V], executor=ex)
-        t_pair2 = time.perf_counter() - t0
+    box = (0.0, 5.0)
+    t_s, c_s = median_time(lambda: certify(model, box, gamma=1e3), 3)
+    t_f, c_f = median_time(lambda: certify(model, box, gamma=1e3, early=False), 3)
+    t_c, c_c = median_time(lambda: certify(model, box, gamma=1e3, solver="clarabel"), 2)
+    t_116, p116 = median_time(lambda: rate_limits(model, [116.0], simulate=False)[0], 2)
+    t_100, p100 = median_time(lambda: rate_limits(m100, [100.0], simulate=False)[0], 2)
+    t_ill, pill = median_time(lambda: rate_limits(m100, [100.0], simulate=False, early=False,
+                                                  search="illinois")[0], 1)
+    m20 = aerostate.lpv(family, 116.0, modes=4, lags=3) if not quick else model
+    t_20, c_20 = median_time(lambda: certify(m20, box, gamma=1e3), 3)
+    t_tr, _ = median_time(lambda: [transit_limit(model, s, (6.096, 7.62), p116.decay, p116.amplification)
+                                   for s in (1, -1)], 1)
     return {
         "lpv_states": model.size, "lpv_free_states": f, "lpv_grid_spans": int(model.spans.size),
         "lpv_build_s": t_build, "lpv_baseline_eigvals_s": t_eig,
         "lpv_interpolation_error_A": model.interpolation_error["A"],
-        "certificate_solve_s": t_cert, "certificate_solve_ratio": t_cert / t_eig,
-        "certificate_status": c.status, "certificate_lmis": c.solver["lmis"], "certificate_lmi_size": f,
-        "certificate_grid_spans": c.solver["grid_spans"], "certificate_refinements": c.solver["refinements"],
-        "certificate_clarabel_s": c.solver["solve_time"],
-        "rate_limit_pair_s": t_pair, "rate_limit_pair_ratio": t_pair / t_eig, "rate_limit_pair_target_s": 10.0,
-        "rate_limit_pair_2_workers_s": t_pair2,
-        "rate_limit_pair_solves": lim.solves, "rate_limit_status": lim.status,
-        "extension_limit": lim.extension_limit, "retraction_limit": lim.retraction_limit,
+        "certificate_structured_s": t_s, "certificate_structured_ratio": t_s / t_eig,
+        "certificate_structured_iterations": c_s.solver.get("iterations"), "certificate_status": c_s.status,
+        "certificate_structured_full_s": t_f, "certificate_structured_full_ratio": t_f / t_eig,
+        "certificate_clarabel_s": t_c, "certificate_clarabel_ratio": t_c / t_eig,
+        "certificate_speedup_vs_clarabel": t_c / t_s, "certificate_speedup_full_vs_clarabel": t_c / t_f,
+        "certificate_speedup_target": 10.0,
+        "certificate_margins_structured_full_clarabel": [c_f.solver.get("grid_margin"), c_c.solver.get("grid_margin")],
+        "certificate_lmis": c_s.solver["lmis"], "certificate_lmi_size": f,
+        "rate_limit_pair_116_s": t_116, "rate_limit_pair_116_ratio": t_116 / t_eig,
+        "rate_limit_pair_116_target_s": 1.0, "rate_limit_pair_116_solves": p116.solves,
+        "rate_limit_pair_116": [p116.extension_limit, p116.retraction_limit, p116.status],
+        "rate_limit_pair_100_s": t_100, "rate_limit_pair_100_ratio": t_100 / t_eig,
+        "rate_limit_pair_100_target_s": 3.0, "rate_limit_pair_100_solves": p100.solves,
+        "rate_limit_pair_100": [p100.extension_limit, p100.retraction_limit, p100.status],
+        "rate_limit_pair_100_illinois_s": t_ill, "rate_limit_pair_100_illinois_solves": pill.solves,
+        "rate_limit_pair_100_illinois": [pill.extension_limit, pill.retraction_limit],
+        "certificate_20_states": m20.free_states, "certificate_20_states_s": t_20,
+        "certificate_20_states_target_s": 2.0, "certificate_20_states_status": c_20.status,
+        "certificate_20_states_refinements": c_20.solver.get("refinements"),
+        "transit_limits_116_s": t_tr, "transit_limits_116_ratio": t_tr / t_eig,
     }
 
 
@@ -279,14 +307,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-study", action="store_true", help="skip the full default study")
+    ap.add_argument("--only", choices=("foundation", "morphing", "statespace", "time_domain", "lpv"),
+                    help="run one group only")
     args = ap.parse_args()
     repeat = 3 if args.quick else 15
     out = {"python": platform.python_version(), "numpy": np.__version__, "aerostate": aerostate.__version__}
-    out["foundation"] = bench_foundation(repeat)
-    out["morphing"] = bench_morphing(repeat, study=not args.no_study)
-    out["statespace"] = bench_statespace(repeat)
-    out["time_domain"] = bench_time_domain(args.quick)
-    out["lpv"] = bench_lpv(args.quick)
+    groups = {"foundation": lambda: bench_foundation(repeat),
+              "morphing": lambda: bench_morphing(repeat, study=not args.no_study),
+              "statespace": lambda: bench_statespace(repeat), "time_domain": lambda: bench_time_domain(args.quick),
+              "lpv": lambda: bench_lpv(args.quick)}
+    for name, fn in groups.items():
+        if args.only in (None, name):
+            out[name] = fn()
+    out["load_average_1_5_15_min"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     print(json.dumps(out, indent=2))
 
 

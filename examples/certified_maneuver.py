@@ -86,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  {'rate':>6} {'max |z| e^(at)/|z0|':>20} {'bound':>7} {'decay of |z| (1/s)':>19}")
     r = float(lim.extension_limit)
     for rate in (r, 2.0 * r):
-        s = ramp(sched.bounds[0], sched.bounds[1], rate, smoothing=min(args.ramp_time, 0.5 * (sched.bounds[1] - sched.bounds[0]) / rate))
+        lo, hi = sched.bounds
+        s = ramp(lo, hi, rate, smoothing=min(args.ramp_time, 0.5 * (hi - lo) / rate))
         ratio, slowest = measure(model, fam, s, lim.decay)
         tag = "certified" if rate == r else "2x the certified rate: not certified"
         print(f"  {rate:6.2f} {ratio:20.3f} {np.sqrt(cert.gamma_proven):7.3g} {slowest:19.3f}   {tag}")

@@ -11,6 +11,7 @@ Examples
     aerostate study --out study --workers 2
     aerostate study --out study --time-domain --workers 2
     aerostate rate-limits --wing asapp --outboard-ea 0.13 --speeds 100:120:5 --json --plot envelope.png
+    aerostate rate-limits --outboard-ea 0.33 --decay 0.5 --amplification 20 --ramp-time 0.2 --out envelope
     aerostate report --out report
 
 Exit statuses (each has one meaning; README "Exit statuses" lists the same, checked by a test):

@@ -235,8 +235,8 @@ def lpv_section(out: Path) -> list[str]:
         tag = f"ea{ea:g}_gj{gj:g}"
         plot_envelope(env, lpv_dir / f"envelope_{tag}.png")
         lines += [f"### {env.label} (lowest frozen p-k flutter speed over the span range {vf:.2f} m/s)", "",
-                  "| V (m/s) | V / V_f | certified ext / ret (m/s) | simulated transit ext / ret | frozen LPV ext / ret "
-                  "| frozen p-k ext / ret | solves | status |", "|---|---|---|---|---|---|---|---|"]
+                  "| V (m/s) | V / V_f | certified ext / ret (m/s) | simulated transit ext / ret "
+                  "| frozen LPV ext / ret | frozen p-k ext / ret | solves | status |", "|---|---|---|---|---|---|---|---|"]
         for r in env.records():
             pair = [" / ".join(_fmt_limit(r.get(k.format(d)), r.get(s_.format(d))) for d in ("extension", "retraction"))
                     for k, s_ in (("{}_limit", "{}_status"), ("simulated_{}_limit", "simulated_{}_status"),

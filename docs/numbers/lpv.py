@@ -100,14 +100,32 @@ def gamma_frozen_scan() -> dict:
     return _cache("gamma-frozen", {"grid": "100:118:2"}, compute)
 
 
+GRID_BOXES = ((0.0, 0.0), (0.0, 5.0), (0.0, 10.0))
+
+
 @lru_cache(maxsize=None)
-def frozen_118() -> dict:
-    """The frozen-wing certificate at 118 m/s (relative spec): refinements and grid spans it needed."""
+def grid_118() -> dict:
+    """Certificates at 118 m/s (relative spec) on initial P grids of 2, 3 and 5 spans: status, refinements, spans."""
+    from aerostate.lmi import certify
+
     def compute():
-        [r] = aerostate.rate_limits(FAM, [118.0], spans=SPANS, simulate=False)
-        c = r.certificates["extension"]
-        return {"refinements": c.solver["refinements"], "grid": int(c.grid.size)}
-    return _cache("frozen-118", {}, compute)
+        [r] = aerostate.rate_limits(FAM, [118.0], spans=SPANS, simulate=False, search_limit=1.0, tolerance=0.5)
+        m = aerostate.lpv(FAM, 118.0)
+        out = {}
+        for n in (2, 3, 5):
+            for box in GRID_BOXES:
+                c = certify(m, box, SPANS, r.decay, r.gamma, grid=np.linspace(*SPANS, n))
+                out[f"{n}.{box[1]:g}"] = {"status": c.status, "refinements": c.solver.get("refinements"),
+                                          "grid": int(c.grid.size), "worst": c.worst_margin}
+        return out
+    return _cache("grid-118", {"boxes": GRID_BOXES}, compute)
+
+
+def _grid118_text(n: int, top: float) -> str:
+    c = grid_118()[f"{n}.{top:g}"]
+    if c["status"] != "feasible":
+        return f"{c['status']} ({c['grid']} spans after {c['refinements']} refinement(s))"
+    return f"verified on {c['grid']} spans" + (f" ({c['refinements']} refinement(s))" if c["refinements"] else "")
 
 
 def _rel(V: float, key: str):
@@ -141,8 +159,9 @@ number("lpv.gamma_frozen.100", fmt="{:.0f}", rel=0.01, slow=True)(lambda: gamma_
 number("lpv.gamma_frozen.118", fmt="{:.0f}", rel=0.01, slow=True)(lambda: gamma_frozen_scan()["118"])
 number("lpv.gamma_frozen.fails_300", fmt="{:g}", slow=True)(
     lambda: min(float(V) for V, g in gamma_frozen_scan().items() if g is None or g > 300.0))
-number("lpv.frozen118.refinements", fmt="{:d}", slow=True)(lambda: frozen_118()["refinements"])
-number("lpv.frozen118.grid", fmt="{:d}", slow=True)(lambda: frozen_118()["grid"])
+for _n in (2, 3, 5):
+    for _b in GRID_BOXES:
+        number(f"lpv.grid118.{_n}.{_b[1]:g}", fmt="{}", slow=True)(lambda n=_n, t=_b[1]: _grid118_text(n, t))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -151,9 +170,10 @@ number("lpv.frozen118.grid", fmt="{:d}", slow=True)(lambda: frozen_118()["grid"]
 
 def _truth_row(V: float) -> dict:
     """Certified limits (one-sided and symmetric), transit, worst searched profile and Floquet limits at ``V``."""
-    from aerostate.lmi import certify, floquet_limit, transit_limit
+    from aerostate.lmi import certify, floquet_limit, transit_growth, transit_limit, worst_profile
     from aerostate.lmi.profiles import profile_limit
     from aerostate.lmi.spec import ramp_acceleration
+    from aerostate.lmi.truth import frozen_growth
 
     m = aerostate.lpv(FAM, V)
     [r] = aerostate.rate_limits(m, [V], spans=SPANS, simulate=False, **ABS)
@@ -166,7 +186,10 @@ def _truth_row(V: float) -> dict:
         tl = transit_limit(m, sign, SPANS, dec, amp, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
         pl = profile_limit(m, sign, SPANS, dec, amp, ramp_time=t, search_limit=TRUTH_LIMIT, tolerance=0.25)
         out.update({f"transit_{d}": tl.value, f"transit_{d}_status": tl.status,
-                    f"profile_{d}": pl.value, f"profile_{d}_status": pl.status})
+                    f"profile_{d}": pl.value, f"profile_{d}_status": pl.status,
+                    f"transit10_{d}": transit_growth(m, sign * 10.0, SPANS, dec).value / amp,
+                    f"profile10_{d}": worst_profile(m, sign, 10.0, SPANS, dec, ramp_acceleration(10.0, t)).growth / amp})
+    out["frozen"] = frozen_growth(m, SPANS, dec).value / amp
     fl = floquet_limit(m, SPANS, dec, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
     lo, hi = 0.0, 10.0  # the certified symmetric box (-r, r), by bisection to 0.25 m/s
     if certify(m, (-hi, hi), SPANS, dec, amp ** 2, ramp_acceleration(hi, t)).feasible:
@@ -184,7 +207,7 @@ def _truth_row(V: float) -> dict:
 
 @lru_cache(maxsize=None)
 def truth() -> dict:
-    return _cache("truth", {"speeds": TRUTH_SPEEDS, "abs": ABS, "limit": TRUTH_LIMIT},
+    return _cache("truth", {"speeds": TRUTH_SPEEDS, "abs": ABS, "limit": TRUTH_LIMIT, "rev": 2},
                   lambda: {f"{V:g}": _truth_row(V) for V in TRUTH_SPEEDS})
 
 
@@ -199,6 +222,8 @@ def _truth_text(V: float, key: str) -> str:
 for _V in TRUTH_SPEEDS:
     for _k in ("ext", "ret", "transit_ext", "transit_ret", "profile_ext", "profile_ret", "floquet", "symmetric"):
         number(f"lpv.truth.{_V:g}.{_k}", fmt="{}", slow=True)(lambda V=_V, k=_k: _truth_text(V, k))
+    for _k in ("transit10_ext", "transit10_ret", "profile10_ext", "profile10_ret", "frozen"):
+        number(f"lpv.truth.{_V:g}.{_k}", fmt="{:.2f}", rel=0.01, slow=True)(lambda V=_V, k=_k: truth()[f"{V:g}"][k])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -226,3 +251,85 @@ for _V, _kind in GRID_CASES:
     for _p in (5, 9):
         for _d in ("ext", "ret"):
             number(f"lpv.grid.{_V:g}.{_p}.{_d}", fmt="{}", slow=True)(lambda V=_V, p=_p, d=_d: grids()[f"{V:g}.{p}"][d])
+
+
+# ---------------------------------------------------------------------------------------------
+# the model's frozen flutter against p-k, and the quadratic bound against the frozen transient
+# ---------------------------------------------------------------------------------------------
+
+def _lpv_flutter(family, L: float, modes: int) -> float:
+    """Rate-0 flutter speed of the LPV model (its own basis over the range) at span ``L``, by root finding."""
+    from scipy.optimize import brentq
+
+    def growth(V: float) -> float:
+        m = aerostate.lpv(family, V, spans=SPANS, modes=modes, points=3)
+        return float(np.max(m.frozen_eigenvalues(L).real))
+
+    return brentq(growth, 70.0, 140.0, xtol=0.01)
+
+
+@lru_cache(maxsize=None)
+def model_flutter() -> dict:
+    def compute():
+        out = {}
+        for ea, gj in ((0.33, 1.0), (0.13, 0.01)):
+            fam = partial(aerostate.asapp, outboard_ea=ea, spring_gj=gj)
+            for L in (6.096, 6.858, 7.62):
+                out[f"{ea:g}.{L:g}.pk"] = aerostate.flutter(fam(L)).flutter_speed
+                for modes in ((3, 4) if ea == 0.13 else (3,)):
+                    out[f"{ea:g}.{L:g}.{modes}"] = _lpv_flutter(fam, L, modes)
+        return out
+    return _cache("model-flutter", {}, compute)
+
+
+for _L in (6.096, 6.858, 7.62):
+    number(f"lpv.flutter.0.33.{_L:g}", fmt="{:+.2f}", abs=0.02, slow=True)(
+        lambda L=_L: 100 * (model_flutter()[f"0.33.{L:g}.3"] / model_flutter()[f"0.33.{L:g}.pk"] - 1))
+number("lpv.flutter.0.13.7.62.3", fmt="{:.1f}", abs=0.1, slow=True)(lambda: model_flutter()["0.13.7.62.3"])
+number("lpv.flutter.0.13.7.62.4", fmt="{:.1f}", abs=0.1, slow=True)(lambda: model_flutter()["0.13.7.62.4"])
+number("lpv.flutter.0.13.7.62.pk", fmt="{:.1f}", abs=0.1, slow=True)(lambda: model_flutter()["0.13.7.62.pk"])
+
+
+@lru_cache(maxsize=None)
+def quadratic_bound() -> dict:
+    """``sqrt(gamma_min)`` of the frozen wing against its worst transient (decay 0.5 1/s), 60-95 % of flutter."""
+    from aerostate.lmi.certificate import initial_grid, solve_grid
+    from aerostate.lmi.truth import frozen_growth
+
+    def compute():
+        out = {}
+        for ea, gj, vf in ((0.33, 1.0, 119.71), (0.13, 0.01, 89.82)):
+            fam = partial(aerostate.asapp, outboard_ea=ea, spring_gj=gj)
+            ratios, growths = [], []
+            for frac in (0.6, 0.7, 0.8, 0.9, 0.95):
+                m = aerostate.lpv(fam, frac * vf)
+                c = solve_grid(m, (0.0, 0.0), initial_grid(m, SPANS), 0.5, None, 0.0, 1e-6)
+                g = frozen_growth(m, SPANS, 0.5).value
+                ratios.append(math.sqrt(c.solver["gamma_min"]) / g - 1)
+                growths.append(g)
+            out[f"{ea:g}"] = {"lo": 100 * min(ratios), "hi": 100 * max(ratios), "g_lo": min(growths),
+                              "g_hi": max(growths)}
+        return out
+    return _cache("quadratic-bound", {}, compute)
+
+
+for _ea in ("0.33", "0.13"):
+    for _k in ("lo", "hi"):
+        number(f"lpv.quad.{_ea}.{_k}", fmt="{:.0f}", abs=1.0, slow=True)(lambda e=_ea, k=_k: quadratic_bound()[e][k])
+number("lpv.quad.g_lo", fmt="{:.0f}", abs=1.0, slow=True)(lambda: min(v["g_lo"] for v in quadratic_bound().values()))
+number("lpv.quad.g_hi", fmt="{:.0f}", abs=1.0, slow=True)(lambda: max(v["g_hi"] for v in quadratic_bound().values()))
+
+
+def _symmetric_ratio() -> list[float]:
+    out = []
+    for V in TRUTH_SPEEDS:
+        row = truth()[f"{V:g}"]
+        if row.get("symmetric"):
+            out.append(min(row["ext"], row["ret"]) / row["symmetric"])
+    return out
+
+
+number("lpv.symmetric.ratio_lo", fmt="{:.1f}", abs=0.05, slow=True)(lambda: min(_symmetric_ratio()))
+number("lpv.symmetric.ratio_hi", fmt="{:.1f}", abs=0.05, slow=True)(lambda: max(_symmetric_ratio()))
+number("lpv.amplitude_rate.lo", fmt="{:.2f}", abs=0.005)(lambda: 10.0 / (2 * SPANS[1]))
+number("lpv.amplitude_rate.hi", fmt="{:.2f}", abs=0.005)(lambda: 10.0 / (2 * SPANS[0]))
