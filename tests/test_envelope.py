@@ -58,6 +58,10 @@ def test_closed_loops_reuse_the_rate_limit_machinery():
     assert env.rows[0]["extension_limit"] == open_.extension_limit
     with pytest.raises(InvalidParameterError, match="p-k limits need the wing family"):
         morphing_envelope(models=_closed, speeds=[90.0], spans=SPANS)
+    with pytest.raises(InvalidParameterError, match="grid="):
+        morphing_envelope(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5))
+    with pytest.raises(InvalidParameterError, match="truth"):
+        morphing_envelope(FAM, [90.0], truth=("profile",))
 
 
 def test_envelope_figure_draws_lower_bounds_and_the_spec(tmp_path):

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..checks import choice, integer, real, reals
+from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from ..stability import flutter
 from ..wing import Wing
@@ -231,6 +231,8 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     ``[-search_limit, search_limit]``).
     """
     where = "morphing_envelope"
+    spans = interval(spans, "spans", where, low=0.0, low_open=True, unit="m",
+                     grid_hint="for an LPV grid pass points= or grid= (lpv options)")
     speeds = np.asarray(reals(np.atleast_1d(speeds) if speeds is not None else speeds, "speeds", where, low=0.0,
                               low_open=True, unit="m/s"))
     truth = tuple(choice(t, "truth", TRUTHS, where) for t in ((truth,) if isinstance(truth, str) else truth))

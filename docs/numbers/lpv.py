@@ -61,7 +61,7 @@ for _n in (3, 5, 9):
     for _kind in ("cubic", "linear"):
         number(f"lpv.interp.{_n}.{_kind}.A", fmt="{:.2g}", rel=0.05)(
             lambda n=_n, k=_kind: _interp(n, k)["A"])
-        number(f"lpv.interp.{_n}.{_kind}.eig", fmt="{:.2g}", rel=0.05)(
+        number(f"lpv.interp.{_n}.{_kind}.eig", fmt="{:.3g}", rel=0.05)(
             lambda n=_n, k=_kind: 100 * _interp(n, k)["eig"])
 
 
@@ -333,3 +333,16 @@ number("lpv.symmetric.ratio_lo", fmt="{:.1f}", abs=0.05, slow=True)(lambda: min(
 number("lpv.symmetric.ratio_hi", fmt="{:.1f}", abs=0.05, slow=True)(lambda: max(_symmetric_ratio()))
 number("lpv.amplitude_rate.lo", fmt="{:.2f}", abs=0.005)(lambda: 10.0 / (2 * SPANS[1]))
 number("lpv.amplitude_rate.hi", fmt="{:.2f}", abs=0.005)(lambda: 10.0 / (2 * SPANS[0]))
+
+
+number("lpv.solves.116.12", fmt="{:d}", slow=True)(lambda: int(grids()["116.12.5"]["solves"]))
+
+
+@number("lpv.example.statement", fmt="{}", slow=True)
+def _example_statement():
+    from aerostate.lmi.certificate import describe_maneuvers
+    from aerostate.lmi.spec import ramp_acceleration
+
+    ext = truth()["116.12"]["ext"]
+    return describe_maneuvers(SPANS, (0.0, ext), ABS["decay"], ABS["amplification"],
+                              ramp_acceleration(ext, ABS["ramp_time"]), ABS["ramp_time"])
