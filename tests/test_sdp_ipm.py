@@ -128,7 +128,11 @@ def reference_sdp(model, rates, grid, decay, gamma, acceleration, margin):
                     count += 1
     if gamma is not None:
         cons.append(s >= -1.0)
-    cp.Problem(cp.Minimize(s), cons).solve(solver=cp.CLARABEL)
+    import warnings
+
+    with warnings.catch_warnings():  # "may be inaccurate": the comparison below allows Clarabel's accuracy
+        warnings.simplefilter("ignore")
+        cp.Problem(cp.Minimize(s), cons).solve(solver=cp.CLARABEL)
     return count, g.size * f * (f + 1) // 2 + 1, float(s.value)
 
 

@@ -346,3 +346,26 @@ def _example_statement():
     ext = truth()["116.12"]["ext"]
     return describe_maneuvers(SPANS, (0.0, ext), ABS["decay"], ABS["amplification"],
                               ramp_acceleration(ext, ABS["ramp_time"]), ABS["ramp_time"])
+
+
+@lru_cache(maxsize=None)
+def _frozen_ss_abs(V: float) -> dict:
+    from aerostate.lmi import frozen_limits
+
+    return frozen_limits(aerostate.lpv(FAM, V), SPANS, ABS["decay"], 10.0)
+
+
+for _V in (116.12, 117.32):
+    number(f"lpv.frozenss.{_V:g}.ret", fmt="{:.2f}", rel=0.01)(lambda V=_V: _frozen_ss_abs(V)["retraction"])
+
+
+@number("lpv.abs.boundary", fmt="{:.1f}", abs=0.1, slow=True)
+def _abs_boundary():
+    """Airspeed at which a frozen eigenvalue of the LPV model reaches Re = -0.5 1/s somewhere in the span range."""
+    from scipy.optimize import brentq
+
+    def worst(V: float) -> float:
+        m = aerostate.lpv(FAM, V)
+        return max(float(np.max(m.frozen_eigenvalues(L).real)) for L in np.linspace(*SPANS, 33)) + ABS["decay"]
+
+    return _cache("abs-boundary", {"decay": ABS["decay"]}, lambda: brentq(worst, 114.0, 120.0, xtol=0.01))
