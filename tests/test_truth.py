@@ -165,3 +165,23 @@ def test_constant_rate_certificates_say_so(small):
     assert lim.spec.kind == "relative" and "frozen wing" in lim.spec.note
     assert "constant-rate segments only" in lim.statement("extension")
     assert "constant-rate segments only" in lim.spec.words()
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda m: transit_growth(m, 0.0), "rate"), (lambda m: transit_growth(m, 2.0, decay=-1.0), "decay"),
+    (lambda m: transit_growth(m, 2.0, spans=(6.0, 6.5)), "spans"), (lambda m: transit_growth(m, 2.0, step=0.0), "step"),
+    (lambda m: transit_limit(m, 2), "direction"), (lambda m: transit_limit(m, 1, tolerance=0.0), "tolerance"),
+    (lambda m: transit_limit(m, 1, search_limit=0.1, tolerance=0.5), "search_limit"),
+    (lambda m: transit_limit(m, 1, scan=0), "scan"), (lambda m: floquet(m, -1.0), "rate"),
+    (lambda m: floquet_limit(m, decay=float("nan")), "decay"), (lambda m: worst_profile(m, 1, 2.0, nodes=0), "nodes"),
+    (lambda m: worst_profile(m, 1, 2.0, dwells=(0.0, -0.1)), "dwells"),
+    (lambda m: worst_profile(m, 1, 2.0, acceleration=-1.0), "acceleration"),
+    (lambda m: profile_limit(m, -1, ramp_time=0.0), "ramp_time"),
+    (lambda m: profile_limit(m, 1, amplification=0.0), "amplification"),
+])
+def test_truth_arguments_are_validated(small, call, field):
+    from aerostate.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError) as exc:
+        call(small)
+    assert exc.value.field == field

@@ -26,10 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
-from ..errors import InvalidParameterError
+from ..checks import integer, real, reals
 from ..threads import blas_threads
 from ..timedomain.integrators import transition_matrix
-from .truth import Limit, _segment_system, _spans, scan_limit
+from .truth import Limit, _direction, _segment_system, _spans, check_spec, scan_limit
 
 __all__ = ["DWELLS", "Profile", "profile_limit", "worst_profile"]
 
@@ -178,12 +178,15 @@ def worst_profile(model, direction: int, rate: float, spans=None, decay: float =
     >>> p.growth >= p.transit
     True
     """
-    if direction not in (1, -1):
-        raise InvalidParameterError("direction", direction, "+1 (extension) or -1 (retraction)", "worst_profile")
-    if not (np.isfinite(rate) and rate > 0):
-        raise InvalidParameterError("rate", rate, "a finite rate magnitude > 0 (m/s)", "worst_profile")
-    if not (np.isfinite(acceleration) and acceleration >= 0):
-        raise InvalidParameterError("acceleration", acceleration, "a finite bound >= 0 (m/s^2)", "worst_profile")
+    where = "worst_profile"
+    direction = _direction(direction, where)
+    rate = real(rate, "rate", where, low=0.0, low_open=True, unit="m/s")
+    acceleration = real(acceleration, "acceleration", where, low=0.0, unit="m/s^2")
+    decay = check_spec(where, decay=decay)["decay"]
+    nodes, starts, sweeps = (integer(v, k, where, low=1) for k, v in (("nodes", nodes), ("starts", starts),
+                                                                       ("sweeps", sweeps)))
+    sample = real(sample, "sample", where, low=0.0, low_open=True, high=0.01, unit="s")
+    dwells = reals(dwells, "dwells", where, low=0.0, high=1.0, unit="s")
     S = _Search(model, direction, float(rate), _spans(model, spans), float(decay), float(acceleration), int(nodes),
                 float(sample), dwells)
     N = int(nodes)
@@ -236,8 +239,15 @@ def profile_limit(model, direction: int, spans=None, decay: float = 0.0, amplifi
     (the half-sine ramp's peak), as the certificates of :func:`aerostate.rate_limits` assume;
     otherwise ``acceleration`` is fixed. The rates are visited by :func:`scan_limit`.
     """
+    where = "profile_limit"
+    direction = _direction(direction, where)
+    s = check_spec(where, decay, amplification, search_limit, tolerance, scan)
+    acceleration = real(acceleration, "acceleration", where, low=0.0, unit="m/s^2")
+    if ramp_time is not None:
+        ramp_time = real(ramp_time, "ramp_time", where, low=0.0, low_open=True, unit="s")
+
     def growth(r: float) -> float:
         a = acceleration if ramp_time is None else 0.5 * math.pi * r / ramp_time
-        return worst_profile(model, direction, r, spans, decay, a, **search).growth
+        return worst_profile(model, direction, r, spans, s["decay"], a, **search).growth
 
-    return scan_limit(growth, amplification, search_limit, tolerance, scan)
+    return scan_limit(growth, s["amplification"], s["search_limit"], s["tolerance"], s["scan"])

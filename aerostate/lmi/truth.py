@@ -31,11 +31,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from ..checks import integer, real
 from ..errors import InvalidParameterError
 from ..threads import blas_threads
 from ..timedomain.integrators import transition_matrix
 
-__all__ = ["Growth", "Limit", "floquet", "floquet_limit", "scan_limit", "transit_growth", "transit_limit"]
+__all__ = ["Growth", "Limit", "check_spec", "floquet", "floquet_limit", "frozen_growth", "scan_limit", "transit_growth",
+           "transit_limit"]
 
 log = logging.getLogger(__name__)
 
@@ -153,6 +155,26 @@ def _refined_max(system, tr, decay: float, peaks: int = 4, samples: int = 8) -> 
     return best
 
 
+def check_spec(where: str, decay: float = 0.0, amplification: float = np.inf, search_limit: float = 1.0,
+               tolerance: float = 0.1, scan: int = 1, low: float | None = None, step: float | None = None) -> dict:
+    """The validated common arguments of the truth functions (one line naming the field when one is wrong)."""
+    out = {"decay": real(decay, "decay", where, low=0.0, unit="1/s"),
+           "amplification": real(amplification, "amplification", where, low=0.0, low_open=True, finite=False),
+           "tolerance": real(tolerance, "tolerance", where, low=0.0, low_open=True, unit="m/s"),
+           "scan": integer(scan, "scan", where, low=1)}
+    out["search_limit"] = real(search_limit, "search_limit", where, low=out["tolerance"], low_open=True, unit="m/s",
+                               allowed=f"it must be a rate > tolerance = {out['tolerance']:g} (m/s)")
+    out["low"] = None if low is None else real(low, "low", where, low=0.0, low_open=True, unit="m/s")
+    out["step"] = None if step is None else real(step, "step", where, low=0.0, low_open=True, unit="s")
+    return out
+
+
+def _direction(direction, where: str) -> int:
+    if direction not in (1, -1) or isinstance(direction, bool):
+        raise InvalidParameterError("direction", direction, "+1 (extension) or -1 (retraction)", where)
+    return int(direction)
+
+
 def _spans(model, spans) -> tuple[float, float]:
     lo, hi = (float(model.spans[0]), float(model.spans[-1])) if spans is None else (float(spans[0]), float(spans[1]))
     if not (model.spans[0] - 1e-9 <= lo < hi <= model.spans[-1] + 1e-9):
@@ -179,8 +201,10 @@ def transit_growth(model, rate: float, spans: tuple[float, float] | None = None,
     >>> g.value >= 1.0, round(g.duration, 4)
     (True, 0.1524)
     """
-    if not (np.isfinite(rate) and rate != 0):
+    rate = real(rate, "rate", "transit_growth", allowed="a transit needs a finite non-zero rate (m/s)")
+    if rate == 0:
         raise InvalidParameterError("rate", rate, "a transit needs a finite non-zero rate (m/s)", "transit_growth")
+    decay, step = (check_spec("transit_growth", decay=decay, step=step)[k] for k in ("decay", "step"))
     lo, hi = _spans(model, spans)
     T = (hi - lo) / abs(rate)
     L0 = lo if rate > 0 else hi
@@ -232,10 +256,10 @@ def transit_limit(model, direction: int, spans=None, decay: float = 0.0, amplifi
     ``direction`` +1 (extension) or -1 (retraction); the specification is met when
     ``max_t |Phi(t, 0)| e^{decay t} <= amplification`` (:func:`scan_limit`).
     """
-    if direction not in (1, -1):
-        raise InvalidParameterError("direction", direction, "+1 (extension) or -1 (retraction)", "transit_limit")
-    return scan_limit(lambda r: transit_growth(model, direction * r, spans, decay).value, amplification,
-                      search_limit, tolerance, scan, low)
+    direction = _direction(direction, "transit_limit")
+    a = check_spec("transit_limit", decay, amplification, search_limit, tolerance, scan, low)
+    return scan_limit(lambda r: transit_growth(model, direction * r, spans, a["decay"]).value, a["amplification"],
+                      a["search_limit"], a["tolerance"], a["scan"], a["low"])
 
 
 def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[NDArray[np.complex128], float]:
@@ -245,8 +269,9 @@ def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[
     ``|rate|`` (constant-rate segments; the rate reverses at the span limits). The multipliers
     are the eigenvalues of the monodromy matrix ``Phi(T, 0)``, independent of the state norm.
     """
-    if not (np.isfinite(rate) and rate > 0):
-        raise InvalidParameterError("rate", rate, "a periodic maneuver needs a finite rate > 0 (m/s)", "floquet")
+    rate = real(rate, "rate", "floquet", low=0.0, low_open=True,
+                allowed="a periodic maneuver needs a finite rate > 0 (m/s)")
+    step = check_spec("floquet", step=step)["step"]
     lo, hi = _spans(model, spans)
     T = (hi - lo) / rate
     with blas_threads(1):
@@ -264,17 +289,23 @@ def floquet_limit(model, spans=None, decay: float = 0.0, search_limit: float = 1
     hold that ratio). A certificate of the box ``(-r, r)`` with decay ``alpha`` implies
     ``rho <= exp(-alpha T)``, so its rate lies below this limit.
     """
+    a = check_spec("floquet_limit", decay, 1.0, search_limit, tolerance, scan, low)
+
     def ratio(r: float) -> float:
         mu, T = floquet(model, r, spans)
-        return float(np.max(np.abs(mu)) * math.exp(decay * T))
+        return float(np.max(np.abs(mu)) * math.exp(a["decay"] * T))
 
-    return scan_limit(ratio, 1.0, search_limit, tolerance, scan, low)
+    return scan_limit(ratio, 1.0, a["search_limit"], a["tolerance"], a["scan"], a["low"])
 
 
 def frozen_growth(model, spans=None, decay: float = 0.0, horizon: float = 0.5, step: float = 2e-3,
                   span_points: int = 9) -> Growth:
     """The frozen wing's own worst transient: ``max over spans and t of |e^{A(L, 0) t}| e^{decay t}``."""
     lo, hi = _spans(model, spans)
+    decay = check_spec("frozen_growth", decay=decay)["decay"]
+    horizon = real(horizon, "horizon", "frozen_growth", low=0.0, low_open=True, unit="s")
+    step = real(step, "step", "frozen_growth", low=0.0, low_open=True, high=horizon, unit="s")
+    span_points = integer(span_points, "span_points", "frozen_growth", low=1)
     f, A = _free(model)
     best = (1.0, 0.0, lo)
     n = int(math.ceil(horizon / step))
