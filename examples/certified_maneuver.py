@@ -1,6 +1,6 @@
 """Certified extension limit at one airspeed, checked by flying the ramp it certifies (and one beyond it).
 
-    python examples/certified_maneuver.py [--speed 100] [--ramp-time 0.2] [--quick]
+    python examples/certified_maneuver.py [--speed 100] [--ramp-time 0.1] [--quick]
 
 1. Build the LPV model of the ASAPP wing (EA 0.33c, spring 100 %) at the airspeed.
 2. Certify the largest extension rate over the span range for maneuvers that reach their
@@ -55,6 +55,8 @@ def certified_ramp(speed: float, ramp_time: float, quick: bool = False):
                         tolerance=0.5 if quick else 0.25, simulate=False)
     if lim.extension_limit is None or lim.extension_limit <= 0:
         return model, lim, None, None
+    if ramp_time > (spans[1] - spans[0]) / lim.extension_limit:  # the range is too short to reach the rate
+        return model, lim, None, lim.certificates["extension"]
     sched = ramp(spans[0], spans[1], lim.extension_limit, smoothing=ramp_time)
     return model, lim, sched, lim.certificates["extension"]
 
@@ -62,12 +64,12 @@ def certified_ramp(speed: float, ramp_time: float, quick: bool = False):
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--speed", type=float, default=100.0)
-    p.add_argument("--ramp-time", type=float, default=None, help="time to reach the rate (s), default 0.2 "
-                   "(0.05 with --quick)")
+    p.add_argument("--ramp-time", type=float, default=None, help="time to reach the rate (s), default 0.1 "
+                   "(0.05 with --quick); the ramp must fit in the span range at the certified rate")
     p.add_argument("--quick", action="store_true", help="small model and span range (the test suite)")
     args = p.parse_args(argv)
     if args.ramp_time is None:
-        args.ramp_time = 0.05 if args.quick else 0.2
+        args.ramp_time = 0.05 if args.quick else 0.1
     warnings.simplefilter("ignore")
     logging.basicConfig(level=logging.WARNING)
     model, lim, sched, cert = certified_ramp(args.speed, args.ramp_time, args.quick)
@@ -76,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     print("  " + lim.statement("retraction"))
     print(f"  {lim.solves} solves, {lim.wall_time:.1f} s")
     if sched is None:
+        print(f"  no ramp flown: the span range is too short to reach {lim.extension_limit} m/s in "
+              f"{args.ramp_time:g} s")
         return 0
     a_ramp = sched.peak_acceleration
     covered = a_ramp <= cert.acceleration * (1 + 1e-12) and lim.extension_limit <= cert.rates[1]
