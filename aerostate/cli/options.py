@@ -21,8 +21,8 @@ from ..checks import is_number
 from ..errors import InvalidParameterError
 from ..wing import ASAPP_ELEMENTS, Wing, asapp, resolve_wing
 
-__all__ = ["clean", "count", "json_default", "number", "numbers", "numbers_or_none", "output_dir", "output_file",
-           "rate_range", "scheduler", "span_pair", "speed_list", "wing_from_args", "words"]
+__all__ = ["choices", "clean", "count", "json_default", "number", "numbers", "numbers_or_none", "output_dir",
+           "output_file", "rate_range", "scheduler", "span_pair", "speed_list", "wing_from_args"]
 
 
 def _bad(flag: str, text: str, allowed: str) -> argparse.ArgumentTypeError:
@@ -106,14 +106,15 @@ def numbers_or_none(flag: str, **limits: Any) -> Callable[[str], tuple[float, ..
     return convert
 
 
-def words(flag: str, allowed: tuple[str, ...]) -> Callable[[str], tuple[str, ...]]:
-    """A list of names separated by spaces or commas, each one of ``allowed``."""
+def choices(flag: str, options: tuple[str, ...]) -> Callable[[str], tuple[str, ...]]:
+    """A list of words separated by spaces or commas, each one of ``options`` (no repeats)."""
+    allowed = "give one or more of " + ", ".join(options) + " separated by spaces or commas"
+
     def convert(text: str) -> tuple[str, ...]:
-        parts = tuple(text.replace(",", " ").split())
-        bad = [w for w in parts if w not in allowed]
-        if not parts or bad:
-            raise _bad(flag, text, f"choose one or more of {', '.join(allowed)}")
-        return parts
+        parts = text.replace(",", " ").split()
+        if not parts or any(p not in options for p in parts) or len(set(parts)) != len(parts):
+            raise _bad(flag, text, allowed)
+        return tuple(parts)
 
     return convert
 
