@@ -196,6 +196,9 @@ CLI_RESOLVED = {
     ("study", "--floquet-rates"): lambda: (_td_default("floquet_rates"),),
     ("study", "--norms"): lambda: (" ".join(_td_default("norms")),),
     ("study", "--cycles"): lambda: (float(_td_default("cycles")),),
+    # "default 13 airspeeds from 60 to 100 %": the envelope study's fractions of the lowest flutter speed
+    ("rate-limits", "--speeds"): lambda: (float(len(_envelope_fractions())),) if (
+        min(_envelope_fractions()), max(_envelope_fractions())) == (0.6, 1.0) else (),
 }
 
 
@@ -203,6 +206,12 @@ def _study_default(name):
     from aerostate.studies.frozen import StudyConfig
 
     return getattr(StudyConfig(), name)
+
+
+def _envelope_fractions():
+    from aerostate.studies.envelope import EnvelopeConfig
+
+    return EnvelopeConfig.__dataclass_fields__["fractions"].default
 
 
 def _td_default(name):

@@ -142,11 +142,16 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
 
     # free response with zero gust states: integrate without them (they stay zero; docs/time-varying.md 2)
     free, keep = poly.free()
-    reduce = method == "magnus4" and gust is None and torque is None and not np.any(np.delete(y0, keep))
+    reduce = (loop is None and method == "magnus4" and gust is None and torque is None
+              and not np.any(np.delete(y0, keep)))
 
     def many(ts: NDArray) -> NDArray:
         calls[0] += ts.size
-        return (free if reduce else poly).A_many(schedule.span(ts), schedule.rate(ts), schedule.acceleration(ts))
+        spans = schedule.span(ts)
+        As = (free if reduce else poly).A_many(spans, schedule.rate(ts), schedule.acceleration(ts))
+        if loop is None:
+            return As
+        return np.stack([loop.A(A, poly.B(L), L) for A, L in zip(As, spans)])   # the controller in the loop
 
     def rhs(t: float, y: NDArray) -> NDArray:
         calls[0] += 1
