@@ -14,6 +14,7 @@ import pytest
 from scipy.linalg import expm
 
 import aerostate
+from aerostate.errors import InvalidParameterError
 from aerostate.lmi.gain import hinf_norm, l2_gain
 from aerostate.schedule import ramp
 from aerostate.timedomain import aero_family, transition_matrix
@@ -167,6 +168,18 @@ def test_l2_bound_approaches_the_largest_frozen_norm_as_the_grid_is_refined():
         ratios.append(g.gamma_l2 / g.frozen_hinf.max())
     assert all(r >= 1.0 for r in ratios)
     assert ratios[-1] <= ratios[0] and ratios[-1] < 1.25
+
+
+def test_certify_with_performance_is_the_l2_gain_and_refuses_stability_options(stable_small):
+    m = stable_small
+    g = aerostate.certify(m, rates=(0.0, 0.0), performance=("gust", "root_bending_moment"))
+    ref = l2_gain(m, rates=(0.0, 0.0))
+    assert g.status == ref.status == "feasible"
+    assert g.gamma_l2 == pytest.approx(ref.gamma_l2, rel=1e-6)
+    with pytest.raises(InvalidParameterError, match="L2-gain bound has no decay"):
+        aerostate.certify(m, rates=(0.0, 0.0), decay=0.5, performance=("gust", "root_bending_moment"))
+    with pytest.raises(InvalidParameterError, match="performance"):
+        aerostate.certify(m, performance=("gust", "tip_twist_nonexistent"))
 
 
 def test_hinf_norm_matches_a_frequency_sweep():

@@ -35,14 +35,19 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..checks import choice, integer, interval, real, reals
+from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
+from .box import initial_grid, validate_box
 from .lpvmodel import LPVModel
 from .solver import SOLVERS, SDPSolution, rate_vertices, solve_sdp
+
+if TYPE_CHECKING:
+    from .gain import GainCertificate
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DenseCheck", "certificate_of", "certify",
            "check_certificate", "decay_rate", "describe_maneuvers", "initial_grid", "rate_vertices", "solve_grid",
@@ -164,39 +169,16 @@ def describe_maneuvers(spans, rates, decay: float, amplification: float, acceler
     return f"{what}{how} decays at >= {decay:.3g} 1/s with at most {amplification:.3g}x transient growth"
 
 
-def validate_box(model: LPVModel, rates, spans, decay: float, gamma: float, acceleration: float):
-    """Check a certificate's inputs; returns ``(rates, spans)`` with the spans clipped to the model's range."""
-    if not all(hasattr(model, k) for k in ("coefficients_grid", "free_states", "omega_ref")):
-        raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.lpv.LPVModel (aerostate.lpv(...))",
-                                    "certify")
-    r_lo, r_hi = interval(rates, "rates", "certify", strict=False, unit="m/s",
-                          allowed="give (r_lo, r_hi) finite rates (m/s; extension positive) with r_lo <= r_hi")
-    if spans is None:
-        spans = (model.spans[0], model.spans[-1])
-    L_lo, L_hi = interval(spans, "spans", "certify", unit="m", grid_hint="for a grid of certificate spans use grid=")
-    if not (model.spans[0] - 1e-9 <= L_lo < L_hi <= model.spans[-1] + 1e-9):
-        raise InvalidParameterError("spans", spans, f"need L_lo < L_hi inside the model's range "
-                                    f"[{model.spans[0]}, {model.spans[-1]}] m", "certify")
-    real(decay, "decay", "certify", low=0.0, unit="1/s")
-    if gamma is not None:
-        real(gamma, "gamma", "certify", low=1.0, allowed="it must be a finite amplification bound >= 1, or None "
-             "(find the smallest)")
-    real(acceleration, "acceleration", "certify", low=0.0, unit="m/s^2")
-    return (r_lo, r_hi), (max(L_lo, float(model.spans[0])), min(L_hi, float(model.spans[-1])))
-
-
-def initial_grid(model: LPVModel, spans: tuple[float, float]) -> NDArray:
-    """The model's grid spans inside ``spans``, with its ends."""
-    inner = model.spans[(model.spans > spans[0] + 1e-9) & (model.spans < spans[1] - 1e-9)]
-    return np.concatenate([[spans[0]], inner, [spans[1]]])
-
-
 def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
             decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
-            early: bool = True) -> Certificate:
+            early: bool = True, performance: tuple | None = None) -> Certificate | GainCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
+
+    With ``performance=(input, output)`` (e.g. ``("gust", "root_bending_moment")``) it proves a
+    rate-bounded L2-gain bound instead: :func:`aerostate.lmi.l2_gain` on the same box, grid and
+    refinements, returning a :class:`~aerostate.lmi.gain.GainCertificate`.
 
     Parameters
     ----------
@@ -228,6 +210,11 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         The structured interior-point method (default; docs/sdp-solver.md) or Clarabel through
         cvxpy (the reference). A failed structured solve is handed to Clarabel, and
         ``solver["fallback"]`` and ``message`` say so.
+    performance : (str or tuple of str, str or tuple of str), optional
+        Input(s) and output(s) of a rate-bounded L2-gain bound (bounded-real lemma with the
+        span-dependent ``P``; docs/control.md). ``decay`` and ``gamma`` belong to the stability
+        certificate and must keep their defaults; the bound is solved with Clarabel (``solver``
+        must be ``"clarabel"`` or the default, which then means Clarabel).
     early : bool
         Structured solver, given ``gamma``: stop each solve as soon as its verdict is settled,
         i.e. an iterate's ``P`` passes the dense re-check with ``lambda_max / lambda_min <= gamma``
@@ -245,6 +232,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
     """
+    if performance is not None:
+        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
     refinements = integer(refinements, "refinements", "certify", low=0)
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
@@ -287,6 +276,18 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     return _with(cert, status="infeasible", _P=None,
                  message=f"the grid conditions were feasible but the dense re-check failed after {refinements} "
                  f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
+
+
+def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance):
+    """``certify(..., performance=...)``: the L2-gain bound, refusing options that do not apply to it."""
+    from .gain import l2_gain      # gain builds on this module
+
+    if decay != DEFAULT_DECAY or gamma != DEFAULT_GAMMA:
+        raise InvalidParameterError("decay/gamma", (decay, gamma), "an L2-gain bound has no decay rate or amplitude "
+                                    "bound: leave them at their defaults with performance=", "certify")
+    choice(solver, "solver", SOLVERS, "certify")
+    return l2_gain(model, rates, performance, spans=spans, acceleration=acceleration, grid=grid,
+                   refinements=refinements, margin=margin)
 
 
 def _with(cert: Certificate, **kw) -> Certificate:

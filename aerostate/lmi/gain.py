@@ -16,10 +16,12 @@ g^2 |w|^2 <= 0`` for all ``x, w`` if
 equivalently (Schur) the LMI ``[[A'P + PA + r dP/dL, PB, C'], [B'P, -g I, D'], [C, D, -g I]] <= 0``,
 affine in ``(P, g)`` and in ``(r, r^2, a)``; integrating from rest gives ``||y|| <= g ||w||``.
 ``P`` is piecewise affine on the grid, the LMI is imposed at the sample points and the rate
-vertices, the smallest ``g`` certified on the grid is found by bisection on the always-feasible margin
-form (to ``rtol``), the solution is re-checked densely (spans between grid
-spans, rates inside the box) by eigenvalues; where it fails the grid is refined, as for
-:func:`aerostate.certify`. Time is scaled by ``omega_ref`` and the outputs by the largest
+vertices, the smallest ``g`` certified on the grid is found (to ``rtol``) as the root of the
+margin ``s(g)`` of the always-feasible margin form, convex and non-increasing in ``g`` (Brent's
+method, a few Clarabel solves of one compiled problem), the solution is re-checked densely
+(spans between grid spans, rates inside the box) by eigenvalues; where it fails the grid is
+refined, as for :func:`aerostate.certify`, and on the last grid the bound is raised by up to
+20 % to give the dense check room. Time is scaled by ``omega_ref`` and the outputs by the largest
 frozen norm (both leave the gain's value unchanged after undoing them).
 """
 
@@ -35,7 +37,7 @@ from numpy.typing import NDArray
 
 from ..checks import integer
 from ..errors import InvalidParameterError
-from .certificate import initial_grid, validate_box
+from .box import initial_grid, validate_box
 from .lpvmodel import LPVModel
 from .solver import rate_vertices, sample_points
 
@@ -181,19 +183,25 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
         return GainCertificate("infeasible", "a frozen system in the span range is unstable: no finite L2 gain",
                                None, frozen, *names, rates, spans, acceleration, g, np.nan)
     total = 0.0
+    # with rate 0 in the box the bound is at least the largest frozen norm (1 in scaled units)
+    lower, guess = (1.0, 1.1) if rates[0] <= 0.0 <= rates[1] else (0.0, 1.0)
     for it in range(refinements + 1):
         t0 = time.perf_counter()
-        res = _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol)
+        form = _MarginForm(model, rates, g, acceleration, cols, rows, scale)
+        res = _solve_brl(form, margin, rtol, lower=lower, guess=guess)
         total += time.perf_counter() - t0
         if res[0] != "feasible":
             return GainCertificate(res[0], res[1], None, frozen, *names, rates, spans, acceleration, g, np.nan,
                                    {**res[3], "total_time": total, "refinements": it})
         _, _, (P, gam), info = res
+        guess = gam                            # the next (refined) grid starts its bracket here
         worst, bad = _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates)
-        for bump in (1.01, 1.05, 1.2):         # the bisection's bound is tight on the grid: a little room
+        # the root's bound is tight on the grid: on the last grid, a little room for the dense check
+        # (on earlier grids refining is what helps: measured, bumps up to 1.2x failed on 5 and 9 spans)
+        for bump in ((1.01, 1.05, 1.2) if it == refinements else ()):
             if worst < 0:
                 break
-            st, sv, P2, _ = _margin(model, rates, g, acceleration, cols, rows, scale, gam * bump, 1e4)
+            st, sv, P2, _ = form(gam * bump)
             if st == "ok" and sv < -margin:
                 w2, b2 = _recheck(model, rates, g, acceleration, cols, rows, scale, P2, gam * bump, dense_spans,
                                   dense_rates)
@@ -227,77 +235,116 @@ def _brl(A, Bw, Cz, Dz, P, dP, v1, gam, w, scale):
     return blk
 
 
-def _margin(model, rates, g, acceleration, cols, rows, scale, gam, p_max):
-    """The margin form at a fixed bound: minimise ``s`` with every bounded-real matrix ``<= s I`` (always feasible).
+class _MarginForm:
+    """The margin form at a bound ``gam``: minimise ``s`` with every bounded-real matrix ``<= s I`` (always feasible).
 
-    ``gam`` is certified on the grid iff ``s < 0`` (by a margin). Returns ``(status, s, P, info)``.
+    ``gam`` is certified on the grid iff ``s < 0`` (by a margin). The problem is stated once with
+    ``gam`` a cvxpy parameter (it enters affinely), so the solves of a root search reuse one
+    compilation. Calling it with ``gam`` returns ``(status, s, P, info)``. ``s(gam)`` is convex
+    and non-increasing in ``gam`` (a partial minimum of a function jointly convex in ``(P, s,
+    gam)``), which :func:`_solve_brl` uses to find its root in few solves.
     """
-    import cvxpy as cp
 
-    N, w = model.size, model.omega_ref
-    P = [cp.Variable((N, N), symmetric=True) for _ in g]
-    s = cp.Variable()
-    cons = [c for Pk in P for c in (Pk >> np.eye(N) / p_max, Pk << p_max * np.eye(N))] + [s >= -1.0]
-    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
-    count = 0
-    for L, k, t, sl in sample_points(g):
-        co = model.rate_polynomial(L) / w
-        Bw, Cz, Dz = _blocks(model, L, cols, rows)
-        Ps = P[k] if t == 0 else (1 - t) * P[k] + t * P[k + 1]
-        slopes = [(P[j] - P[i]) / (g[j] - g[i]) for i, j in sl]
-        for v1, v2 in rate_vertices(*rates):
-            for a in accs:
-                A = co[0] + v1 * co[1] + v2 * co[2] + a * co[3]
-                for dP in (slopes if v1 != 0 else slopes[:1]):
-                    M = _brl(A, Bw, Cz, Dz, Ps, dP, v1, gam, w, scale)
-                    cons.append(0.5 * (M + M.T) << s * np.eye(M.shape[0]))
-                    count += 1
-    prob = cp.Problem(cp.Minimize(s), cons)
-    info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": N}
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            prob.solve(solver=cp.CLARABEL)
-        info["warnings"] = [str(x.message) for x in caught]
-    except cp.error.SolverError as exc:
-        return "solver_failed", np.nan, None, {**info, "status": "SolverError", "message": str(exc)}
-    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or s.value is None:
-        return "solver_failed", np.nan, None, {**info, "status": str(prob.status)}
-    return "ok", float(s.value), np.asarray([Pk.value for Pk in P]), {**info, "status": str(prob.status)}
+    def __init__(self, model, rates, g, acceleration, cols, rows, scale, p_max=1e4) -> None:
+        import cvxpy as cp
+
+        N, w = model.size, model.omega_ref
+        self.gam = cp.Parameter(nonneg=True, value=1.0)
+        P = [cp.Variable((N, N), symmetric=True) for _ in g]
+        s = cp.Variable()
+        cons = [c for Pk in P for c in (Pk >> np.eye(N) / p_max, Pk << p_max * np.eye(N))] + [s >= -1.0]
+        accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+        count = 0
+        for L, k, t, sl in sample_points(g):
+            co = model.rate_polynomial(L) / w
+            Bw, Cz, Dz = _blocks(model, L, cols, rows)
+            Ps = P[k] if t == 0 else (1 - t) * P[k] + t * P[k + 1]
+            slopes = [(P[j] - P[i]) / (g[j] - g[i]) for i, j in sl]
+            for v1, v2 in rate_vertices(*rates):
+                for a in accs:
+                    A = co[0] + v1 * co[1] + v2 * co[2] + a * co[3]
+                    for dP in (slopes if v1 != 0 else slopes[:1]):
+                        M = _brl(A, Bw, Cz, Dz, Ps, dP, v1, self.gam, w, scale)
+                        cons.append(0.5 * (M + M.T) << s * np.eye(M.shape[0]))
+                        count += 1
+        self.P, self.s = P, s
+        self.problem = cp.Problem(cp.Minimize(s), cons)
+        self.info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": N}
+
+    def __call__(self, gam: float):
+        import cvxpy as cp
+
+        self.gam.value = float(gam)
+        info = dict(self.info)
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                self.problem.solve(solver=cp.CLARABEL)
+            info["warnings"] = [str(x.message) for x in caught]
+        except cp.error.SolverError as exc:
+            return "solver_failed", np.nan, None, {**info, "status": "SolverError", "message": str(exc)}
+        prob, s = self.problem, self.s
+        if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or s.value is None:
+            return "solver_failed", np.nan, None, {**info, "status": str(prob.status)}
+        return "ok", float(s.value), np.asarray([Pk.value for Pk in self.P]), {**info, "status": str(prob.status)}
 
 
-def _solve_brl(model, rates, g, acceleration, cols, rows, scale, margin, rtol=2e-3, p_max=1e4):
-    """The smallest bound certified on the grid, by bisection (in log) on the margin form.
+def _solve_brl(form: _MarginForm, margin: float, rtol: float = 2e-3, lower: float = 0.0, guess: float = 1.0):
+    """The smallest bound certified on the grid: root of the convex, non-increasing ``s(gam) + margin``.
 
-    Minimising the bound directly ended in numerical errors whenever the grid was too coarse
-    for it (measured: 3 grid spans), so every solve here is the always-feasible margin form.
+    Minimising the bound directly ended in numerical errors (Clarabel, measured on 3 and 5 grid
+    spans), so every solve is the always-feasible margin form. A bracket ``[lo, hi]`` with
+    ``s(lo) >= -margin > s(hi)`` is found from ``guess`` (``lower`` is a known lower bound, e.g.
+    the largest frozen norm when rate 0 is in the box), then Brent's method (scipy) narrows it
+    to ``rtol``; the certified bound is the smallest ``gam`` solved with ``s < -margin``.
     Returns ``(status, message, (P, bound), info)`` with the bound in scaled units.
     """
+    from scipy.optimize import brentq
+
     t0 = time.perf_counter()
-    solves, hi, found = 0, 1.0, None
-    while found is None and hi < 1e6:          # bracket: double until certified
-        st, sv, P, info = _margin(model, rates, g, acceleration, cols, rows, scale, hi, p_max)
-        solves += 1
+    best: list = [None]
+    solves = [0]
+
+    class _Failed(Exception):
+        pass
+
+    seen: dict[float, float] = {}
+
+    def h(gam: float) -> float:
+        if gam in seen:                               # brentq evaluates the bracket's ends again
+            return seen[gam]
+        st, sv, P, info = form(gam)
+        solves[0] += 1
         if st != "ok":
-            return "solver_failed", f"Clarabel failed at bound {hi * scale:.4g}: {info.get('message', '')}", None, info
-        if sv < -margin:
-            found = (P, hi)
-        else:
+            raise _Failed(f"Clarabel failed at bound {gam:.4g} (scaled): {info.get('message', info.get('status'))}")
+        if sv < -margin and (best[0] is None or gam < best[0][1]):
+            best[0] = (P, gam, info)
+        seen[gam] = sv + margin
+        return sv + margin
+
+    try:
+        hi = max(guess, lower * 1.05, 1e-6)
+        lo = lower if lower > 0 else None
+        h_hi = h(hi)
+        while h_hi >= 0:                              # not certified: raise the bound
+            lo = hi
             hi *= 2.0
-    if found is None:
-        return "infeasible", f"no bound below {1e6 * scale:.3g} is certified on this grid", None, \
-            {"solves": solves, "solve_time": time.perf_counter() - t0}
-    lo = hi / 2.0 if solves > 1 else 0.25
-    while hi / lo - 1 > rtol:
-        mid = float(np.sqrt(lo * hi))
-        st, sv, P, info = _margin(model, rates, g, acceleration, cols, rows, scale, mid, p_max)
-        solves += 1
-        if st == "ok" and sv < -margin:
-            hi, found = mid, (P, mid)
-        else:
-            lo = mid
-    info.update(solves=solves, solve_time=time.perf_counter() - t0, bisection_rtol=rtol)
-    return "feasible", "", found, info
+            if hi > 1e6:
+                return "infeasible", "no bound below 1e6 times the largest frozen norm is certified on this grid", \
+                    None, {"solves": solves[0], "solve_time": time.perf_counter() - t0}
+            h_hi = h(hi)
+        if lo is None:                                # certified at the guess: find a bound that is not
+            lo = hi
+            while h(lo / 2.0) < 0 and lo > 1e-6:
+                lo /= 2.0
+            lo /= 2.0
+        if hi / lo - 1 > rtol and h(lo) >= 0:
+            brentq(h, lo, hi, xtol=1e-12, rtol=rtol, maxiter=30)
+    except _Failed as exc:
+        return "solver_failed", str(exc), None, {**form.info, "solves": solves[0]}
+    P, gam, info = best[0]
+    info.update(solves=solves[0], solve_time=time.perf_counter() - t0, rtol=rtol)
+    return "feasible", "", (P, gam), info
 
 
 def _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates):

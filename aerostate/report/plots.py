@@ -9,10 +9,11 @@ import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..lmi.envelope import Envelope
+    from ..studies.closed_loop import ClosedLoopRun
     from ..stability.pk import FlutterResult
     from ..structure.modes import Modes
 
-__all__ = ["plot_envelope", "plot_modes", "plot_simulation", "plot_study", "plot_time_domain",
+__all__ = ["plot_closed_loop_envelope", "plot_envelope", "plot_modes", "plot_simulation", "plot_study", "plot_time_domain",
            "plot_time_domain_maneuvers", "plot_vg"]
 
 
@@ -317,6 +318,56 @@ def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: s
     ax.set_title("\n".join(textwrap.wrap(text + "; open markers: lower bounds (search limit "
                                           f"{envelope.search_limit:g} m/s)", 95)), fontsize=8)
     ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, frameon=False)
+    ax.grid(alpha=0.3)
+    return _finish(fig, path, 120)
+
+
+def plot_closed_loop_envelope(run: "ClosedLoopRun", path: str | Path | None = None) -> Any:
+    """Certified rate limits against airspeed: open loop, a controller designed at each airspeed, one fixed controller.
+
+    Retraction is drawn as negative rates. Filled markers: a certified limit; open triangles:
+    certified to the search limit (a lower bound); crosses at 0: nothing certified. Small
+    squares: the simulated one-way transit limits of the per-airspeed closed loop (open: met to
+    the search limit). Vertical lines: the lowest frozen p-k flutter speed and the fixed
+    controller's design airspeed.
+    """
+    import textwrap
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.6, 6.0))
+    rows = run.records
+    V = np.array([r["speed"] for r in rows], dtype=float)
+    cap = run.config.search_limit
+    series = (("open", "open loop", "k", 0.0), ("scheduled", "controller designed at each airspeed", "C0", 0.15),
+              ("fixed", f"one controller designed at {run.design_speed:.1f} m/s", "C1", -0.15))
+    for prefix, what, color, shift in series:
+        for name, sign in (("extension", 1.0), ("retraction", -1.0)):
+            y = np.array([np.nan if r.get(f"{prefix}_{name}_limit") is None else r[f"{prefix}_{name}_limit"]
+                          for r in rows], dtype=float)
+            st = np.array([str(r.get(f"{prefix}_{name}_status", "")) for r in rows])
+            none, capped = np.isnan(y), st == "certified to search limit"
+            Vs = V + shift                     # a small offset keeps coinciding markers apart
+            ax.plot(Vs, sign * np.where(none, 0.0, y), "-", color=color, lw=1.4,
+                    label=what if sign > 0 else None)
+            ax.plot(Vs[~capped & ~none], sign * y[~capped & ~none], "o", color=color, ms=5)
+            ax.plot(Vs[capped], sign * y[capped], "^" if sign > 0 else "v", color=color, mfc="none", ms=7)
+            ax.plot(Vs[none], 0.0 * Vs[none], "x", color=color, ms=7)
+            if prefix == "scheduled":
+                ys = np.array([np.nan if r.get(f"scheduled_simulated_{name}_limit") is None
+                               else r[f"scheduled_simulated_{name}_limit"] for r in rows], dtype=float)
+                low = np.array([r.get(f"scheduled_simulated_{name}_status") != "limited" for r in rows])
+                ax.plot(Vs[~low], sign * ys[~low], "s", color=color, ms=3, alpha=0.7,
+                        label="simulated transit limit (designed at each airspeed)" if sign > 0 else None)
+                ax.plot(Vs[low], sign * ys[low], "s", color=color, ms=3, mfc="none", alpha=0.7)
+    ax.axvline(run.flutter_speed, color="C3", ls=":", lw=1, label=f"open-loop flutter {run.flutter_speed:.1f} m/s")
+    ax.axvline(run.design_speed, color="C1", ls="--", lw=0.8)
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_ylim(-1.15 * cap, 1.15 * cap)
+    ax.set_xlabel("airspeed (m/s)")
+    ax.set_ylabel("certified morphing rate (m/s; + extension, - retraction)")
+    ax.set_title("\n".join(textwrap.wrap(f"closed-loop envelope: {run.config.words()}; open markers: lower bounds "
+                                          f"(search limit {cap:g} m/s), crosses: nothing certified", 95)), fontsize=8)
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     ax.grid(alpha=0.3)
     return _finish(fig, path, 120)
 

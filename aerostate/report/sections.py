@@ -34,6 +34,10 @@ def _fmt(value: float | None, digits: int = 3) -> str:
     return "none" if value is None else f"{value:.{digits}f}"
 
 
+def _sig(value: float | None) -> str:
+    return "none" if value is None else f"{value:.3g}"
+
+
 def goland_section(out: Path) -> list[str]:
     """Goland wing: modes, flutter, FE and modal-basis convergence, divergence."""
     lines = ["## Goland wing", ""]
@@ -295,10 +299,57 @@ def lpv_section(out: Path) -> list[str]:
     return lines
 
 
+def closed_loop_section(out: Path) -> list[str]:
+    """Open-loop and closed-loop certified rate limits against airspeed, past the open-loop flutter speed."""
+    from ..studies.closed_loop import ClosedLoopConfig, run_closed_loop
+    from .plots import plot_closed_loop_envelope
+
+    cl_dir = out / "closed_loop"
+    cl_dir.mkdir(parents=True, exist_ok=True)
+    cfg = ClosedLoopConfig()
+    run = run_closed_loop(cl_dir, cfg, workers=2, progress=False)
+    plot_closed_loop_envelope(run, cl_dir / "closed_loop_envelope.png")
+    d, vf = run.design, run.flutter_speed
+    ea, gj = cfg.wing
+    lines = ["## Closed-loop envelope (flutter suppression while morphing)", "",
+             (f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ, LPV model of {cfg.modes} modes and {cfg.lags} Roger lags on "
+              f"{cfg.points} grid spans; specification: {cfg.words()} (the LPV section's). Beside the open loop, two "
+              "controllers on the spring-joint torque, full state feedback u = -K(L) z: one *designed at each "
+              "airspeed* by `aerostate.synthesize` for rates within +-"
+              f"{cfg.design_rate:g} m/s (with the ramp's acceleration at that rate), and *one fixed controller* "
+              f"designed at {run.design_speed:.2f} m/s ({cfg.design_fraction:g} x the lowest frozen p-k flutter speed "
+              f"{vf:.2f} m/s; synthesis {d['status']}, torque <= {_sig(d.get('effort_bound'))} N m from 1 J) and "
+              "flown at every airspeed with the same torque law. Every limit is certified by `aerostate.rate_limits` "
+              "on the closed loop (dense re-check); the per-airspeed closed loop is also simulated (one-way transits "
+              "of the same LPV model, worst initial state). '>=': certified to the search limit "
+              f"({cfg.search_limit:g} m/s, a lower bound); 'none': nothing certified. {len(run.records)} airspeeds in "
+              f"{run.wall_time:.1f} s ({run.computed} computed, {run.reused} reused from `closed_loop/cases`; records "
+              "in `closed_loop/closed_loop.json`). These are limits of the LPV model with an ideal state feedback "
+              "(docs/control.md): a prototype's envelope, not a clearance."), "",
+             "| V (m/s) | V / V_f | open loop ext / ret | designed here: synthesis, torque bound (N m, 1 J) "
+             "| designed here: certified ext / ret | designed here: simulated ext / ret "
+             f"| fixed ({run.design_speed:.1f} m/s): certified ext / ret | fixed: frozen max Re (1/s) |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def pair(r: dict, prefix: str) -> str:
+        return " / ".join(_fmt_limit(r.get(f"{prefix}_{n}_limit"), r.get(f"{prefix}_{n}_status"))
+                          for n in ("extension", "retraction"))
+
+    for r in run.records:
+        sim = " / ".join(_fmt_limit(r.get(f"scheduled_simulated_{n}_limit"),
+                                    "limited" if r.get(f"scheduled_simulated_{n}_status") == "limited" else "capped")
+                         for n in ("extension", "retraction"))
+        lines.append(f"| {r['speed']:.2f} | {r['speed'] / vf:.2f} | {pair(r, 'open')} | {r['scheduled_synthesis']}, "
+                     f"{_sig(r.get('scheduled_effort_bound'))} | {pair(r, 'scheduled')} | {sim} | {pair(r, 'fixed')} "
+                     f"| {r.get('fixed_frozen_max_real', float('nan')):+.2f} |")
+    lines += ["", "![closed-loop envelope](closed_loop/closed_loop_envelope.png)", ""]
+    return lines
+
+
 #: Report sections in order.
 SECTIONS: dict[str, Callable[[Path], list[str]]] = {"goland": goland_section, "hale": hale_section,
                                                    "morphing": morphing_section, "time-varying": time_varying_section,
-                                                   "lpv": lpv_section}
+                                                   "lpv": lpv_section, "closed-loop": closed_loop_section}
 
 
 def write_report(out: str | Path, sections: tuple[str, ...] | None = None,

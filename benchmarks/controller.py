@@ -1,5 +1,8 @@
 """Benchmarks of the controller-design layer; prints one JSON object.
 
+(Not named control.py: run as a script, benchmarks/ is first on sys.path and the file would
+shadow python-control.)
+
 - synthesis of a gain-scheduled state feedback for 12 free states on 5 grid spans (target <= 5 s
   on this machine), split into the synthesis SDP and the closed-loop certificate;
 - a closed-loop certificate against the open-loop certificate of the same model and box
@@ -10,7 +13,7 @@ Times are medians of ``--repeat`` runs, each also given as a ratio to one dense
 ``numpy.linalg.eigvals`` of a 12 x 12 matrix measured in the same run (these machines are noisy:
 compare ratios).
 
-Run:  python benchmarks/control.py [--repeat 3] [--quick]
+Run:  python benchmarks/controller.py [--repeat 3] [--quick]
 """
 
 from __future__ import annotations

@@ -1,0 +1,98 @@
+"""The closed-loop envelope study: open loop, a controller designed per airspeed, one fixed controller.
+
+Checked against independent facts: the synthesis certificate covers the design box, so the
+limit search must certify at least the design rate (two different certificates); simulated
+transits of the same closed loop never break the specification below a certified limit; the
+fixed controller at its own design speed is the per-airspeed one (the coordinate round trip
+``K_x T``); where the fixed controller's frozen closed loop is unstable, the time-varying wing
+simulated with that torque law at constant span grows (a second method, not the LPV model).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+import pytest
+
+import aerostate
+from aerostate.errors import InvalidParameterError
+from aerostate.schedule import from_callable
+from aerostate.studies.closed_loop import ClosedLoopConfig, run_closed_loop
+from aerostate.timedomain import aero_family
+
+CFG = ClosedLoopConfig(fractions=(0.9, 1.1, 1.6), modes=3, lags=1, points=3, search_limit=8.0, tolerance=1.0,
+                       design_rate=3.0)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    return run_closed_loop(tmp_path_factory.mktemp("closed_loop"), CFG, workers=1, progress=False)
+
+
+def test_the_per_airspeed_controller_is_certified_past_flutter_for_at_least_its_design_box(run):
+    assert run.design["status"] == "certified"
+    past = [r for r in run.records if r["speed"] > run.flutter_speed]
+    assert past
+    for r in past:
+        assert r["open_status"] in ("no stable rate", "frozen not certified")
+        assert r["scheduled_synthesis"] == "certified"
+        for name in ("extension", "retraction"):
+            assert r[f"scheduled_{name}_limit"] >= CFG.design_rate - CFG.tolerance
+
+
+def test_simulated_transits_do_not_break_the_spec_below_the_certified_limits(run):
+    for r in run.records:
+        for name in ("extension", "retraction"):
+            cert, sim = r.get(f"scheduled_{name}_limit"), r.get(f"scheduled_simulated_{name}_limit")
+            if cert is not None and sim is not None:
+                assert sim >= cert - CFG.tolerance
+
+
+def test_the_fixed_controller_at_its_design_speed_is_the_per_airspeed_one(run):
+    [r] = [r for r in run.records if abs(r["speed"] - run.design_speed) < 1e-9]
+    for name in ("extension", "retraction"):
+        assert r[f"fixed_{name}_limit"] == pytest.approx(r[f"scheduled_{name}_limit"])
+        assert r[f"fixed_{name}_status"] == r[f"scheduled_{name}_status"]
+
+
+def test_an_unstable_fixed_loop_also_grows_in_the_time_varying_wing(run, tmp_path):
+    """Far above its design speed the fixed torque law no longer stabilises the LPV model; the wing
+    family (its own splines and integrator) with the same law at constant span grows too."""
+    [r] = [r for r in run.records if r["speed"] == max(x["speed"] for x in run.records)]
+    if r["fixed_frozen_max_real"] <= 0:
+        pytest.skip("the fixed controller still stabilises the frozen loop at the highest airspeed")
+    assert r["fixed_status"] == "no stable rate"
+    family = partial(aerostate.asapp, outboard_ea=CFG.wing[0], spring_gj=CFG.wing[1])
+    model = aerostate.lpv(family, r["speed"], spans=CFG.spans, modes=CFG.modes, lags=CFG.lags, points=CFG.points)
+    Kz = run.design_gains @ model.transform_matrix          # the fixed law in this model's coordinates
+    closed = model.with_feedback(Kz, input="torque")
+    L = max(np.linspace(*CFG.spans, 9), key=lambda s: closed.frozen_eigenvalues(s).real.max())
+    fam = aero_family(family, CFG.spans, basis=model.basis, points=5)
+    K_sim = closed.feedback.simulation_gain(L)
+    sched = from_callable(lambda t: L, duration=2.0, bounds=(L, L))
+    rng = np.random.default_rng(0)
+    x0 = model.transform_matrix @ np.concatenate([rng.normal(size=model.free_states),
+                                                   np.zeros(model.size - model.free_states)])
+    sim = aerostate.simulate(fam, r["speed"], sched, initial=x0, lags=CFG.lags, controller=K_sim,
+                             method="magnus4", step=1e-3)
+    z = np.linalg.solve(model.transform_matrix, sim.states[:model.size])
+    growth = np.log(np.linalg.norm(z[:, -1]) / np.linalg.norm(z[:, 0])) / sim.t[-1]
+    assert growth > 0.5 * closed.frozen_eigenvalues(L).real.max()
+
+
+def test_a_rerun_reuses_every_airspeed(run, tmp_path):
+    out = tmp_path / "cl"
+    first = run_closed_loop(out, ClosedLoopConfig(fractions=(1.2,), modes=3, lags=1, points=3, search_limit=4.0,
+                                                  tolerance=1.0, design_rate=2.0), workers=1, progress=False)
+    again = run_closed_loop(out, first.config, workers=1, progress=False)
+    assert first.computed == 2 and again.computed == 0 and again.reused == 2
+    assert again.records == first.records
+
+
+@pytest.mark.parametrize("bad, match", [({"wing": (1.5, 1.0)}, "wing"), ({"fractions": ()}, "fractions"),
+                                        ({"design_rate": 0.0}, "design_rate"), ({"input": "aileron"}, "input"),
+                                        ({"search_limit": 0.1, "tolerance": 0.25}, "search_limit")])
+def test_bad_configurations_say_what_is_wrong(bad, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        ClosedLoopConfig(**bad)
