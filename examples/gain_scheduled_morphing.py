@@ -20,7 +20,6 @@ from functools import partial
 import numpy as np
 
 import aerostate
-from aerostate.lmi.gain import l2_gain
 from aerostate.schedule import ramp
 from aerostate.timedomain import aero_family
 
@@ -66,7 +65,7 @@ def main(quick: bool = False) -> dict:
     print(f"certified rate limits at {V} m/s (decay {DECAY:g} 1/s, growth <= {np.sqrt(GAMMA):.1f}x, |accel| <= "
           f"{acc:.1f} m/s^2): open loop {show(lim_open)}; closed loop {show(lim_closed)}")
     g_rates = (0.0, 0.0) if quick else (-1.0, 1.0)
-    gain = l2_gain(s.closed_loop, rates=g_rates, performance=("gust", "root_bending_moment"))
+    gain = aerostate.certify(s.closed_loop, rates=g_rates, performance=("gust", "root_bending_moment"))
     print(f"gust -> root bending moment, rates in [{g_rates[0]:g}, {g_rates[1]:g}] m/s: proven <= "
           f"{gain.gamma_l2:.4g} N m per m/s ({gain.status}); frozen H-inf norms at the grid spans "
           f"{gain.frozen_hinf.min():.4g}..{gain.frozen_hinf.max():.4g} (lower bounds at rate 0)")
