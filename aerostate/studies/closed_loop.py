@@ -23,7 +23,6 @@ model's 3 modes and Roger lags): a prototype's envelope, not a flight clearance.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
@@ -42,8 +41,7 @@ from ..lmi.lpvmodel import lpv
 from ..lmi.spec import spec_words
 from ..lmi.synthesis import synthesize
 from ..wing import asapp
-from ..workers import stop_pool
-from .runner import Task, atomic_write, run_cached
+from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 
 __all__ = ["CLOSED_LOOP_VERSION", "ClosedLoopConfig", "ClosedLoopRun", "run_closed_loop"]
 
@@ -167,8 +165,6 @@ class ClosedLoopRun:
     wall_time: float
 
 
-def _key(identity: dict) -> str:
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _family(cfg_wing):
@@ -229,17 +225,9 @@ def _row_task(wing, V: float, cfg: dict, gains_x) -> dict:
         rec["fixed_frozen_max_real"] = worst
         rec.update({f"fixed_{k}": v for k, v in _limits(closed, V, dict(opts), False).items()})
     rec["row_time"] = time.perf_counter() - t0
-    return {"rows": [json.loads(json.dumps(rec, default=_plain))]}
+    return {"rows": [json.loads(json.dumps(rec, default=json_plain))]}
 
 
-def _plain(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
 
 
 def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, executor: Executor | None = None,
@@ -261,13 +249,11 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
     cfg = config or ClosedLoopConfig()
     out = Path(out)
     t0 = time.perf_counter()
-    plain = json.loads(json.dumps(asdict(cfg), default=_plain))
+    plain = json.loads(json.dumps(asdict(cfg), default=json_plain))
     ident = {"v": CLOSED_LOOP_VERSION, "kind": "design", **plain}
     ident.pop("fractions")
-    design_task = Task(_key(ident), (list(cfg.wing), plain), ident, 1)
-    own = sdp_pool(min(workers, 8)) if executor is None and workers > 1 else None
-    ex = executor or own
-    try:
+    design_task = Task(identity_key(ident), (list(cfg.wing), plain), ident, 1)
+    with owned_executor(executor, workers, sdp_pool) as ex:
         done, c1, r1 = run_cached([design_task], _design_task, out / "cases", None, 1, progress, "design", "designs")
         design = done[design_task.key]["rows"][0]
         vf = design["flutter_speed"]
@@ -278,20 +264,12 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
         for f in cfg.fractions:
             V = round(f * vf, 2)
             rid = {**ident, "kind": "row", "speed": V, "design_key": design_task.key}
-            tasks.append(Task(_key(rid), (list(cfg.wing), V, plain, design["gains_x"]), rid, 1))
+            tasks.append(Task(identity_key(rid), (list(cfg.wing), V, plain, design["gains_x"]), rid, 1))
         rows, c2, r2 = run_cached(tasks, _row_task, out / "cases", ex, 1, progress, "closed loop", "airspeeds")
-    except BaseException:
-        if own is not None:
-            stop_pool(own)
-            own = None
-        raise
-    finally:
-        if own is not None:
-            own.shutdown()
     records = tuple(rows[t.key]["rows"][0] for t in tasks)
     summary = {k: v for k, v in design.items() if k != "gains_x"}
     atomic_write(out / "closed_loop.json", json.dumps({"config": plain, "design": summary, "records": records},
-                                                      default=_plain))
+                                                      default=json_plain))
     gains = None if design["gains_x"] is None else np.asarray(design["gains_x"], dtype=float)
     return ClosedLoopRun(records, float(vf), float(design["design_speed"]), summary, gains, cfg, c1 + c2, r1 + r2,
                          time.perf_counter() - t0)

@@ -15,7 +15,6 @@ pool after an SDP solve in the parent can hang).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
@@ -32,8 +31,7 @@ from ..lmi.envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table, sdp
 from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..lmi.spec import spec_words
 from ..wing import asapp
-from ..workers import stop_pool
-from .runner import Task, atomic_write, run_cached
+from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 
 __all__ = ["ENVELOPE_VERSION", "EnvelopeConfig", "EnvelopeRun", "lowest_flutter_speed", "run_envelopes"]
 
@@ -148,8 +146,6 @@ class EnvelopeRun:
     flutter_speeds: tuple[float, ...]
 
 
-def _key(identity: dict) -> str:
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _pk_task(ea: float, gj: float, spans, pk_spans: int, pk_rates: int, search_limit: float) -> dict:
@@ -166,17 +162,9 @@ def _row_task(ea: float, gj: float, V: float, spans, truth, table, rates, lpv_op
     tab = None if table is None else np.array([[np.nan if v is None else v for v in r] for r in table], dtype=float)
     rec, _ = envelope_row(partial(asapp, outboard_ea=ea, spring_gj=gj), V, tuple(spans), tuple(truth), tab,
                           None if rates is None else np.asarray(rates), lpv_options, **limit_options)
-    return {"rows": [json.loads(json.dumps(rec, default=_plain))]}
+    return {"rows": [json.loads(json.dumps(rec, default=json_plain))]}
 
 
-def _plain(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
 
 
 def lowest_flutter_speed(table, spans_count: int | None = None, rates=None) -> float:
@@ -199,20 +187,10 @@ def run_envelopes(out: str | Path, config: EnvelopeConfig | None = None, executo
     cfg = config or EnvelopeConfig()
     out = Path(out)
     t0 = time.perf_counter()
-    own = sdp_pool(min(workers, 8)) if executor is None and workers > 1 else None
-    ex = executor or own
-    try:
+    with owned_executor(executor, workers, sdp_pool) as ex:
         tables, c1, r1 = _tables(cfg, out, ex, progress)
         tasks, meta = _row_tasks(cfg, tables)
         done, c2, r2 = run_cached(tasks, _row_task, out / "cases", ex, 1, progress, "envelope", "airspeeds")
-    except BaseException:
-        if own is not None:
-            stop_pool(own)
-            own = None
-        raise
-    finally:
-        if own is not None:
-            own.shutdown()
     envelopes, speeds_vf = [], []
     for (ea, gj), label, vf, wing_tasks in meta:
         rows = tuple(done[t.key]["rows"][0] for t in wing_tasks)
@@ -222,12 +200,12 @@ def run_envelopes(out: str | Path, config: EnvelopeConfig | None = None, executo
                                   None if tab is None else np.array(tab["rows"], dtype=float)))
         speeds_vf.append(vf)
     atomic_write(out / "envelope.json", json.dumps({"config": _config_json(cfg), "flutter_speeds": speeds_vf,
-                                                    "envelopes": [e.records() for e in envelopes]}, default=_plain))
+                                                    "envelopes": [e.records() for e in envelopes]}, default=json_plain))
     return EnvelopeRun(tuple(envelopes), c1 + c2, r1 + r2, time.perf_counter() - t0, tuple(speeds_vf))
 
 
 def _config_json(cfg: EnvelopeConfig) -> dict:
-    return json.loads(json.dumps(asdict(cfg), default=_plain))
+    return json.loads(json.dumps(asdict(cfg), default=json_plain))
 
 
 def _tables(cfg: EnvelopeConfig, out: Path, ex, progress) -> tuple[dict, int, int]:
@@ -238,7 +216,7 @@ def _tables(cfg: EnvelopeConfig, out: Path, ex, progress) -> tuple[dict, int, in
     for ea, gj in cfg.wings:
         ident = {"v": ENVELOPE_VERSION, "kind": "pk", "ea": ea, "gj": gj, "spans": list(cfg.spans),
                  "pk_spans": cfg.pk_spans, "pk_rates": cfg.pk_rates, "search_limit": cfg.search_limit}
-        tasks.append(Task(_key(ident), (ea, gj, cfg.spans, cfg.pk_spans, cfg.pk_rates, cfg.search_limit), ident,
+        tasks.append(Task(identity_key(ident), (ea, gj, cfg.spans, cfg.pk_spans, cfg.pk_rates, cfg.search_limit), ident,
                           cfg.pk_spans))
     done, c, r = run_cached(tasks, _pk_task, out / "cases", ex, 1, progress, "p-k tables", "wings")
     return {w: done[t.key] for w, t in zip(cfg.wings, tasks)}, c, r
@@ -266,7 +244,7 @@ def _row_tasks(cfg: EnvelopeConfig, tables: dict):
                      "pk_spans": cfg.pk_spans, "pk_rates": cfg.pk_rates}
             args = (ea, gj, float(V), list(cfg.spans), list(cfg.truth), tab["rows"] if (tab and cfg.pk) else None,
                     tab["rates"] if (tab and cfg.pk) else None, lpv_options, cfg.limit_options())
-            wing_tasks.append(Task(_key(ident), args, ident, 1))
+            wing_tasks.append(Task(identity_key(ident), args, ident, 1))
         tasks += wing_tasks
         meta.append(((ea, gj), label, vf, wing_tasks))
     return tasks, meta

@@ -20,8 +20,6 @@ docs/morphing.md.
 from __future__ import annotations
 
 import csv
-import hashlib
-import json
 import logging
 import os
 import time
@@ -37,7 +35,7 @@ from ..model import DEFAULT_MODES, build_model
 from ..stability.pk import modal_assurance, pk_flutter
 from ..checks import integer, is_number, real, reals
 from ..wing import ASAPP_ELEMENTS, ASAPP_OUTBOARD, SEA_LEVEL_DENSITY, asapp
-from .runner import Task, run_cached
+from .runner import Task, identity_key, run_cached
 
 __all__ = ["CSV_COLUMNS", "StudyConfig", "StudyResult", "default_rates", "read_csv", "run_group", "run_study",
            "summarize", "write_csv"]
@@ -138,8 +136,7 @@ def _group_identity(cfg: StudyConfig, span: float, ea: float, gj: float) -> dict
 
 
 def _group_key(cfg: StudyConfig, span: float, ea: float, gj: float) -> str:
-    payload = json.dumps(_group_identity(cfg, span, ea, gj), sort_keys=True)
-    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+    return identity_key(_group_identity(cfg, span, ea, gj))
 
 
 def run_group(span: float, outboard_ea: float, spring_gj: float, rates: Sequence[float],

@@ -16,11 +16,13 @@ stopped and :class:`~aerostate.errors.Interrupted` says how many units were save
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +31,7 @@ from typing import Any
 from ..errors import Interrupted
 from ..workers import process_pool, stop_pool
 
-__all__ = ["Task", "atomic_write", "run_cached"]
+__all__ = ["Task", "atomic_write", "identity_key", "json_plain", "owned_executor", "run_cached"]
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +58,44 @@ class Task:
     args: tuple
     identity: dict = field(default_factory=dict)
     rows: int | None = None
+
+
+def identity_key(identity: dict) -> str:
+    """The cache key of a task: a hash of its identity (JSON with sorted keys)."""
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def json_plain(o: Any) -> Any:
+    """``default=`` of :func:`json.dumps` for numpy scalars and arrays (records of the studies)."""
+    import numpy as np
+
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+@contextmanager
+def owned_executor(executor: Executor | None, workers: int, make: Callable[[int], Executor]) -> Iterator[Executor | None]:
+    """``executor`` if given; else ``make(workers)`` (at most 8) when ``workers > 1``, else None (this process).
+
+    A pool made here is shut down on leaving, and stopped at once (workers terminated) when
+    leaving by an exception, Ctrl-C included.
+    """
+    own = make(min(workers, 8)) if executor is None and workers > 1 else None
+    try:
+        yield executor or own
+    except BaseException:
+        if own is not None:
+            stop_pool(own)
+            own = None
+        raise
+    finally:
+        if own is not None:
+            own.shutdown()
 
 
 def atomic_write(path: Path, text: str) -> None:

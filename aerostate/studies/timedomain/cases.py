@@ -31,8 +31,6 @@ aerodynamics; the p-k columns are the exact-Theodorsen frozen-time reference.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 from collections.abc import Iterable
@@ -53,6 +51,7 @@ from ...timedomain.measures import flutter_reference
 from ...timedomain.norms import norm_growth, window_schedule
 from ...wing import asapp
 from ..frozen import run_group
+from ..runner import identity_key
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
 from .common import frozen_boundary
 from .periodic import floquet_rows, predicted_rows, round_trip_rows
@@ -249,8 +248,7 @@ def case_identity(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> d
 
 def case_key(cfg: TimeDomainConfig, span: float, ea: float, gj: float) -> str:
     """Cache key of one case: a hash of :func:`case_identity`."""
-    payload = json.dumps(case_identity(cfg, span, ea, gj), sort_keys=True)
-    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+    return identity_key(case_identity(cfg, span, ea, gj))
 
 
 def _config_json(cfg: TimeDomainConfig) -> dict:
