@@ -267,3 +267,19 @@ def test_model_reduction_with_slycot_obeys_the_balanced_truncation_bound():
     err = control.ss(sub) - red
     assert hinf_norm(err.A, err.B, err.C, err.D) <= 2 * hsv[r:].sum() * (1 + 1e-6)   # Glover's bound
     assert control.minreal(sub, verbose=False).nstates <= sub.nstates
+
+
+def test_cli_statespace_exports_energy_coordinates_with_their_transform(tmp_path):
+    """The energy export is the modal one in other coordinates: A_modal = T A_z T^-1, C_modal T = C_z."""
+    from aerostate.cli import main
+
+    paths = {c: tmp_path / f"{c}.npz" for c in ("modal", "energy")}
+    for c, p in paths.items():
+        assert main(["statespace", "--wing", "goland", "--speed", "120", "--modes", "4", "--coordinates", c,
+                     "--out", str(p)]) == 0
+    m, z = np.load(paths["modal"]), np.load(paths["energy"])
+    T = z["T"]
+    assert "T" not in m.files and str(z["coordinates"]) == "energy"
+    assert np.allclose(T @ z["A"] @ np.linalg.inv(T), m["A"], rtol=1e-8, atol=1e-8 * np.abs(m["A"]).max())
+    assert np.allclose(m["C"] @ T, z["C"], rtol=1e-8, atol=1e-8 * np.abs(z["C"]).max())
+    assert np.abs(z["A"]).max() < 0.01 * np.abs(m["A"]).max()            # the point: far better scaled

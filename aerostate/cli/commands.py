@@ -193,11 +193,13 @@ def cmd_statespace(args: argparse.Namespace) -> int:
 
     wing = wing_from_args(args)
     sys_ = statespace(wing, args.speed, density=wing.density, rate=args.rate, modes=args.modes, lags=args.lags,
-                      rfa=args.rfa)
+                      rfa=args.rfa, coordinates=args.coordinates)
     data = {"A": sys_.A, "B": sys_.B, "C": sys_.C, "D": sys_.D,
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
-            "rate": args.rate}
+            "rate": args.rate, "coordinates": args.coordinates}
+    if sys_.aerostate["T"] is not None:
+        data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
     out = Path(args.out)
     if out.suffix.lower() == ".npz":
         np.savez(out, **data)
@@ -205,8 +207,8 @@ def cmd_statespace(args: argparse.Namespace) -> int:
         import scipy.io
 
         scipy.io.savemat(out, data)
-    print(f"state-space model ({sys_.nstates} states, inputs {sys_.input_labels}, outputs {sys_.output_labels}) "
-          f"written to {out}")
+    print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
+          f"outputs {sys_.output_labels}) written to {out}")
     return EXIT_OK
 
 

@@ -121,6 +121,9 @@ def _add_statespace(sub) -> None:
     ss.add_argument("--lags", type=count("--lags", high=64), help="lag terms (roger, default 4) or aerodynamic "
                     "states (minimum-state, default 12)")
     ss.add_argument("--rfa", choices=("roger", "minimum-state"), default="roger", help="default roger")
+    ss.add_argument("--coordinates", choices=("modal", "energy"), default="modal",
+                    help="modal: q, qdot and raw lag states; energy: the LPV model's well-scaled z with x = T z (the "
+                    "file then also holds T); default modal")
     ss.add_argument("--out", type=output_file("--out", (".npz", ".mat")), required=True, help="FILE.npz or FILE.mat")
     ss.set_defaults(func=cmd_statespace)
 
