@@ -107,9 +107,14 @@ def test_closed_loop_matches_the_open_loop_model_minus_BK(synthesis, above_flutt
 
 def test_an_effort_limit_is_respected_or_refused(above_flutter):
     tight = aerostate.synthesize(above_flutter, rates=(0.0, 0.0), decay=0.2, gamma=1e3, effort=10.0)
-    assert tight.status in ("infeasible", "solver_failed", "not certified")   # 10 N m cannot stabilise it
+    assert tight.status == "infeasible" and not tight.certified   # 10 N m cannot stabilise it
+    minimum = tight.solver["minimum_effort"]
+    assert minimum > 10.0 and "effort=10 is below" in tight.message and np.isnan(tight.gains).all()
     loose = aerostate.synthesize(above_flutter, rates=(0.0, 0.0), decay=0.2, gamma=1e3, effort=1e6)
     assert loose.status == "certified" and loose.effort_bound <= 1e6 * 1.0001
+    # the stated minimum is attainable: just above it the synthesis is certified, and its bound is the minimum
+    just = aerostate.synthesize(above_flutter, rates=(0.0, 0.0), decay=0.2, gamma=1e3, effort=1.01 * minimum)
+    assert just.status == "certified" and just.effort_bound == pytest.approx(minimum, rel=1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -129,7 +129,9 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     input : str or tuple of str
         Inputs the controller drives (default ``"torque"``).
     effort : float, optional
-        Bound on ``|u(t)|`` (input units) for initial states of 1 J; default: minimised.
+        Required bound on ``|u(t)|`` (input units) for initial states of 1 J. The synthesis
+        always minimises the bound; with ``effort`` the result is ``"infeasible"`` when the
+        minimum exceeds it (the message and ``solver["minimum_effort"]`` give the minimum).
     acceleration : float
         Bound on ``|Ldot_dot|`` (m/s^2) covered (0: constant-rate segments only).
     margin : float
@@ -185,9 +187,10 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
                     M = base - (v1 / w) * dY
                     cons.append(0.5 * (M + M.T) << -margin * I)
                     count += 1
-    # c bounds |u|^2 / (z'Pz) for the scaled input (u = su * u_scaled): effort^2 = 2 gamma c su^2 (E0 = 1 J)
-    if effort is not None:
-        cons.append(c <= float(np.min(effort**2 / (2 * gamma * su**2))))
+    # c bounds |u|^2 / (z'Pz) for the scaled input (u = su * u_scaled): effort^2 = 2 gamma c su^2 (E0 = 1 J).
+    # The objective is min c with or without an effort bound, so the bound is checked on the minimiser
+    # rather than imposed (imposed near the minimum, it made Clarabel fail numerically instead of
+    # reporting infeasibility).
     prob = cp.Problem(cp.Minimize(c), cons)
     info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": f, "input_scale": su.tolist()}
     spec = dict(rates=rates, decay=decay, gamma=gamma, acceleration=acceleration)
@@ -210,6 +213,14 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     for k in range(g.size):
         K[k, :, :f] = su[:, None] * np.linalg.solve(Y[k].value.T, W[k].value.T).T    # K = su W Y^-1
     bound = float(np.max(np.sqrt(2 * gamma * float(c.value)) * su))
+    if effort is not None and bound > effort * (1 + 1e-6):
+        info["minimum_effort"] = bound
+        names = tuple(model.inputs[i] for i in cols)
+        return Synthesis("infeasible",
+                         f"effort={effort:.6g} is below the smallest bound this LMI form proves for the specification "
+                         f"({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or relax the "
+                         f"decay, the rate box or gamma", np.full((g.size, len(cols), N), np.nan), g, names, None,
+                         None, None, solver=info, **spec)
     return _certified(model, K, g, cols, bound, info, spec, certify_options or {})
 
 
