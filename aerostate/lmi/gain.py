@@ -39,6 +39,7 @@ from ..checks import integer
 from ..errors import InvalidParameterError
 from .box import initial_grid, validate_box
 from .lpvmodel import LPVModel
+from .sdp_reference import CLARABEL_SETTINGS
 from .solver import rate_vertices, sample_points
 
 __all__ = ["GainCertificate", "hinf_norm", "l2_gain"]
@@ -279,7 +280,7 @@ class _MarginForm:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                self.problem.solve(solver=cp.CLARABEL)
+                self.problem.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
             info["warnings"] = [str(x.message) for x in caught]
         except cp.error.SolverError as exc:
             return "solver_failed", np.nan, None, {**info, "status": "SolverError", "message": str(exc)}

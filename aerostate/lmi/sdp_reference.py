@@ -15,7 +15,14 @@ from ..errors import InvalidParameterError
 from .sdp import (SDPProblem, SDPResult, _adjoint_P, _all_blocks, _dual_bound, _primal_residual, _smat, _svec_index,
                   _verdict)
 
-__all__ = ["solve_clarabel"]
+__all__ = ["CLARABEL_SETTINGS", "solve_clarabel"]
+
+#: Clarabel settings of every Clarabel solve in :mod:`aerostate.lmi` (the reference solve, the
+#: synthesis, the L2-gain bound). One thread: on the 2-core development machine Clarabel's own
+#: threads made the 12-state certificate 1.6x slower (6.1 s against 3.9 s, same margin to 4e-6)
+#: and the synthesis 1.9x slower (5.1-5.3 s against 2.7-2.8 s, same effort bound to 3e-8);
+#: measured 2026-12-18, docs/control.md section 7.
+CLARABEL_SETTINGS: dict = {"max_threads": 1}
 
 
 def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
@@ -28,7 +35,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     ----------
     problem : SDPProblem
     **settings
-        Passed to Clarabel through ``cvxpy.Problem.solve``.
+        Passed to Clarabel through ``cvxpy.Problem.solve`` (over :data:`CLARABEL_SETTINGS`).
 
     Returns
     -------
@@ -76,7 +83,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     try:
         with warnings.catch_warnings(record=True) as caught:  # cvxpy's "may be inaccurate": in the status
             warnings.simplefilter("always")
-            prob.solve(solver=cp.CLARABEL, **settings)
+            prob.solve(solver=cp.CLARABEL, **{**CLARABEL_SETTINGS, **settings})
         for w in caught:
             if not (issubclass(w.category, UserWarning) and "inaccurate" in str(w.message)):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

@@ -43,6 +43,7 @@ from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, initial_grid, validate_box
 from .feedback import _input_columns
 from .lpvmodel import LPVModel
+from .sdp_reference import CLARABEL_SETTINGS
 from .solver import rate_vertices, sample_points
 
 __all__ = ["Synthesis", "synthesize"]
@@ -197,7 +198,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            prob.solve(solver=cp.CLARABEL)
+            prob.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
         info["warnings"] = [str(x.message) for x in caught]
     except cp.error.SolverError as exc:
         info.update(status="SolverError", solve_time=time.perf_counter() - t0)
