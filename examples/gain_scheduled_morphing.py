@@ -66,9 +66,11 @@ def main(quick: bool = False) -> dict:
           f"{acc:.1f} m/s^2): open loop {show(lim_open)}; closed loop {show(lim_closed)}")
     g_rates = (0.0, 0.0) if quick else (-1.0, 1.0)
     gain = aerostate.certify(s.closed_loop, rates=g_rates, performance=("gust", "root_bending_moment"))
-    print(f"gust -> root bending moment, rates in [{g_rates[0]:g}, {g_rates[1]:g}] m/s: proven <= "
-          f"{gain.gamma_l2:.4g} N m per m/s ({gain.status}); frozen H-inf norms at the grid spans "
-          f"{gain.frozen_hinf.min():.4g}..{gain.frozen_hinf.max():.4g} (lower bounds at rate 0)")
+    proven = (f"proven <= {gain.gamma_l2:.4g} N m per m/s" if gain.feasible
+              else f"no bound proven ({gain.status}: {gain.message})")
+    print(f"gust -> root bending moment, rates in [{g_rates[0]:g}, {g_rates[1]:g}] m/s: {proven}; frozen H-inf "
+          f"norms at the grid spans {gain.frozen_hinf.min():.4g}..{gain.frozen_hinf.max():.4g} (lower bounds at "
+          f"rate 0)")
     fam = aero_family(family, SPANS, basis=model.basis, points=9)
     t_end = flown.duration + 0.3
     t = np.linspace(0.0, t_end, 2001)

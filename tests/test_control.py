@@ -175,6 +175,21 @@ def test_l2_bound_approaches_the_largest_frozen_norm_as_the_grid_is_refined():
     assert ratios[-1] <= ratios[0] and ratios[-1] < 1.25
 
 
+@pytest.mark.slow
+def test_l2_bound_of_the_example_closed_loop_at_nonzero_rates_is_proven():
+    """The 14-state closed loop of examples/gain_scheduled_morphing.py at +-1 m/s: the grid root has no
+    room for the dense check (it failed by about 6e-6 on 5, 7 and 10 spans, no bound after 616 s); the
+    margin raised from the failure's size gives a proven bound, above every frozen norm (lower bounds)."""
+    spans = (6.096, 7.62)
+    model = aerostate.lpv(FAM, 131.7, spans=spans)
+    acc = ramp(spans[0], spans[1], 3.0, smoothing=0.1).peak_acceleration
+    s = aerostate.synthesize(model, rates=(-3.0, 3.0), decay=0.5, gamma=1e3, acceleration=acc)
+    g = aerostate.certify(s.closed_loop, rates=(-1.0, 1.0), performance=("gust", "root_bending_moment"))
+    assert g.status == "feasible", g.message
+    assert g.worst_margin < 0 and np.all(g.gamma_l2 >= g.frozen_hinf)
+    assert g.gamma_l2 < 3.0 * g.frozen_hinf.max()
+
+
 def test_certify_with_performance_is_the_l2_gain_and_refuses_stability_options(stable_small):
     m = stable_small
     g = aerostate.certify(m, rates=(0.0, 0.0), performance=("gust", "root_bending_moment"))

@@ -197,6 +197,8 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
         _, _, (P, gam), info = res
         guess = gam                            # the next (refined) grid starts its bracket here
         worst, bad = _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates)
+        P, gam, worst, bad, total = _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin, rtol,
+                                                  (P, gam, worst, bad), dense_spans, dense_rates, info, total)
         # the root's bound is tight on the grid: on the last grid, a little room for the dense check
         # (on earlier grids refining is what helps: measured, bumps up to 1.2x failed on 5 and 9 spans)
         for bump in ((1.01, 1.05, 1.2) if it == refinements else ()):
@@ -346,6 +348,39 @@ def _solve_brl(form: _MarginForm, margin: float, rtol: float = 2e-3, lower: floa
     P, gam, info = best[0]
     info.update(solves=solves[0], solve_time=time.perf_counter() - t0, rtol=rtol)
     return "feasible", "", (P, gam), info
+
+
+def _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin, rtol, current, dense_spans,
+                  dense_rates, info, total, tries=2):
+    """Room for the dense check on the same grid: re-root ``s(gam) = -m`` with ``m`` from the failure.
+
+    At the root of ``s(gam) = -margin`` the grid conditions hold with no room, and between the
+    sample points the bounded-real matrix can exceed them by the interpolation error (measured on
+    the 14-state closed loop of examples/gain_scheduled_morphing.py at +-1 m/s: 6e-6 on every grid
+    of 5, 7 and 10 spans, so refining alone never passed). The failure's size says how much room
+    is needed: the root of ``s(gam) = -2 (worst + m)`` is searched (``s`` is non-increasing, so the
+    new root lies above the old one) and re-checked, up to ``tries`` times. Returns the updated
+    ``(P, gam, worst, bad)`` and the total time; ``info`` records the margin used.
+    """
+    gam, worst = current[1], current[2]
+    m = margin
+    for _ in range(tries):
+        if worst < 0:
+            break
+        t0 = time.perf_counter()
+        m = 2.0 * (worst + m)
+        res = _solve_brl(form, m, rtol, lower=gam, guess=gam * 1.05)
+        total += time.perf_counter() - t0
+        if res[0] != "feasible":
+            break
+        _, _, (P2, gam2), _ = res
+        w2, b2 = _recheck(model, rates, g, acceleration, cols, rows, scale, P2, gam2, dense_spans, dense_rates)
+        log.info("L2 gain: margin %.3g on %d spans gives bound %.4g (scaled), dense check %.3g", m, g.size, gam2, w2)
+        if w2 < 0:
+            info["margin_raised_for_the_dense_check"] = m
+            return P2, gam2, w2, b2, total
+        gam, worst = gam2, w2                          # the next root lies above this one
+    return (*current, total)
 
 
 def _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates):
