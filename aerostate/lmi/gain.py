@@ -196,9 +196,12 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
                                    {**res[3], "total_time": total, "refinements": it})
         _, _, (P, gam), info = res
         guess = gam                            # the next (refined) grid starts its bracket here
-        worst, bad = _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates)
-        P, gam, worst, bad, total = _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin, rtol,
-                                                  (P, gam, worst, bad), dense_spans, dense_rates, info, total)
+
+        def check(P, gam, g=g):
+            return _recheck(model, rates, g, acceleration, cols, rows, scale, P, gam, dense_spans, dense_rates)
+
+        worst, bad = check(P, gam)
+        P, gam, worst, bad, total = _raise_margin(form, check, margin, rtol, (P, gam, worst, bad), info, total)
         # the root's bound is tight on the grid: on the last grid, a little room for the dense check
         # (on earlier grids refining is what helps: measured, bumps up to 1.2x failed on 5 and 9 spans)
         for bump in ((1.01, 1.05, 1.2) if it == refinements else ()):
@@ -206,8 +209,7 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
                 break
             st, sv, P2, _ = form(gam * bump)
             if st == "ok" and sv < -margin:
-                w2, b2 = _recheck(model, rates, g, acceleration, cols, rows, scale, P2, gam * bump, dense_spans,
-                                  dense_rates)
+                w2, b2 = check(P2, gam * bump)
                 if w2 < 0:
                     P, gam, worst, bad = P2, gam * bump, w2, b2
                     info["bound_raised_for_the_dense_check"] = bump
@@ -350,8 +352,7 @@ def _solve_brl(form: _MarginForm, margin: float, rtol: float = 2e-3, lower: floa
     return "feasible", "", (P, gam), info
 
 
-def _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin, rtol, current, dense_spans,
-                  dense_rates, info, total, tries=2):
+def _raise_margin(form, check, margin, rtol, current, info, total, tries=2):
     """Room for the dense check on the same grid: re-root ``s(gam) = -m`` with ``m`` from the failure.
 
     At the root of ``s(gam) = -margin`` the grid conditions hold with no room, and between the
@@ -359,8 +360,9 @@ def _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin
     the 14-state closed loop of examples/gain_scheduled_morphing.py at +-1 m/s: 6e-6 on every grid
     of 5, 7 and 10 spans, so refining alone never passed). The failure's size says how much room
     is needed: the root of ``s(gam) = -2 (worst + m)`` is searched (``s`` is non-increasing, so the
-    new root lies above the old one) and re-checked, up to ``tries`` times. Returns the updated
-    ``(P, gam, worst, bad)`` and the total time; ``info`` records the margin used.
+    new root lies above the old one) and re-checked by ``check(P, gam) -> (worst, bad)`` (the dense
+    check on the form's grid), up to ``tries`` times. Returns the updated ``(P, gam, worst, bad)``
+    and the total time; ``info`` records the margin used.
     """
     gam, worst = current[1], current[2]
     m = margin
@@ -374,8 +376,8 @@ def _raise_margin(form, model, rates, g, acceleration, cols, rows, scale, margin
         if res[0] != "feasible":
             break
         _, _, (P2, gam2), _ = res
-        w2, b2 = _recheck(model, rates, g, acceleration, cols, rows, scale, P2, gam2, dense_spans, dense_rates)
-        log.info("L2 gain: margin %.3g on %d spans gives bound %.4g (scaled), dense check %.3g", m, g.size, gam2, w2)
+        w2, b2 = check(P2, gam2)
+        log.info("L2 gain: margin %.3g on %d spans gives bound %.4g (scaled), dense check %.3g", m, len(P2), gam2, w2)
         if w2 < 0:
             info["margin_raised_for_the_dense_check"] = m
             return P2, gam2, w2, b2, total

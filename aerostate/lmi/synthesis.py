@@ -195,6 +195,11 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     prob = cp.Problem(cp.Minimize(c), cons)
     info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": f, "input_scale": su.tolist()}
     spec = dict(rates=rates, decay=decay, gamma=gamma, acceleration=acceleration)
+
+    def unsolved(status: str, message: str) -> Synthesis:
+        return Synthesis(status, message, np.full((g.size, len(cols), N), np.nan), g,
+                         tuple(model.inputs[i] for i in cols), None, None, None, solver=info, **spec)
+
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -202,26 +207,20 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
         info["warnings"] = [str(x.message) for x in caught]
     except cp.error.SolverError as exc:
         info.update(status="SolverError", solve_time=time.perf_counter() - t0)
-        return Synthesis("solver_failed", f"Clarabel raised: {exc}", np.full((g.size, len(cols), N), np.nan), g,
-                         tuple(model.inputs[i] for i in cols), None, None, None, solver=info, **spec)
+        return unsolved("solver_failed", f"Clarabel raised: {exc}")
     info.update(status=str(prob.status), solve_time=time.perf_counter() - t0)
     if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) or c.value is None or Y[0].value is None:
         st = "infeasible" if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) else "solver_failed"
-        return Synthesis(st, f"no gain of this form meets the specification (solver status {prob.status})",
-                         np.full((g.size, len(cols), N), np.nan), g, tuple(model.inputs[i] for i in cols), None, None,
-                         None, solver=info, **spec)
+        return unsolved(st, f"no gain of this form meets the specification (solver status {prob.status})")
     K = np.zeros((g.size, len(cols), N))
     for k in range(g.size):
         K[k, :, :f] = su[:, None] * np.linalg.solve(Y[k].value.T, W[k].value.T).T    # K = su W Y^-1
     bound = float(np.max(np.sqrt(2 * gamma * float(c.value)) * su))
     if effort is not None and bound > effort * (1 + 1e-6):
         info["minimum_effort"] = bound
-        names = tuple(model.inputs[i] for i in cols)
-        return Synthesis("infeasible",
-                         f"effort={effort:.6g} is below the smallest bound this LMI form proves for the specification "
-                         f"({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or relax the "
-                         f"decay, the rate box or gamma", np.full((g.size, len(cols), N), np.nan), g, names, None,
-                         None, None, solver=info, **spec)
+        return unsolved("infeasible", f"effort={effort:.6g} is below the smallest bound this LMI form proves for the "
+                        f"specification ({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or "
+                        f"relax the decay, the rate box or gamma")
     return _certified(model, K, g, cols, bound, info, spec, certify_options or {})
 
 
