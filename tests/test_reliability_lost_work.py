@@ -55,9 +55,17 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
+def _sigint_default() -> None:
+    """In the child before exec: SIGINT at its default, so Python installs its KeyboardInterrupt
+    handler. A test runner started in the background by a non-interactive shell inherits SIGINT
+    ignored, and so would the study: Ctrl-C would then be lost and the study run to its end (exit 0),
+    which tested the caller's shell, not the program."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_study(out: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "aerostate", *STUDY, "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=_sigint_default)
 
 
 def _wait_for(pred, timeout: float) -> bool:
@@ -100,6 +108,28 @@ def test_workers_exit_when_the_study_process_is_killed(tmp_path):
     proc.wait(timeout=10)
     assert _wait_for(lambda: not any(_alive(w) for w in workers), 15), \
         f"orphaned workers still running: {[w for w in workers if _alive(w)]}"
+
+
+def test_a_ctrl_c_while_a_group_is_saved_is_delivered_after_it_is_counted(tmp_path, monkeypatch):
+    """The runner's save is one step for Ctrl-C: a SIGINT that arrives just after a record is
+    written, before it is counted, is delivered once it is counted, so the message matches the
+    cache (it said one group fewer than the disk held)."""
+    from aerostate.studies import runner
+
+    def write_then_ctrl_c(path, text):
+        Path(path).write_text(text)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(runner, "atomic_write", write_then_ctrl_c)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(Interrupted) as info:
+            runner.run_cached([runner.Task(f"k{i}", (i,)) for i in range(3)], lambda i: {"rows": [{"i": i}]},
+                              tmp_path, workers=1, progress=False)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert sorted(p.name for p in tmp_path.glob("*.json")) == ["k0.json"]
+    assert str(info.value) == "interrupted: 1 of 3 groups saved; rerun to resume"
 
 
 def test_interrupted_says_what_was_saved():

@@ -20,7 +20,9 @@ import hashlib
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from concurrent.futures import Executor, as_completed
@@ -135,6 +137,31 @@ def _cached(task: Task, path: Path, desc: str) -> dict | None:
     return rec
 
 
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C back until the block ends, then raise it as the SIGINT handler in force would.
+
+    A Ctrl-C between writing a record and counting it would report one group fewer than the
+    cache holds. The handler is swapped for one that only notes the signal (masking SIGINT with
+    ``pthread_sigmask`` is not enough: it masks one thread, and the signal then lands on another
+    and still interrupts the main one), so what :class:`~aerostate.errors.Interrupted` says is
+    exactly what is on disk. Off the main thread, where no handler can be set, a no-op.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught and callable(previous):
+            previous(signal.SIGINT, None)
+        elif caught and previous == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
+
+
 def run_cached(tasks: Sequence[Task | tuple[str, tuple]], fn: Callable[..., dict], cache: Path,
                executor: Executor | None = None, workers: int | None = 2, progress: bool | None = None,
                desc: str = "study", what: str = "groups") -> tuple[dict[str, dict], int, int]:
@@ -167,8 +194,9 @@ def run_cached(tasks: Sequence[Task | tuple[str, tuple]], fn: Callable[..., dict
 
     def store(task: Task, rec: dict) -> None:
         rec = {"key": task.key, "identity": _normalised(task.identity), "row_count": len(rec["rows"]), **rec}
-        atomic_write(cache / f"{task.key}.json", json.dumps(rec))
-        done[task.key] = rec
+        with _sigint_deferred():  # the file on disk and the count said on Ctrl-C change together
+            atomic_write(cache / f"{task.key}.json", json.dumps(rec))
+            done[task.key] = rec
         if bar is not None:
             bar.update(1)
 
