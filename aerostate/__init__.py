@@ -13,19 +13,21 @@ The public API is re-exported here.
 
 from . import schedule, structure  # noqa: F401  (aerostate.schedule.ramp, aerostate.structure.mesh, ...)
 from .aero import rfa
-from .lmi import (Certificate, LPVModel, RateLimits, Synthesis, certify, lpv, morphing_envelope,  # noqa: F401
-                  rate_limits, synthesize)
+from .envelope import RateLimits, morphing_envelope, rate_limits
+from .lmi import Certificate, Synthesis, certify, synthesize
+from .lpvmodel import LPVModel, lpv
 from .lti import modal_basis, statespace
 from .model import AeroelasticModel, build_model
 from .stability import DivergenceResult, FlutterResult, PKOptions, divergence, flutter
 from .structure.modes import Modes, modes
 from .timedomain import AdiabaticSlopes, FloquetResult, Simulation, adiabatic_slopes, aero_family, floquet
 from .timedomain import simulate_family as simulate
+from .specification import Spec
 from .wing import Section, Wing, asapp, goland, load_wing, patil_hale
 
 __version__ = "0.1.0"
 __all__ = ["AdiabaticSlopes", "AeroelasticModel", "Certificate", "DivergenceResult", "FloquetResult",
-           "FlutterResult", "LPVModel", "Modes", "PKOptions", "RateLimits", "Section", "Simulation", "Synthesis",
+           "FlutterResult", "LPVModel", "Modes", "PKOptions", "RateLimits", "Section", "Simulation", "Spec", "Synthesis",
            "Wing", "adiabatic_slopes", "aero_family", "asapp", "build_model", "certify", "divergence", "floquet",
            "flutter", "goland", "load_wing", "lpv", "modal_basis", "modes", "morphing_envelope", "patil_hale",
            "rate_limits", "rfa", "schedule", "simulate", "statespace", "synthesize"]

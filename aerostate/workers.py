@@ -26,7 +26,7 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["process_pool", "stop_pool", "worker_initializer"]
+__all__ = ["process_pool", "sdp_pool", "stop_pool", "worker_initializer"]
 
 _PR_SET_PDEATHSIG = 1
 
@@ -62,6 +62,18 @@ def process_pool(workers: int, context: str | None = None) -> ProcessPoolExecuto
     ctx = multiprocessing.get_context(context) if context else None
     return ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx, initializer=worker_initializer,
                                initargs=(os.getpid(),))
+
+
+def sdp_pool(workers: int = 2) -> ProcessPoolExecutor:
+    """A process pool safe for SDP solves: workers are *spawned*, not forked.
+
+    Clarabel's linear algebra runs on a thread pool; a process forked after the parent
+    has solved an SDP inherits that pool's locks and can hang (seen here: a forked pool
+    created after a solve in the parent never started its tasks). Spawned workers import
+    aerostate afresh (about 2 s each) and are safe whatever the parent did. Like every pool of
+    aerostate (:func:`aerostate.workers.process_pool`) they ignore Ctrl-C and exit with their parent.
+    """
+    return process_pool(workers, context="spawn")
 
 
 def stop_pool(pool: ProcessPoolExecutor) -> None:

@@ -27,7 +27,7 @@ from functools import partial
 import numpy as np
 
 import aerostate
-from aerostate.lmi.gain import l2_gain
+from aerostate.lmi import l2_gain
 
 
 def _median(f, repeat: int) -> tuple[float, object]:

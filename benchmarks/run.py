@@ -303,7 +303,8 @@ def bench_lpv(quick: bool) -> dict:
     import warnings
     from functools import partial
 
-    from aerostate.lmi import certify, rate_limits
+    from aerostate.envelope import rate_limits
+from aerostate.lmi import certify
     from aerostate.lmi.truth import transit_limit
 
     warnings.simplefilter("ignore")  # cvxpy's "may be inaccurate": every certificate is re-checked

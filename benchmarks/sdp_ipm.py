@@ -35,9 +35,9 @@ import numpy as np
 
 import aerostate
 from aerostate.lmi import Certificate, check_certificate
-from aerostate.lmi.ipm import solve_structured
-from aerostate.lmi.sdp import build_problem
-from aerostate.lmi.sdp_reference import solve_clarabel
+from aerostate.sdp import solve_structured
+from aerostate.lmi.formulation import build_problem
+from aerostate.sdp import solve_clarabel
 from aerostate.threads import blas_threads
 
 SPEED = 116.0
@@ -83,7 +83,7 @@ def solve_cvxopt_kkt(problem):
     Returns ``(status, objective, iterations)``."""
     from cvxopt import matrix, solvers
 
-    from aerostate.lmi.ipm import _Factor, _Kernel
+    from aerostate.sdp.ipm import _Factor, _Kernel
 
     K = _Kernel(problem)
     f, nb = K.f, K.nb

@@ -25,7 +25,7 @@ from functools import partial
 import numpy as np
 
 import aerostate
-from aerostate.lmi import rate_limits
+from aerostate.envelope import rate_limits
 from aerostate.schedule import ramp
 from aerostate.timedomain import aero_family, simulate
 

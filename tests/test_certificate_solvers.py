@@ -16,9 +16,10 @@ import pytest
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi import certify, rate_limits
+from aerostate.envelope import rate_limits
+from aerostate.lmi import certify
 from aerostate.lmi.certificate import initial_grid, solve_grid
-from aerostate.lmi.sdp import SDPResult
+from aerostate.sdp import SDPResult
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
 # the Clarabel path stops "AlmostSolved" up to ~1e-4 above the optimum (docs/sdp-solver.md)

@@ -15,7 +15,8 @@ from scipy.linalg import expm
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi.gain import hinf_norm, l2_gain
+from aerostate.lmi import l2_gain
+from aerostate.lti import hinf_norm
 from aerostate.schedule import ramp
 from aerostate.timedomain import aero_family, transition_matrix
 

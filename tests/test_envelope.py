@@ -15,8 +15,8 @@ import pytest
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi import frozen_limits, morphing_envelope, pk_limits, rate_limits
-from aerostate.lmi.envelope import BEYOND
+from aerostate.envelope import frozen_limits, morphing_envelope, pk_limits, rate_limits
+from aerostate.envelope.envelope import BEYOND
 from aerostate.studies.envelope import EnvelopeConfig, run_envelopes
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)

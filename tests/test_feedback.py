@@ -27,18 +27,18 @@ def _gain(m, scale=1.0):
 def test_closed_loop_A_is_A_minus_BK_at_grid_and_mid_spans(open_loop, kind):
     m = open_loop
     K0 = _gain(m, 20.0)
-    K = {"constant": K0, "grid": np.stack([K0 * (1 + 0.1 * j) for j in range(m.spans.size)]),
+    K = {"constant": K0, "grid": np.stack([K0 * (1 + 0.1 * j) for j in range(m.grid.size)]),
          "callable": lambda L: K0 * (1 + (L - 6.096))}[kind]
     cl = m.with_feedback(K, input="torque")
-    mids = 0.5 * (m.spans[1:] + m.spans[:-1])
-    for L in np.concatenate([m.spans, mids, [6.3]]):
+    mids = 0.5 * (m.grid[1:] + m.grid[:-1])
+    for L in np.concatenate([m.grid, mids, [6.3]]):
         if kind == "constant":
             KL = K0
         elif kind == "callable":
             KL = K(L)
         else:
-            j = int(np.clip(np.searchsorted(m.spans, L) - 1, 0, m.spans.size - 2))
-            w = (L - m.spans[j]) / (m.spans[j + 1] - m.spans[j])
+            j = int(np.clip(np.searchsorted(m.grid, L) - 1, 0, m.grid.size - 2))
+            w = (L - m.grid[j]) / (m.grid[j + 1] - m.grid[j])
             KL = (1 - w) * K[j] + w * K[j + 1]
         Kfull = np.hstack([KL, np.zeros((1, m.size - m.free_states))])
         for r in (0.0, 4.0, -7.0):
@@ -50,13 +50,42 @@ def test_closed_loop_A_is_A_minus_BK_at_grid_and_mid_spans(open_loop, kind):
 
 
 def test_replace_of_the_grid_rebuilds_the_interpolation(open_loop):
-    """The earlier trap: dataclasses.replace(model, coefficients_grid=...) kept the old splines."""
+    """The earlier trap: dataclasses.replace(model, coefficients_grid=...) kept the old splines.
+    The grids now live in the model's one source; replacing them there rebuilds the splines."""
     m = open_loop
     new = m.coefficients_grid.copy()
     new[:, 0] *= 2.0
-    m2 = replace(m, coefficients_grid=new)
-    L = 0.5 * (m.spans[0] + m.spans[1])
+    m2 = replace(m, source=replace(m.source, coefficients=new))
+    L = 0.5 * (m.grid[0] + m.grid[1])
     assert np.allclose(m2.rate_polynomial(L)[0], 2.0 * m.rate_polynomial(L)[0])
+
+
+def test_a_closed_loop_has_no_grids_to_replace_silently(open_loop):
+    """A closed loop evaluates through its feedback: its grids are computed, not stored, so a
+    replace of them is an error instead of being ignored (the circle of lpvmodel <-> feedback)."""
+    m = open_loop
+    K = np.zeros((1, m.free_states))
+    K[0, 2] = 30.0
+    cl = m.with_feedback(K)
+    with pytest.raises(TypeError):
+        replace(cl, coefficients_grid=cl.coefficients_grid * 0.0)
+    L = 0.5 * (m.grid[0] + m.grid[1])
+    assert cl.source is cl.feedback and cl.open_loop is m
+    Bu = m.B(L)[:, [m.inputs.index("torque")]]
+    Kz = np.pad(K, ((0, 0), (0, m.size - m.free_states)))
+    assert np.allclose(cl.coefficients_grid[1, 0], m.A(float(m.grid[1])) - m.B(float(m.grid[1]))[:, [1]] @ Kz)
+    assert np.allclose(cl.A(L), m.A(L) - Bu @ Kz)
+
+
+@pytest.mark.parametrize("bad, words", [
+    (np.array([[1j] * 12]), "complex"),
+    ("abc", "array of real numbers"),
+    ([[1.0, 2.0], [3.0]], "array of real numbers"),
+])
+def test_a_gain_that_is_not_real_numbers_is_refused_naming_the_controller(open_loop, bad, words):
+    with pytest.raises(InvalidParameterError) as info:
+        open_loop.with_feedback(bad)
+    assert info.value.field == "controller" and words in str(info.value)
 
 
 def test_dynamic_controller_matches_python_control_feedback(open_loop):

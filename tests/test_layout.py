@@ -20,18 +20,20 @@ ROOT = Path(aerostate.__file__).parent
 
 #: Stage of every top-level module or subpackage, in the order of the data flow.
 STAGES = {
-    "errors": 0, "references": 0, "threads": 0, "checks": 0, "workers": 0,
-    "wing": 1, "schedule": 1,
+    "errors": 0, "references": 0, "threads": 0, "checks": 0, "workers": 0, "interpolation": 0, "sdp": 0,
+    "wing": 1, "schedule": 1, "specification": 1,
     "structure": 2,
     "aero": 3,
     "model": 4,
     "lti": 5,
     "stability": 6,
     "timedomain": 7,
-    "lmi": 8,
-    "studies": 9,
-    "report": 10,
-    "cli": 11, "__main__": 11, "__init__": 11,
+    "lpvmodel": 8,
+    "lmi": 9,
+    "envelope": 10,
+    "studies": 11,
+    "report": 12,
+    "cli": 13, "__main__": 13, "__init__": 13,
 }
 
 SUBPACKAGES = sorted(p.parent.name for p in ROOT.glob("*/__init__.py"))

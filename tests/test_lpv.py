@@ -18,8 +18,9 @@ from scipy.optimize import brentq
 import aerostate
 from aerostate.aero.rfa import fit_theodorsen
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi import certify, rate_limits, rate_vertices
-from aerostate.lmi import lpv
+from aerostate.envelope import rate_limits
+from aerostate.lmi import certify, rate_vertices
+from aerostate.lpvmodel import lpv
 from aerostate.lti import model_on_basis, system_matrices
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
@@ -49,7 +50,7 @@ def _independent_margin(model, cert, spans=9, rates=9):
 
 def test_rate_polynomial_matches_the_frozen_state_space(small):
     """A0 + r A1 + r^2 A2 at a grid span equals the state-space matrix assembled at rate r."""
-    L = float(small.spans[2])
+    L = float(small.grid[2])
     T = small.transform(L)
     tf = fit_theodorsen(SMALL["lags"])
     for r in (-7.0, 3.0, 11.0):
@@ -61,7 +62,7 @@ def test_rate_polynomial_matches_the_frozen_state_space(small):
 
 def test_interpolation_error_is_measured_and_small(small):
     err = small.interpolation_error
-    assert len(err["spans"]) == small.spans.size - 1
+    assert len(err["spans"]) == small.grid.size - 1
     assert err["A"] < 2e-3
 
 

@@ -17,9 +17,10 @@ import pytest
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi.ipm import solve_structured
-from aerostate.lmi.sdp import SDPProblem, build_problem
-from aerostate.lmi.sdp_reference import solve_clarabel
+from aerostate.sdp import solve_structured
+from aerostate.lmi.formulation import build_problem
+from aerostate.sdp import SDPProblem
+from aerostate.sdp import solve_clarabel
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33)
 SMALL = {"modes": 2, "lags": 1, "points": 3}  # 6 free states
@@ -158,8 +159,8 @@ def reference_sdp(model, rates, grid, decay, gamma, acceleration, margin):
 ])
 def test_builder_states_the_certificate_sdp(small, V, rates, decay, gamma, acc):
     m = small[V]
-    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
-    lmis, variables, want = reference_sdp(m, rates, m.spans, decay, gamma, acc, MARGIN)
+    p = build_problem(m, rates, m.grid, decay, gamma, acc, margin=MARGIN)
+    lmis, variables, want = reference_sdp(m, rates, m.grid, decay, gamma, acc, MARGIN)
     assert p.blocks == lmis
     assert p.variables == variables
     scale = max(1.0, abs(want))
@@ -191,7 +192,7 @@ CASES = [  # (speed, rates, acceleration, decay, gamma): small model (6 free sta
 @pytest.mark.parametrize("V, rates, acc, decay, gamma", CASES)
 def test_structured_agrees_with_clarabel(small, V, rates, acc, decay, gamma):
     m = small[V]
-    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
+    p = build_problem(m, rates, m.grid, decay, gamma, acc, margin=MARGIN)
     s = solve_structured(p)
     c = solve_clarabel(p)
     assert_agree(s, c)
@@ -201,37 +202,37 @@ def test_twelve_states_below_flutter_certified_and_densely_checked(twelve):
     """116 m/s, box (0, 5): same margin as Clarabel, and the returned P passes the dense check."""
     m = twelve[116.0]
     rates = (0.0, 5.0)
-    p = build_problem(m, rates, m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    p = build_problem(m, rates, m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     s = solve_structured(p)
     c = solve_clarabel(p)
     assert_agree(s, c)
     assert s.verdict == "certified"
-    worst, lo, hi = dense_check(m, m.spans, s.P, rates, 0.0, 0.0)
+    worst, lo, hi = dense_check(m, m.grid, s.P, rates, 0.0, 0.0)
     assert worst < 0, worst
     assert lo >= 1 - 1e-6 and hi <= GAMMA * (1 + 1e-6), (lo, hi)
     # the grid samples themselves: no eigenvalue above the optimal margin
-    grid_worst, _, _ = dense_check(m, m.spans, s.P, rates, 0.0, 0.0, per_interval=2, n_rates=2)
+    grid_worst, _, _ = dense_check(m, m.grid, s.P, rates, 0.0, 0.0, per_interval=2, n_rates=2)
     assert grid_worst <= s.value + 1e-6
     # early termination by the caller's dense check: the same verdict, fewer iterations
-    e = solve_structured(p, accept=dense_ok(m, m.spans, rates, 0.0, 0.0, GAMMA))
+    e = solve_structured(p, accept=dense_ok(m, m.grid, rates, 0.0, 0.0, GAMMA))
     assert (e.status, e.verdict) == ("stopped", "certified")
     assert e.iterations < s.iterations
-    assert dense_ok(m, m.spans, rates, 0.0, 0.0, GAMMA)(e.P)
+    assert dense_ok(m, m.grid, rates, 0.0, 0.0, GAMMA)(e.P)
 
 
 def test_twelve_states_above_flutter_not_certified(twelve):
     """145 m/s (frozen wing unstable at every span): not certified in the margin form,
     infeasible in the gamma form, as Clarabel says; stop_above settles it early."""
     m = twelve[145.0]
-    assert min(float(np.max(m.frozen_eigenvalues(L).real)) for L in m.spans) > 0
-    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    assert min(float(np.max(m.frozen_eigenvalues(L).real)) for L in m.grid) > 0
+    p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     s = solve_structured(p)
     assert_agree(s, solve_clarabel(p))
     assert s.verdict == "not certified"
     e = solve_structured(p, stop_above=-MARGIN)
     assert (e.status, e.verdict) == ("stopped", "not certified")
     assert e.dual_bound > -MARGIN and e.iterations < s.iterations
-    pg = build_problem(m, (0.0, 5.0), m.spans, 0.0, None, 0.0, margin=MARGIN)
+    pg = build_problem(m, (0.0, 5.0), m.grid, 0.0, None, 0.0, margin=MARGIN)
     sg = solve_structured(pg)
     assert sg.status == "infeasible" and sg.verdict == "not certified", sg.message
     assert_agree(sg, solve_clarabel(pg))
@@ -243,7 +244,7 @@ def test_twelve_states_above_flutter_not_certified(twelve):
 
 def test_stop_above_gives_the_full_verdict_early(small):
     m = small[100.0]
-    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     full = solve_structured(p)
     assert full.verdict == "not certified"
     e = solve_structured(p, stop_above=-MARGIN)
@@ -255,11 +256,11 @@ def test_stop_above_gives_the_full_verdict_early(small):
 def test_early_rules_do_not_fire_on_the_other_side(small):
     """stop_above never fires on a certified box; accept never on a not-certified one."""
     m = small[150.0]
-    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     r = solve_structured(p, stop_above=-MARGIN)
     assert (r.status, r.verdict) == ("optimal", "certified")
     m = small[100.0]
-    p = build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0, margin=MARGIN)
+    p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     calls = []
     r = solve_structured(p, accept=lambda P: calls.append(1) or True)
     assert (r.status, r.verdict) == ("optimal", "not certified")
@@ -279,7 +280,7 @@ def test_early_rules_do_not_fire_on_the_other_side(small):
 def test_congruence_scaled_problem_same_verdict(small, V, rates, acc, decay, gamma):
     """The same SDP in Q = D^-1 P D^-1 with D from 1e-4 to 1e4: same verdict and value."""
     m = small[V]
-    p = build_problem(m, rates, m.spans, decay, gamma, acc, margin=MARGIN)
+    p = build_problem(m, rates, m.grid, decay, gamma, acc, margin=MARGIN)
     D = np.logspace(-4, 4, p.f)
     s = solve_structured(p.congruence(D))
     c = solve_clarabel(p)
@@ -295,7 +296,7 @@ def test_ill_scaled_basis_same_verdict(small):
     bad = replace(m.basis, vectors=m.basis.vectors * np.array([1e-4, 1e4]))
     mb = aerostate.lpv(FAM, 145.0, basis=bad, **SMALL)
     for rates in ((0.0, 7.4), (0.0, 7.6)):
-        ref = solve_structured(build_problem(m, rates, m.spans, 0.0, GAMMA, 0.0))
+        ref = solve_structured(build_problem(m, rates, m.grid, 0.0, GAMMA, 0.0))
         s = solve_structured(build_problem(mb, rates, mb.spans, 0.0, GAMMA, 0.0))
         assert s.verdict == ref.verdict and abs(s.value - ref.value) < 1e-5
 
@@ -307,7 +308,7 @@ def test_ill_scaled_basis_same_verdict(small):
 @pytest.fixture(scope="module")
 def good(small):
     m = small[150.0]
-    return build_problem(m, (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0)
+    return build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0)
 
 
 @pytest.mark.parametrize("change", [
@@ -355,13 +356,13 @@ def test_malformed_problem_data_raises(good, change):
 def test_malformed_arguments_raise(small, good):
     m = small[150.0]
     with pytest.raises(InvalidParameterError):
-        build_problem(m, (5.0, 0.0), m.spans, 0.0, GAMMA, 0.0)
+        build_problem(m, (5.0, 0.0), m.grid, 0.0, GAMMA, 0.0)
     with pytest.raises(InvalidParameterError):
-        build_problem(m, (0.0, 5.0), m.spans[::-1], 0.0, GAMMA, 0.0)
+        build_problem(m, (0.0, 5.0), m.grid[::-1], 0.0, GAMMA, 0.0)
     with pytest.raises(InvalidParameterError):
-        build_problem(m, (0.0, 5.0), m.spans, 0.0, 0.5, 0.0)
+        build_problem(m, (0.0, 5.0), m.grid, 0.0, 0.5, 0.0)
     with pytest.raises(InvalidParameterError):
-        build_problem(object(), (0.0, 5.0), m.spans, 0.0, GAMMA, 0.0)
+        build_problem(object(), (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0)
     with pytest.raises(InvalidParameterError):
         solve_structured("not a problem")
     with pytest.raises(InvalidParameterError):
@@ -370,7 +371,7 @@ def test_malformed_arguments_raise(small, good):
         solve_structured(good, stop_above=np.inf)
     with pytest.raises(InvalidParameterError):
         solve_structured(replace(good), max_iterations=0)
-    pg = build_problem(m, (0.0, 5.0), m.spans, 0.0, None, 0.0)
+    pg = build_problem(m, (0.0, 5.0), m.grid, 0.0, None, 0.0)
     with pytest.raises(InvalidParameterError):
         solve_structured(pg, accept=lambda P: True)  # accept is for the margin form
     with pytest.raises(InvalidParameterError):

@@ -21,7 +21,7 @@ import pytest
 
 import aerostate
 from aerostate.aero import rfa
-from aerostate.lmi import lpvmodel
+from aerostate.lpvmodel import model as lpvmodel
 from aerostate.model import DEFAULT_MODES
 from aerostate.stability.result import DEFAULT_MAX_SPEED
 

@@ -15,9 +15,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import aerostate
-from aerostate.lmi import certify, floquet, floquet_limit, rate_limits, transit_growth, transit_limit, worst_profile
-from aerostate.lmi.profiles import profile_limit
-from aerostate.lmi.truth import frozen_growth
+from aerostate.envelope import rate_limits
+from aerostate.lmi import certify
+from aerostate.lpvmodel import floquet_limit, floquet_multipliers, transit_growth, transit_limit, worst_profile
+from aerostate.lpvmodel import profile_limit
+from aerostate.lpvmodel import frozen_transient
 from aerostate.schedule import ramp
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
@@ -34,7 +36,7 @@ def phi_dop853(model, L0, rate, T, ts):
     f = model.free_states
 
     def rhs(t, y):
-        L = min(max(L0 + rate * t, model.spans[0]), model.spans[-1])
+        L = min(max(L0 + rate * t, model.grid[0]), model.grid[-1])
         return (model.A(L, rate)[:f, :f] @ y.reshape(f, f)).ravel()
 
     sol = solve_ivp(rhs, (0.0, T), np.eye(f).ravel(), method="DOP853", t_eval=ts, rtol=1e-10, atol=1e-12)
@@ -53,7 +55,8 @@ def test_transit_growth_matches_an_independent_integration(small, rate):
 
 
 def test_floquet_multipliers_match_an_independent_monodromy(small):
-    mu, T = floquet(small, 4.0, SPANS)
+    res = floquet_multipliers(small, 4.0, SPANS)
+    mu, T = res.multipliers, res.period
     d = SPANS[1] - SPANS[0]
     _, out = phi_dop853(small, SPANS[0], 4.0, d / 4.0, np.array([d / 4.0]))
     _, back = phi_dop853(small, SPANS[1], -4.0, d / 4.0, np.array([d / 4.0]))
@@ -65,18 +68,18 @@ def test_floquet_multipliers_match_an_independent_monodromy(small):
 
 def test_worst_profile_is_at_least_the_transit_and_the_frozen_transient(small):
     decay = 0.5
-    p = worst_profile(small, +1, 3.0, SPANS, decay, nodes=4, starts=2, sweeps=2)
+    p = worst_profile(small, "extension", 3.0, SPANS, decay, nodes=4, starts=2, sweeps=2)
     assert p.growth >= p.transit * (1 - 1e-12)
     assert p.growth >= transit_growth(small, 3.0, SPANS, decay).value * (1 - 1e-3)
     # a long dwell at a node reproduces that span's frozen transient (the search may find more)
-    fz = frozen_growth(small, SPANS, decay, span_points=5)
+    fz = frozen_transient(small, SPANS, decay, span_points=5)
     assert p.growth >= 0.98 * fz.value
     assert p.stops and "extension at 3 m/s" in p.what
 
 
 def test_worst_profile_with_acceleration_ramps(small):
-    p0 = worst_profile(small, -1, 3.0, SPANS, 0.5, acceleration=0.0, nodes=3, starts=1, sweeps=1)
-    pa = worst_profile(small, -1, 3.0, SPANS, 0.5, acceleration=60.0, nodes=3, starts=1, sweeps=1)
+    p0 = worst_profile(small, "retraction", 3.0, SPANS, 0.5, acceleration=0.0, nodes=3, starts=1, sweeps=1)
+    pa = worst_profile(small, "retraction", 3.0, SPANS, 0.5, acceleration=60.0, nodes=3, starts=1, sweeps=1)
     assert np.isfinite(p0.growth) and np.isfinite(pa.growth) and pa.acceleration == 60.0
 
 
@@ -85,7 +88,7 @@ def tight():
     """A specification the simulated maneuvers break within the search: growth bound 1.15 x the frozen wing's."""
     m = aerostate.lpv(FAM, 90.0, spans=SPANS, modes=2, lags=1, points=5)
     decay = 1.0
-    amp = 1.15 * frozen_growth(m, SPANS, decay).value
+    amp = 1.15 * frozen_transient(m, SPANS, decay).value
     return m, decay, amp
 
 
@@ -99,7 +102,7 @@ def test_certificates_lie_below_every_simulated_limit(tight):
     for d, sign in (("extension", 1), ("retraction", -1)):
         cert, st = lim.limit(d)
         sim = getattr(lim, f"simulated_{d}_limit")
-        prof = profile_limit(m, sign, SPANS, decay, amp, search_limit=search, tolerance=tol, nodes=4, starts=1,
+        prof = profile_limit(m, d, SPANS, decay, amp, search_limit=search, tolerance=tol, nodes=4, starts=1,
                              sweeps=1)
         assert cert <= sim + 1e-9 and cert <= prof.value + 1e-9, (d, cert, sim, prof.value)
         box = (0.0, cert) if sign > 0 else (-cert, 0.0)
@@ -108,7 +111,7 @@ def test_certificates_lie_below_every_simulated_limit(tight):
         if cert > 0:  # inside the certified box every maneuver obeys the proven bound
             for r in np.linspace(cert / 3, cert, 3):
                 assert transit_growth(m, sign * r, SPANS, decay).value <= np.sqrt(c.gamma_proven) * (1 + 1e-3)
-            assert worst_profile(m, sign, cert, SPANS, decay, nodes=4, starts=1, sweeps=1).growth <= \
+            assert worst_profile(m, d, cert, SPANS, decay, nodes=4, starts=1, sweeps=1).growth <= \
                 np.sqrt(c.gamma_proven) * (1 + 1e-3)
     fl = floquet_limit(m, SPANS, decay, search, tol)
     sym = [r for r in np.linspace(1.0, search, 8)
@@ -116,13 +119,14 @@ def test_certificates_lie_below_every_simulated_limit(tight):
     if sym:
         r = max(sym)
         assert r <= fl.value + 1e-9
-        mu, T = floquet(m, r, SPANS)
+        res = floquet_multipliers(m, r, SPANS)
+        mu, T = res.multipliers, res.period
         assert np.max(np.abs(mu)) <= np.exp(-decay * T) * (1 + 1e-6)
 
 
 def test_transit_limit_brackets_the_first_breaking_rate(tight):
     m, decay, amp = tight
-    lim = transit_limit(m, +1, SPANS, decay, amp, search_limit=30.0, tolerance=1.0)
+    lim = transit_limit(m, "extension", SPANS, decay, amp, search_limit=30.0, tolerance=1.0)
     if lim.status == "limited":
         assert lim.broken - lim.value <= 1.0 + 1e-9
         assert transit_growth(m, lim.broken, SPANS, decay).value > amp
@@ -170,14 +174,14 @@ def test_constant_rate_certificates_say_so(small):
 @pytest.mark.parametrize("call, field", [
     (lambda m: transit_growth(m, 0.0), "rate"), (lambda m: transit_growth(m, 2.0, decay=-1.0), "decay"),
     (lambda m: transit_growth(m, 2.0, spans=(6.0, 6.5)), "spans"), (lambda m: transit_growth(m, 2.0, step=0.0), "step"),
-    (lambda m: transit_limit(m, 2), "direction"), (lambda m: transit_limit(m, 1, tolerance=0.0), "tolerance"),
-    (lambda m: transit_limit(m, 1, search_limit=0.1, tolerance=0.5), "search_limit"),
-    (lambda m: transit_limit(m, 1, scan=0), "scan"), (lambda m: floquet(m, -1.0), "rate"),
-    (lambda m: floquet_limit(m, decay=float("nan")), "decay"), (lambda m: worst_profile(m, 1, 2.0, nodes=0), "nodes"),
-    (lambda m: worst_profile(m, 1, 2.0, dwells=(0.0, -0.1)), "dwells"),
-    (lambda m: worst_profile(m, 1, 2.0, acceleration=-1.0), "acceleration"),
-    (lambda m: profile_limit(m, -1, ramp_time=0.0), "ramp_time"),
-    (lambda m: profile_limit(m, 1, amplification=0.0), "amplification"),
+    (lambda m: transit_limit(m, 2), "direction"), (lambda m: transit_limit(m, "up"), "direction"), (lambda m: transit_limit(m, "extension", tolerance=0.0), "tolerance"),
+    (lambda m: transit_limit(m, "extension", search_limit=0.1, tolerance=0.5), "search_limit"),
+    (lambda m: transit_limit(m, "extension", scan=0), "scan"), (lambda m: floquet_multipliers(m, -1.0), "rate"),
+    (lambda m: floquet_limit(m, decay=float("nan")), "decay"), (lambda m: worst_profile(m, "extension", 2.0, nodes=0), "nodes"),
+    (lambda m: worst_profile(m, "extension", 2.0, dwells=(0.0, -0.1)), "dwells"),
+    (lambda m: worst_profile(m, "extension", 2.0, acceleration=-1.0), "acceleration"),
+    (lambda m: profile_limit(m, "retraction", ramp_time=0.0), "ramp_time"),
+    (lambda m: profile_limit(m, "extension", amplification=0.0), "amplification"),
 ])
 def test_truth_arguments_are_validated(small, call, field):
     from aerostate.errors import InvalidParameterError

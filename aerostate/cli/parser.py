@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import NoReturn
 
-from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
+from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import DEFAULT_MODES
 from ..wing import PRESETS
 from .commands import cmd_flutter, cmd_modes, cmd_rate_limits, cmd_report, cmd_simulate, cmd_statespace, cmd_study
@@ -197,7 +197,7 @@ def _add_study(sub) -> None:
 
 def _add_rate_limits(sub) -> None:
     """The ``rate-limits`` subcommand."""
-    from ..lmi.envelope import TRUTHS
+    from ..envelope import TRUTHS
 
     rl = sub.add_parser("rate-limits", help="LMI-certified extension/retraction rate limits against airspeed, beside "
                         "the simulated and frozen-time limits")

@@ -1,35 +1,56 @@
-"""LPV model and LMI certificates: the rate-bounded analysis of a morphing wing.
+"""LMI certificates of a morphing wing's LPV model: formulation, certificate, gain and synthesis.
 
-What enters: a wing family ``span -> Wing`` at an airspeed. What leaves: the LPV model
-scheduled on span and rate, exact in the rate (:func:`lpv`, :class:`LPVModel`), Lyapunov
-certificates of decay and amplification over a rate box (:func:`certify`,
-:class:`Certificate`; the SDPs in :mod:`.solver`), certified extension and retraction rate
-limits per airspeed (:func:`rate_limits`, :class:`RateLimits`) for a specification stated in
-words (:class:`Spec`), the simulated truth beside them (one-way transits, worst searched rate
-profiles, Floquet multipliers of periodic morphing: :mod:`.truth`, :mod:`.profiles`) and the
-morphing envelope beside the frozen-time limits (:func:`morphing_envelope`). The SDPs are
-stated once (:mod:`.sdp`) and solved by the structured interior-point method (:mod:`.ipm`) or
-Clarabel (:mod:`.sdp_reference`), chosen in :mod:`.solver`.
+What enters: an :class:`~aerostate.lpvmodel.LPVModel` (open or closed loop), a rate box and a
+specification (:class:`Spec`: decay, amplification, acceleration or ramp time). What leaves:
+Lyapunov certificates of decay and amplification over the box (:func:`certify`,
+:class:`Certificate`, re-checked densely), the decay rate a box proves (:func:`decay_rate`), the
+rate-bounded L2 gain (:func:`l2_gain`) and gain-scheduled state feedback that is certified with
+the closed loop (:func:`synthesize`, :class:`Synthesis`). The SDPs are stated once
+(:mod:`.formulation`) and solved by the generic layer (:mod:`aerostate.sdp`: the structured
+interior-point method, Clarabel as its reference), chosen in :mod:`.solver`. The searches over
+certificates (rate limits, envelopes) are in :mod:`aerostate.envelope`; the LPV model and the
+simulated truth in :mod:`aerostate.lpvmodel`.
 
-The package is called ``lmi`` because ``aerostate.lpv`` is the function that builds the
-model (a subpackage of that name would shadow it).
+The names that lived here before the split (``aerostate.lmi.lpv``, ``aerostate.lmi.rate_limits``,
+...) still resolve, with a DeprecationWarning naming their new home, for one release.
 """
 
-from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, certify, check_certificate, decay_rate
-from .feedback import DynamicFeedback, StateFeedback, with_feedback
-from .envelope import Envelope, envelope_row, frozen_limits, morphing_envelope, pk_flutter_table, pk_limits, sdp_pool
-from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
-from .lpvmodel import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, LPVModel, lpv
-from .profiles import Profile, profile_limit, worst_profile
-from .solver import SDPSolution, rate_vertices, solve_clarabel, solve_sdp
-from .spec import Spec, ramp_acceleration
-from .synthesis import Synthesis, synthesize
-from .truth import Growth, Limit, floquet, floquet_limit, transit_growth, transit_limit
+import importlib
+import warnings
 
-__all__ = ["DEFAULT_DECAY", "DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA", "DEFAULT_GAMMA_FACTOR", "DEFAULT_LPV_LAGS",
-           "DEFAULT_LPV_MODES", "Certificate", "DynamicFeedback", "Envelope", "Growth", "LPVModel", "Limit", "Profile",
-           "RateLimits", "SDPSolution", "Spec", "StateFeedback", "Synthesis", "certify", "check_certificate",
-           "decay_rate", "envelope_row", "floquet", "floquet_limit", "frozen_limits", "lpv", "morphing_envelope",
-           "pk_flutter_table", "pk_limits", "profile_limit", "ramp_acceleration", "rate_limits", "rate_vertices",
-           "sdp_pool", "solve_clarabel", "solve_sdp", "synthesize", "transit_growth", "transit_limit", "with_feedback",
-           "worst_profile"]
+from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, certify, check_certificate, decay_rate
+from .formulation import build_problem, rate_vertices, sample_points
+from .gain import GainCertificate, l2_gain
+from .solver import SDPSolution, solve_sdp
+from ..specification import Spec, ramp_acceleration
+from .synthesis import Synthesis, synthesize
+
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "GainCertificate", "SDPSolution", "Spec", "Synthesis",
+           "build_problem", "certify", "check_certificate", "decay_rate", "l2_gain", "ramp_acceleration",
+           "rate_vertices", "sample_points", "solve_sdp", "synthesize"]
+
+#: Names moved out of ``aerostate.lmi``: old name -> (module, new name).
+MOVED = {
+    **{n: ("aerostate.lpvmodel", n) for n in (
+        "DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "DynamicFeedback", "Growth", "LPVModel", "Limit", "Profile",
+        "StateFeedback", "floquet_limit", "lpv", "profile_limit", "transit_growth", "transit_limit", "with_feedback",
+        "worst_profile")},
+    "floquet": ("aerostate.lpvmodel.truth", "floquet"),
+    **{n: ("aerostate.envelope", n) for n in (
+        "DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "Envelope", "RateLimits", "envelope_row", "frozen_limits",
+        "morphing_envelope", "pk_flutter_table", "pk_limits", "rate_limits")},
+    "sdp_pool": ("aerostate.workers", "sdp_pool"),
+    "solve_clarabel": ("aerostate.sdp", "solve_clarabel"),
+}
+
+
+def __getattr__(name: str):
+    """One release of deprecation for the names that moved in the split of ``aerostate.lmi``."""
+    if name not in MOVED:
+        raise AttributeError(f"module 'aerostate.lmi' has no attribute {name!r}")
+    module, new = MOVED[name]
+    hint = (" (it now solves an SDPProblem; for a certificate SDP use aerostate.lmi.solve_sdp(..., "
+            "solver='clarabel'))" if name == "solve_clarabel" else
+            " (it returns a tuple; aerostate.lpvmodel.floquet_multipliers returns a result)" if name == "floquet" else "")
+    warnings.warn(f"aerostate.lmi.{name} is deprecated; use {module}.{new}{hint}", DeprecationWarning, stacklevel=2)
+    return getattr(importlib.import_module(module), new)

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from ..checks import interval, real
 from ..errors import InvalidParameterError
-from .lpvmodel import LPVModel
+from ..lpvmodel import LPVModel
 
 __all__ = ["initial_grid", "validate_box"]
 
@@ -26,20 +26,20 @@ def validate_box(model: LPVModel, rates, spans, decay: float, gamma: float, acce
     r_lo, r_hi = interval(rates, "rates", "certify", strict=False, unit="m/s",
                           allowed="give (r_lo, r_hi) finite rates (m/s; extension positive) with r_lo <= r_hi")
     if spans is None:
-        spans = (model.spans[0], model.spans[-1])
+        spans = (model.grid[0], model.grid[-1])
     L_lo, L_hi = interval(spans, "spans", "certify", unit="m", grid_hint="for a grid of certificate spans use grid=")
-    if not (model.spans[0] - 1e-9 <= L_lo < L_hi <= model.spans[-1] + 1e-9):
+    if not (model.grid[0] - 1e-9 <= L_lo < L_hi <= model.grid[-1] + 1e-9):
         raise InvalidParameterError("spans", spans, f"need L_lo < L_hi inside the model's range "
-                                    f"[{model.spans[0]}, {model.spans[-1]}] m", "certify")
+                                    f"[{model.grid[0]}, {model.grid[-1]}] m", "certify")
     real(decay, "decay", "certify", low=0.0, unit="1/s")
     if gamma is not None:
         real(gamma, "gamma", "certify", low=1.0, allowed="it must be a finite amplification bound >= 1, or None "
              "(find the smallest)")
     real(acceleration, "acceleration", "certify", low=0.0, unit="m/s^2")
-    return (r_lo, r_hi), (max(L_lo, float(model.spans[0])), min(L_hi, float(model.spans[-1])))
+    return (r_lo, r_hi), (max(L_lo, float(model.grid[0])), min(L_hi, float(model.grid[-1])))
 
 
 def initial_grid(model: LPVModel, spans: tuple[float, float]) -> NDArray:
     """The model's grid spans inside ``spans``, with its ends."""
-    inner = model.spans[(model.spans > spans[0] + 1e-9) & (model.spans < spans[1] - 1e-9)]
+    inner = model.grid[(model.grid > spans[0] + 1e-9) & (model.grid < spans[1] - 1e-9)]
     return np.concatenate([[spans[0]], inner, [spans[1]]])

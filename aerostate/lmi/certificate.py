@@ -35,22 +35,23 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
+from ..interpolation import piecewise_linear, piecewise_linear_slope
+from ..lpvmodel import LPVModel
 from .box import initial_grid, validate_box
-from .lpvmodel import LPVModel
-from .solver import SOLVERS, SDPSolution, rate_vertices, solve_sdp
-
-if TYPE_CHECKING:
-    from .gain import GainCertificate
+from .formulation import rate_vertices
+from .gain import GainCertificate, l2_gain
+from .solver import SOLVERS, SDPSolution, solve_sdp
+from ..specification import Spec, describe_maneuvers, from_spec
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DenseCheck", "certificate_of", "certify",
-           "check_certificate", "decay_rate", "describe_maneuvers", "initial_grid", "rate_vertices", "solve_grid",
+           "check_certificate", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",
            "validate_box"]
 
 log = logging.getLogger(__name__)
@@ -136,45 +137,21 @@ def _interp_P(grid: NDArray, P: NDArray, span: float) -> tuple[NDArray, NDArray]
     if not grid[0] - 1e-9 <= span <= grid[-1] + 1e-9:
         raise InvalidParameterError("span", span, f"it must lie in the certified range [{grid[0]}, {grid[-1]}] m",
                                     "Certificate.lyapunov")
-    k = int(np.clip(np.searchsorted(grid, span, side="right") - 1, 0, grid.size - 2))
-    h = grid[k + 1] - grid[k]
-    w = (span - grid[k]) / h
-    return (1 - w) * P[k] + w * P[k + 1], (P[k + 1] - P[k]) / h
-
-
-def describe_maneuvers(spans, rates, decay: float, amplification: float, acceleration: float | None,
-                       ramp_time: float | None = None) -> str:
-    """A certificate's (or a specification's) statement in words.
-
-    >>> describe_maneuvers((6.096, 7.62), (0.0, 4.0), 0.5, 12.0, 0.0)
-    'every extension in 6.096-7.62 m at up to 4 m/s, constant-rate segments only (acceleration 0), decays at >= 0.5 1/s with at most 12x transient growth'
-    >>> describe_maneuvers((6.096, 7.62), (-4.0, 0.0), 0.5, 12.0, 98.2, ramp_time=0.064)
-    'every retraction in 6.096-7.62 m at up to 4 m/s, accelerating at up to 98.2 m/s^2 (full rate reached in 0.064 s), decays at >= 0.5 1/s with at most 12x transient growth'
-    """
-    lo, hi = float(rates[0]), float(rates[1])
-    where = f"{spans[0]:.4g}-{spans[1]:.4g} m"
-    if lo == hi == 0:
-        what = f"the frozen wing at every span in {where}"
-    elif lo == 0 or hi == 0:
-        what = f"every {'extension' if hi > 0 else 'retraction'} in {where} at up to {max(-lo, hi):.3g} m/s"
-    else:
-        what = f"every maneuver in {where} at rates {lo:.3g} to {hi:.3g} m/s"
-    if lo == hi == 0:
-        how = ""
-    elif not acceleration:
-        how = ", constant-rate segments only (acceleration 0),"
-    else:
-        how = f", accelerating at up to {acceleration:.3g} m/s^2" + (
-            f" (full rate reached in {ramp_time:.3g} s)," if ramp_time else ",")
-    return f"{what}{how} decays at >= {decay:.3g} 1/s with at most {amplification:.3g}x transient growth"
+    return piecewise_linear(grid, P, span, side="right"), piecewise_linear_slope(grid, P, span, side="right")
 
 
 def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
             decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
-            early: bool = True, performance: tuple | None = None) -> Certificate | GainCertificate:
+            early: bool = True, performance: tuple | None = None, *,
+            spec: Spec | None = None) -> Certificate | GainCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
+
+    The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``: its
+    ``rates``, ``spans``, ``decay``, ``amplification`` and acceleration bound at the box's largest
+    rate) or the keyword shortcuts ``rates``, ``spans``, ``decay``, ``gamma``, ``acceleration``,
+    not both.
 
     With ``performance=(input, output)`` (e.g. ``("gust", "root_bending_moment")``) it proves a
     rate-bounded L2-gain bound instead: :func:`aerostate.lmi.l2_gain` on the same box, grid and
@@ -220,6 +197,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         i.e. an iterate's ``P`` passes the dense re-check with ``lambda_max / lambda_min <= gamma``
         (certified) or the proven lower bound on the margin exceeds ``-margin`` (not
         certified). The returned ``P`` is then that iterate, not the optimum.
+    spec : Spec, optional
+        The specification as one object (instead of the shortcuts).
 
     Examples
     --------
@@ -231,7 +210,12 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     >>> c.status, c.worst_margin < 0, c.gamma_proven <= 1e3
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
+    >>> s = aerostate.Spec(rates=(0.0, 2.0), decay=0.0, amplification=1e3 ** 0.5)
+    >>> certify(m, spec=s).status
+    'feasible'
     """
+    rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,
+                                                              acceleration)
     if performance is not None:
         return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
@@ -278,10 +262,20 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
                  f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
 
 
+def spec_shortcuts(spec: Spec | None, where: str, rates, spans, decay, gamma, acceleration) -> tuple:
+    """``(rates, spans, decay, gamma, acceleration)`` of a certificate from ``spec`` or the shortcuts
+    (:func:`aerostate.specification.from_spec`; the defaults are :func:`certify`'s)."""
+    if spec is not None:
+        spec.require_absolute(where)
+    kw = from_spec(spec, where, rates=(rates, (0.0, 0.0)), spans=(spans, None), decay=(decay, DEFAULT_DECAY),
+                   gamma=(gamma, DEFAULT_GAMMA), acceleration=(acceleration, 0.0))
+    if spec is not None:
+        kw["acceleration"] = spec.acceleration_at(max(abs(float(x)) for x in kw["rates"]))
+    return kw["rates"], kw["spans"], kw["decay"], kw["gamma"], kw["acceleration"]
+
+
 def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance):
     """``certify(..., performance=...)``: the L2-gain bound, refusing options that do not apply to it."""
-    from .gain import l2_gain      # gain builds on this module
-
     if decay != DEFAULT_DECAY or gamma != DEFAULT_GAMMA:
         raise InvalidParameterError("decay/gamma", (decay, gamma), "an L2-gain bound has no decay rate or amplitude "
                                     "bound: leave them at their defaults with performance=", "certify")

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,61 +37,14 @@ from numpy.typing import NDArray
 from ..checks import integer
 from ..errors import InvalidParameterError
 from .box import initial_grid, validate_box
-from .lpvmodel import LPVModel
-from .sdp_reference import CLARABEL_SETTINGS
-from .solver import rate_vertices, sample_points
+from ..lpvmodel import LPVModel
+from ..lti.hinf import hinf_norm
+from ..sdp import clarabel_solve
+from .formulation import rate_vertices, sample_points
 
-__all__ = ["GainCertificate", "hinf_norm", "l2_gain"]
+__all__ = ["GainCertificate", "l2_gain"]
 
 log = logging.getLogger(__name__)
-
-
-def hinf_norm(A: NDArray, B: NDArray, C: NDArray, D: NDArray | None = None, rtol: float = 1e-6) -> float:
-    """H-infinity norm of a stable ``(A, B, C, D)``: bisection on the Hamiltonian's imaginary eigenvalues.
-
-    ``inf`` when ``A`` has an eigenvalue with ``Re >= 0``. (Boyd, Balakrishnan & Kabamba 1989: ``g``
-    exceeds the norm iff the Hamiltonian of ``g`` has no eigenvalue on the imaginary axis.)
-
-    Examples
-    --------
-    >>> round(hinf_norm(np.array([[-1.0]]), np.array([[1.0]]), np.array([[2.0]])), 4)   # 2/(s+1): peak 2 at 0
-    2.0
-    """
-    A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C))
-    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, dtype=float))
-    if np.max(np.linalg.eigvals(A).real) >= 0:
-        return float("inf")
-    # a lower bound from a frequency sweep, an upper bound by doubling
-    poles = np.linalg.eigvals(A)
-    ws = np.unique(np.concatenate([[0.0], np.abs(poles.imag), np.geomspace(1e-3, 10 * np.abs(poles).max(), 200)]))
-    n = A.shape[0]
-
-    def sigma(wf: float) -> float:
-        return float(np.linalg.svd(C @ np.linalg.solve(1j * wf * np.eye(n) - A, B) + D, compute_uv=False)[0])
-
-    lo = max(sigma(wf) for wf in ws)
-    dmax = np.linalg.svd(D, compute_uv=False)[0] if D.size else 0.0
-    lo = max(lo, dmax)
-
-    def crosses(g: float) -> bool:
-        R = g * g * np.eye(D.shape[1]) - D.T @ D
-        Ri = np.linalg.inv(R)
-        H = np.block([[A + B @ Ri @ D.T @ C, B @ Ri @ B.T],
-                      [-C.T @ (np.eye(C.shape[0]) + D @ Ri @ D.T) @ C, -(A + B @ Ri @ D.T @ C).T]])
-        ev = np.linalg.eigvals(H)
-        return bool(np.any(np.abs(ev.real) <= 1e-8 * max(1.0, np.abs(ev).max())))
-
-    hi = 2.0 * lo if lo > 0 else 1.0
-    while crosses(hi):
-        hi *= 2.0
-    lo = max(lo, dmax * (1 + 1e-12))
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if crosses(mid):
-            lo = mid
-        else:
-            hi = mid
-    return float(hi)
 
 
 @dataclass(frozen=True)
@@ -176,7 +128,7 @@ def l2_gain(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), performanc
     refinements = integer(refinements, "refinements", "l2_gain", low=0)
     cols, rows = _performance(model, performance)
     g = initial_grid(model, spans) if grid is None else np.asarray(grid, dtype=float)
-    frozen = np.array([hinf_norm(model.A(L), *_blocks(model, L, cols, rows)) for L in model.spans
+    frozen = np.array([hinf_norm(model.A(L), *_blocks(model, L, cols, rows)) for L in model.grid
                        if spans[0] - 1e-9 <= L <= spans[1] + 1e-9])
     scale = float(np.max(frozen[np.isfinite(frozen)], initial=0.0)) or 1.0
     names = (tuple(model.inputs[c] for c in cols), tuple(model.outputs[r] for r in rows))
@@ -282,10 +234,7 @@ class _MarginForm:
         self.gam.value = float(gam)
         info = dict(self.info)
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                self.problem.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
-            info["warnings"] = [str(x.message) for x in caught]
+            info["warnings"] = [str(x.message) for x in clarabel_solve(self.problem)]
         except cp.error.SolverError as exc:
             return "solver_failed", np.nan, None, {**info, "status": "SolverError", "message": str(exc)}
         prob, s = self.problem, self.s

@@ -1,12 +1,12 @@
-"""One SDP solve of a certificate: the problem of :func:`~aerostate.lmi.sdp.build_problem`, either solver.
+"""One SDP solve of a certificate: the problem of :func:`~aerostate.lmi.formulation.build_problem`, either solver.
 
 What enters: an LPV model, a rate box, a certificate grid of spans, the decay rate, the
 amplification bound (or None: minimise it), the acceleration bound and the solver
 (``"structured"``, the default, or ``"clarabel"``, the reference). What leaves: an
 :class:`SDPSolution` (status, the Lyapunov matrices at the grid spans, the margin or bound,
-solver diagnostics). The SDP is stated once, as data, by :func:`aerostate.lmi.sdp.build_problem`;
-:func:`solve_sdp` hands it to :func:`aerostate.lmi.ipm.solve_structured` or to
-:func:`aerostate.lmi.sdp_reference.solve_clarabel`. When the structured solver fails (no reliable
+solver diagnostics). The SDP is stated once, as data, by
+:func:`aerostate.lmi.formulation.build_problem`; :func:`solve_sdp` hands it to
+:func:`aerostate.sdp.solve_structured` or to :func:`aerostate.sdp.solve_clarabel`. When the structured solver fails (no reliable
 answer) the same problem goes to Clarabel, and the solution says so (``info["fallback"]``,
 ``message``): no silent fallback. :func:`aerostate.lmi.certify` turns a solution into a
 re-checked certificate.
@@ -22,12 +22,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..checks import choice
-from .ipm import solve_structured
-from .lpvmodel import LPVModel
-from .sdp import SDPResult, build_problem, rate_vertices, sample_points
-from .sdp_reference import solve_clarabel as _clarabel
+from ..lpvmodel import LPVModel
+from ..sdp import SDPResult, solve_clarabel, solve_structured
+from .formulation import build_problem
 
-__all__ = ["SOLVERS", "SDPSolution", "rate_vertices", "sample_points", "solve_clarabel", "solve_sdp"]
+__all__ = ["SOLVERS", "SDPSolution", "solve_sdp"]
 
 log = logging.getLogger(__name__)
 
@@ -97,9 +96,9 @@ def solve_sdp(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | N
             fallback = f"the structured solver failed ({res.message}); solved by Clarabel instead"
             log.info("%s", fallback)
             info.update(fallback=fallback, structured_message=res.message, structured_time=res.wall_time)
-            res = _clarabel(problem)
+            res = solve_clarabel(problem)
     else:
-        res = _clarabel(problem)
+        res = solve_clarabel(problem)
     info.update(solver=res.solver if not fallback else "clarabel (fallback)", status=res.status,
                 solver_message=res.message, solve_time=res.wall_time + info.get("structured_time", 0.0),
                 iterations=res.iterations, dual_bound=res.dual_bound, early=res.status == "stopped")
@@ -138,9 +137,3 @@ def _accuracy(res: SDPResult) -> str:
     if res.status == "stopped":
         return f"stopped once the verdict was settled ({res.message})"
     return "" if not res.message or res.solver == "structured" else f"{res.message}; verified by the dense check"
-
-
-def solve_clarabel(model: LPVModel, rates, g: NDArray, decay: float, gamma: float | None, acceleration: float,
-                   margin: float, interior: int = 1, floor: float = 1.0) -> SDPSolution:
-    """:func:`solve_sdp` with Clarabel (the reference solver), on the same problem data."""
-    return solve_sdp(model, rates, g, decay, gamma, acceleration, margin, interior, floor, solver="clarabel")

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,11 +39,13 @@ from numpy.typing import NDArray
 
 from ..checks import real
 from ..errors import InvalidParameterError
-from .certificate import Certificate, certify, initial_grid, validate_box
-from .feedback import _input_columns
-from .lpvmodel import LPVModel
-from .sdp_reference import CLARABEL_SETTINGS
-from .solver import rate_vertices, sample_points
+from ..interpolation import piecewise_linear
+from ..specification import Spec
+from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
+from ..lpvmodel import LPVModel
+from ..lpvmodel.feedback import input_columns
+from ..sdp import clarabel_solve
+from .formulation import rate_vertices, sample_points
 
 __all__ = ["Synthesis", "synthesize"]
 
@@ -103,7 +104,7 @@ class Synthesis:
 
 def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.float64]:
     """Scale of each input so that ``B_u s`` is comparable to the free-response matrix (well-posed LMIs)."""
-    L = 0.5 * (model.spans[0] + model.spans[-1])
+    L = 0.5 * (model.grid[0] + model.grid[-1])
     A = model.A(L)[:f, :f]
     B = model.B(L)[:f][:, cols]
     return np.linalg.norm(A, 2) / np.maximum(np.linalg.norm(B, axis=0), 1e-300) / model.omega_ref
@@ -112,8 +113,11 @@ def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.f
 def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                decay: float = 0.0, gamma: float = 1000.0, input: str | tuple[str, ...] = "torque",
                effort: float | None = None, acceleration: float = 0.0, margin: float = 1e-6,
-               certify_options: dict | None = None) -> Synthesis:
+               certify_options: dict | None = None, *, spec: Spec | None = None) -> Synthesis:
     """Gain-scheduled state feedback ``u = -K(L) z`` proven for every maneuver in the rate box.
+
+    The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``) or the
+    keyword shortcuts ``rates``, ``spans``, ``decay``, ``gamma``, ``acceleration``, not both.
 
     Parameters
     ----------
@@ -138,7 +142,9 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     margin : float
         Strictness of the synthesis LMIs (scaled problem).
     certify_options : dict, optional
-        Passed to the closed-loop :func:`aerostate.certify`.
+        Passed to the closed-loop :func:`aerostate.certify` (checked before the synthesis solve).
+    spec : Spec, optional
+        The specification as one object (instead of the shortcuts).
 
     Examples
     --------
@@ -153,18 +159,80 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     """
     import cvxpy as cp
 
+    where = "synthesize"
+    rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, where, rates, spans, decay, gamma, acceleration)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
-    decay = real(decay, "decay", "synthesize", low=0.0, unit="1/s")
-    gamma = real(gamma, "gamma", "synthesize", low=1.0)
+    decay = real(decay, "decay", where, low=0.0, unit="1/s")
+    gamma = real(gamma, "gamma", where, low=1.0)
     if effort is not None:
-        effort = real(effort, "effort", "synthesize", low=0.0, low_open=True)
+        effort = real(effort, "effort", where, low=0.0, low_open=True)
+    options = _certify_options(certify_options)
     if model.feedback is not None:
-        raise InvalidParameterError("model", "a closed loop", "synthesise on the open-loop model", "synthesize")
-    cols = _input_columns(model, input)
-    f, N, w = model.free_states, model.size, model.omega_ref
+        raise InvalidParameterError("model", "a closed loop", "synthesise on the open-loop model", where)
+    cols = input_columns(model, input, where)
+    f, N = model.free_states, model.size
     g = initial_grid(model, spans)
     su = _input_scale(model, cols, f)
     t0 = time.perf_counter()
+    prob, Y, W, c, count = _problem(model, rates, g, cols, su, decay, gamma, acceleration, margin)
+    info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": f, "input_scale": su.tolist()}
+    spec_used = dict(rates=rates, decay=decay, gamma=gamma, acceleration=acceleration)
+
+    def unsolved(status: str, message: str) -> Synthesis:
+        return Synthesis(status, message, np.full((g.size, len(cols), N), np.nan), g,
+                         tuple(model.inputs[i] for i in cols), None, None, None, solver=info, **spec_used)
+
+    try:
+        info["warnings"] = [str(x.message) for x in clarabel_solve(prob)]
+    except cp.error.SolverError as exc:
+        info.update(status="SolverError", solve_time=time.perf_counter() - t0)
+        return unsolved("solver_failed", f"Clarabel raised: {exc}")
+    info.update(status=str(prob.status), solve_time=time.perf_counter() - t0)
+    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) or c.value is None or Y[0].value is None:
+        st = "infeasible" if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) else "solver_failed"
+        return unsolved(st, f"no gain of this form meets the specification (solver status {prob.status})")
+    K = np.zeros((g.size, len(cols), N))
+    for k in range(g.size):
+        K[k, :, :f] = su[:, None] * np.linalg.solve(Y[k].value.T, W[k].value.T).T    # K = su W Y^-1
+    bound = float(np.max(np.sqrt(2 * gamma * float(c.value)) * su))
+    if effort is not None and bound > effort * (1 + 1e-6):
+        info["minimum_effort"] = bound
+        return unsolved("infeasible", f"effort={effort:.6g} is below the smallest bound this LMI form proves for the "
+                        f"specification ({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or "
+                        f"relax the decay, the rate box or gamma")
+    return _certified(model, K, g, cols, bound, info, spec_used, options)
+
+
+def _certify_options(options: dict | None) -> dict:
+    """``certify_options`` checked against :func:`aerostate.certify`'s keywords before any solve."""
+    import inspect
+
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise InvalidParameterError("certify_options", type(options).__name__, "a dict of aerostate.certify "
+                                    "keywords", "synthesize")
+    taken = {"model", "rates", "decay", "gamma", "acceleration", "spec", "performance"}
+    allowed = sorted(set(inspect.signature(certify).parameters) - taken)
+    bad = sorted(k for k in options if k not in allowed)
+    if bad:
+        raise InvalidParameterError("certify_options", bad, f"keywords of aerostate.certify: choose from {allowed} "
+                                    "(the box and the specification are the synthesis's own)", "synthesize")
+    return dict(options)
+
+
+def _problem(model: LPVModel, rates, g: NDArray, cols, su: NDArray, decay: float, gamma: float,
+             acceleration: float, margin: float):
+    """The synthesis LMIs in ``Y = P^-1`` and ``W = K Y`` (cvxpy): ``(problem, Y, W, c, count)``.
+
+    ``c`` bounds ``|u|^2 / (z'Pz)`` for the scaled input (``u = su * u_scaled``):
+    ``effort^2 = 2 gamma c su^2`` (initial energy 1 J). The objective is ``min c`` with or without
+    an effort bound, so the bound is checked on the minimiser rather than imposed (imposed near
+    the minimum, it made Clarabel fail numerically instead of reporting infeasibility).
+    """
+    import cvxpy as cp
+
+    f, w = model.free_states, model.omega_ref
     Y = [cp.Variable((f, f), symmetric=True) for _ in g]
     W = [cp.Variable((len(cols), f)) for _ in g]
     c = cp.Variable(nonneg=True)
@@ -188,40 +256,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
                     M = base - (v1 / w) * dY
                     cons.append(0.5 * (M + M.T) << -margin * I)
                     count += 1
-    # c bounds |u|^2 / (z'Pz) for the scaled input (u = su * u_scaled): effort^2 = 2 gamma c su^2 (E0 = 1 J).
-    # The objective is min c with or without an effort bound, so the bound is checked on the minimiser
-    # rather than imposed (imposed near the minimum, it made Clarabel fail numerically instead of
-    # reporting infeasibility).
-    prob = cp.Problem(cp.Minimize(c), cons)
-    info = {"solver": "CLARABEL", "lmis": count, "grid_spans": int(g.size), "states": f, "input_scale": su.tolist()}
-    spec = dict(rates=rates, decay=decay, gamma=gamma, acceleration=acceleration)
-
-    def unsolved(status: str, message: str) -> Synthesis:
-        return Synthesis(status, message, np.full((g.size, len(cols), N), np.nan), g,
-                         tuple(model.inputs[i] for i in cols), None, None, None, solver=info, **spec)
-
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            prob.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
-        info["warnings"] = [str(x.message) for x in caught]
-    except cp.error.SolverError as exc:
-        info.update(status="SolverError", solve_time=time.perf_counter() - t0)
-        return unsolved("solver_failed", f"Clarabel raised: {exc}")
-    info.update(status=str(prob.status), solve_time=time.perf_counter() - t0)
-    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) or c.value is None or Y[0].value is None:
-        st = "infeasible" if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) else "solver_failed"
-        return unsolved(st, f"no gain of this form meets the specification (solver status {prob.status})")
-    K = np.zeros((g.size, len(cols), N))
-    for k in range(g.size):
-        K[k, :, :f] = su[:, None] * np.linalg.solve(Y[k].value.T, W[k].value.T).T    # K = su W Y^-1
-    bound = float(np.max(np.sqrt(2 * gamma * float(c.value)) * su))
-    if effort is not None and bound > effort * (1 + 1e-6):
-        info["minimum_effort"] = bound
-        return unsolved("infeasible", f"effort={effort:.6g} is below the smallest bound this LMI form proves for the "
-                        f"specification ({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or "
-                        f"relax the decay, the rate box or gamma")
-    return _certified(model, K, g, cols, bound, info, spec, certify_options or {})
+    return cp.Problem(cp.Minimize(c), cons), Y, W, c, count
 
 
 def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info: dict, spec: dict,
@@ -230,13 +265,11 @@ def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info
     from dataclasses import replace
 
     names = tuple(model.inputs[i] for i in cols)
-    if g.size == model.spans.size and np.allclose(g, model.spans):
+    if g.size == model.grid.size and np.allclose(g, model.grid):
         closed = model.with_feedback(K, input=names)
     else:   # a sub-range of the model: gains on the synthesis grid, linear between (held outside)
         def gain(L: float, K=K, g=g) -> NDArray:
-            j = int(np.clip(np.searchsorted(g, L) - 1, 0, g.size - 2))
-            t = float(np.clip((L - g[j]) / (g[j + 1] - g[j]), 0.0, 1.0))
-            return (1 - t) * K[j] + t * K[j + 1]
+            return piecewise_linear(g, K, float(np.clip(L, g[0], g[-1])))
 
         closed = model.with_feedback(gain, input=names)
     opts = dict(options)

@@ -8,9 +8,11 @@ the stability, time-domain and LPV stages build.
 """
 
 from .basis import ModalBasis, modal_basis, model_on_basis
+from .closed_loop import output_feedback, state_feedback
 from .coordinates import energy_transform
+from .hinf import hinf_norm
 from .signals import load_vectors
 from .system import SystemMatrices, rate_polynomial, statespace, system_matrices
 
-__all__ = ["ModalBasis", "SystemMatrices", "energy_transform", "load_vectors", "modal_basis", "model_on_basis", "rate_polynomial",
+__all__ = ["ModalBasis", "SystemMatrices", "energy_transform", "hinf_norm", "output_feedback", "state_feedback", "load_vectors", "modal_basis", "model_on_basis", "rate_polynomial",
            "statespace", "system_matrices"]

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..lmi.envelope import Envelope
+    from ..envelope import Envelope
     from ..studies.closed_loop import ClosedLoopRun
     from ..stability.pk import FlutterResult
     from ..structure.modes import Modes

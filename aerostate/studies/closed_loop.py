@@ -35,11 +35,12 @@ import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
-from ..lmi.envelope import frozen_limits, pk_flutter_table, sdp_pool
-from ..lmi.limits import rate_limits
-from ..lmi.lpvmodel import lpv
-from ..lmi.spec import spec_words
-from ..lmi.synthesis import synthesize
+from ..envelope import frozen_limits, pk_flutter_table
+from ..workers import sdp_pool
+from ..envelope import rate_limits
+from ..lpvmodel import lpv
+from ..specification import spec_words
+from ..lmi import synthesize
 from ..wing import asapp
 from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 

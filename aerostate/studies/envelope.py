@@ -27,9 +27,10 @@ import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
-from ..lmi.envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table, sdp_pool
-from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
-from ..lmi.spec import spec_words
+from ..envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table
+from ..workers import sdp_pool
+from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
+from ..specification import spec_words
 from ..wing import asapp
 from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
+from ..lti.closed_loop import output_feedback, state_feedback
 
 __all__ = ["Loop", "closed_loop"]
 
@@ -41,16 +42,8 @@ class Loop:
         """The closed-loop matrix at one instant."""
         Bu = B[:, self.columns]
         if self.gain is not None:
-            return A - Bu @ self.gain(span)
-        Ac, Bc, Cc, Dc = self.controller
-        Cy = self.measurement(span)
-        N, nc = A.shape[0], self.order
-        out = np.empty((N + nc, N + nc))
-        out[:N, :N] = A - Bu @ Dc @ Cy
-        out[:N, N:] = -Bu @ Cc
-        out[N:, :N] = Bc @ Cy
-        out[N:, N:] = Ac
-        return out
+            return state_feedback(A, Bu, self.gain(span))
+        return output_feedback(A, Bu, self.measurement(span), *self.controller)
 
     def B(self, B: NDArray) -> NDArray[np.float64]:
         """The input matrix of the closed loop (external inputs still act on the wing)."""

@@ -70,7 +70,7 @@ for _n in (3, 5, 9):
 # ---------------------------------------------------------------------------------------------
 
 def _relative_row(V: float) -> dict:
-    from aerostate.lmi import frozen_limits
+    from aerostate.envelope import frozen_limits
 
     m = aerostate.lpv(FAM, V)
     [r] = aerostate.rate_limits(m, [V], spans=SPANS)
@@ -171,9 +171,9 @@ for _n in (2, 3, 5):
 def _truth_row(V: float) -> dict:
     """Certified limits (one-sided and symmetric), transit, worst searched profile and Floquet limits at ``V``."""
     from aerostate.lmi import certify, floquet_limit, transit_growth, transit_limit, worst_profile
-    from aerostate.lmi.profiles import profile_limit
-    from aerostate.lmi.spec import ramp_acceleration
-    from aerostate.lmi.truth import frozen_growth
+    from aerostate.lpvmodel import profile_limit
+    from aerostate.specification import ramp_acceleration
+    from aerostate.lpvmodel import frozen_transient
 
     m = aerostate.lpv(FAM, V)
     [r] = aerostate.rate_limits(m, [V], spans=SPANS, simulate=False, **ABS)
@@ -294,7 +294,7 @@ number("lpv.flutter.0.13.7.62.pk", fmt="{:.1f}", abs=0.1, slow=True)(lambda: mod
 def quadratic_bound() -> dict:
     """``sqrt(gamma_min)`` of the frozen wing against its worst transient (decay 0.5 1/s), 60-95 % of flutter."""
     from aerostate.lmi.certificate import initial_grid, solve_grid
-    from aerostate.lmi.truth import frozen_growth
+    from aerostate.lpvmodel import frozen_transient
 
     def compute():
         out = {}
@@ -340,8 +340,8 @@ number("lpv.solves.116.12", fmt="{:d}", slow=True)(lambda: int(grids()["116.12.5
 
 @number("lpv.example.statement", fmt="{}", slow=True)
 def _example_statement():
-    from aerostate.lmi.certificate import describe_maneuvers
-    from aerostate.lmi.spec import ramp_acceleration
+    from aerostate.specification import describe_maneuvers
+    from aerostate.specification import ramp_acceleration
 
     ext = truth()["116.12"]["ext"]
     return describe_maneuvers(SPANS, (0.0, ext), ABS["decay"], ABS["amplification"],
@@ -350,7 +350,7 @@ def _example_statement():
 
 @lru_cache(maxsize=None)
 def _frozen_ss_abs(V: float) -> dict:
-    from aerostate.lmi import frozen_limits
+    from aerostate.envelope import frozen_limits
 
     return frozen_limits(aerostate.lpv(FAM, V), SPANS, ABS["decay"], 10.0)
 

@@ -1,17 +1,18 @@
-"""The certificate SDP as structured data, one result type, and its Clarabel reference solve.
+"""A semidefinite program of symmetric block variables as structured data, and one result type.
 
-The certificates of :mod:`aerostate.lmi` solve one semidefinite program per rate box
-(docs/lpv.md section 2). With one symmetric ``f x f`` matrix ``P_k`` per certificate grid
-span and one scalar ``s``, every constraint block is
+The unknowns are ``g`` symmetric ``f x f`` matrices ``P_0 .. P_{g-1}`` and one scalar ``s``;
+every constraint block is
 
     F_b(x) = C_b - sum_q (B_bq' P_q + P_q B_bq) + s E_b   >= 0,
 
-with at most two ``P_q`` per block. :func:`build_problem` states the certificate's SDP as such
-blocks (:class:`SDPProblem`); :func:`aerostate.lmi.sdp_reference.solve_clarabel` states it in
-cvxpy and solves it with Clarabel (the reference); :func:`aerostate.lmi.ipm.solve_structured` solves it with the
-structured interior-point method (docs/sdp-solver.md). Both return an :class:`SDPResult`.
-Nothing here falls back from one solver to the other: a caller that wants a fallback looks at
-``status`` and says so.
+with at most two ``P_q`` per block (:class:`SDPProblem`). Nothing here knows of wings: the
+certificates of :mod:`aerostate.lmi` state their SDPs in this form
+(:func:`aerostate.lmi.formulation.build_problem`). :func:`aerostate.sdp.solve_clarabel` states it
+in cvxpy and solves it with Clarabel (the reference); :func:`aerostate.sdp.solve_structured` solves
+it with the structured interior-point method (docs/sdp-solver.md). Both return an
+:class:`SDPResult`. Nothing here falls back from one solver to the other: a caller that wants a
+fallback looks at ``status`` and says so. The block helpers (:func:`all_blocks`,
+:func:`rigorous_dual_bound`, ...) are shared by the two solvers.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 
-__all__ = ["FORMS", "STATUSES", "SDPProblem", "SDPResult", "build_problem", "rate_vertices", "sample_points"]
+__all__ = ["FORMS", "SHIFTS", "SQRT2", "STALL", "STATUSES", "TINY_STEP", "SDPProblem", "SDPResult", "adjoint_P",
+           "all_blocks", "blocks_at", "primal_residual", "rigorous_dual_bound", "smat", "svec_index", "verdict_of"]
 
 log = logging.getLogger(__name__)
 
@@ -36,14 +38,14 @@ FORMS = ("margin", "gamma")
 #: Statuses of :class:`SDPResult`.
 STATUSES = ("optimal", "infeasible", "failed", "stopped")
 
-_SQRT2 = math.sqrt(2.0)
+SQRT2 = math.sqrt(2.0)
 #: Iterations without a better usable iterate after which the best one is returned.
-_STALL = 6
+STALL = 6
 #: A step shorter than this, once a usable iterate exists, ends the solve with that iterate.
-_TINY_STEP = 1e-2
+TINY_STEP = 1e-2
 #: Relative diagonal shifts of M tried in turn when its Cholesky fails; the refinement steps
 #: correct the solutions against the unshifted system.
-_SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
+SHIFTS = (0.0, 1e-12, 1e-10, 1e-8)
 
 
 def _frozen(a: NDArray) -> NDArray:
@@ -219,166 +221,6 @@ class SDPProblem:
                        bound_E=self.bound_E * cong, info={**self.info, "congruence": d.tolist()})
 
 
-def rate_vertices(r_lo: float, r_hi: float) -> NDArray[np.float64]:
-    """Vertices ``(v1, v2)`` of a triangle containing ``{(r, r^2) : r in [r_lo, r_hi]}``.
-
-    The chord and the two tangents at the ends bound the arc; the tangents meet at
-    ``((r_lo + r_hi) / 2, r_lo r_hi)``. Coinciding vertices (a point box) appear once.
-
-    >>> rate_vertices(0.0, 2.0).tolist()
-    [[0.0, 0.0], [2.0, 4.0], [1.0, 0.0]]
-    """
-    r_lo, r_hi = float(r_lo), float(r_hi)
-    v = [(r_lo, r_lo**2), (r_hi, r_hi**2), (0.5 * (r_lo + r_hi), r_lo * r_hi)]
-    out: list[tuple[float, float]] = []
-    for p in v:
-        if not any(abs(p[0] - q[0]) < 1e-15 and abs(p[1] - q[1]) < 1e-15 for q in out):
-            out.append(p)
-    return np.asarray(out, dtype=float)
-
-
-def sample_points(g: NDArray, interior: int = 1) -> list[tuple[float, int, float, list[tuple[int, int]]]]:
-    """Where the LMIs of a piecewise-affine Lyapunov matrix on the grid ``g`` are imposed.
-
-    Every grid span with each neighbouring slope, and ``interior`` points inside each interval
-    (the matrix there is the affine combination of its two ends). Returns
-    ``(span, k, t, slopes)``: the matrix is ``(1 - t) X_k + t X_{k+1}`` and ``slopes`` lists the
-    ``(i, j)`` pairs whose ``(X_j - X_i) / (g_j - g_i)`` is ``dX/dL`` there.
-
-    >>> [(L, k, t, sl) for L, k, t, sl in sample_points(np.array([0.0, 1.0]))]
-    [(0.0, 0, 0.0, [(0, 1)]), (1.0, 1, 0.0, [(0, 1)]), (0.5, 0, 0.5, [(0, 1)])]
-    """
-    g = np.asarray(g, dtype=float)
-    n_g = g.size
-    samples = []
-    for k in range(n_g):
-        sl = ([(k - 1, k)] if k > 0 else []) + ([(k, k + 1)] if k < n_g - 1 else [])
-        samples.append((float(g[k]), k, 0.0, sl))
-    for k in range(n_g - 1):
-        for t in np.arange(1, interior + 1) / (interior + 1):
-            samples.append((float(g[k] + t * (g[k + 1] - g[k])), k, float(t), [(k, k + 1)]))
-    return samples
-
-
-def build_problem(model, rates: tuple[float, float], grid: NDArray, decay: float, gamma: float | None,
-                  acceleration: float, margin: float = 1e-6, interior: int = 1, floor: float = 1.0) -> SDPProblem:
-    """The certificate SDP of one rate box as structured blocks: the one statement of it.
-
-    Long because it states every block of the SDP in one place, in the order of the
-    constraint list. Both solvers (:func:`aerostate.lmi.ipm.solve_structured`,
-    :func:`aerostate.lmi.sdp_reference.solve_clarabel`) consume what it returns.
-
-    Parameters
-    ----------
-    model : LPVModel
-        Needs ``rate_polynomial(L)`` (stacked ``A0, A1, A2, Aa``), ``free_states`` and ``omega_ref``.
-    rates : (float, float)
-        Rate box ``[r_lo, r_hi]`` (m/s).
-    grid : array
-        Certificate grid spans (m), increasing, inside the model's range.
-    decay : float
-        Required decay rate ``alpha`` (1/s, >= 0).
-    gamma : float or None
-        Bound ``I <= P <= gamma I`` (margin form), or None: minimise it (gamma form).
-    acceleration : float
-        Bound on ``|a|`` (m/s^2, >= 0); 0 gives constant-rate samples only.
-    margin : float
-        Strictness (scaled units): certified iff ``s < -margin`` (margin form); conditions
-        ``<= -margin I`` (gamma form).
-    interior : int
-        Sample points inside each grid interval.
-    floor : float
-        Margin form: ``s >= -floor``.
-
-    Returns
-    -------
-    SDPProblem
-
-    Notes
-    -----
-    Time is measured in units of ``1 / omega_ref`` (``w``): each sample's matrices are
-    ``c = model.rate_polynomial(L)[:, :f, :f] / w`` and the decay ``a_s = decay / w``. At each sample
-    (every grid span with each neighbouring slope, ``interior`` points per interval with
-    ``P = (1 - t) P_k + t P_{k+1}``), each rate vertex ``(v1, v2)`` and each acceleration the
-    block is ``A' P_s + P_s A + 2 a_s P_s + (v1 / w) slope`` with ``A = c0 + v1 c1 + v2 c2 + a c3``
-    (only the first slope when ``v1 == 0``). A term with weight ``c`` on ``P_q`` and slope
-    coefficient ``d`` becomes ``B = c (A + a_s I) + (d / 2) I``.
-    """
-    where = "build_problem"
-    if not all(hasattr(model, k) for k in ("rate_polynomial", "free_states", "omega_ref")):
-        raise InvalidParameterError("model", type(model).__name__, "pass an aerostate LPVModel", where)
-    try:
-        r_lo, r_hi = (float(x) for x in rates)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError("rates", rates, "need (r_lo, r_hi)", where) from exc
-    if not (np.isfinite(r_lo) and np.isfinite(r_hi) and r_lo <= r_hi):
-        raise InvalidParameterError("rates", rates, "need finite r_lo <= r_hi (m/s)", where)
-    g = np.asarray(grid, dtype=float)
-    if g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0):
-        raise InvalidParameterError("grid", grid, "need >= 2 increasing finite spans", where)
-    if not (np.isfinite(decay) and decay >= 0):
-        raise InvalidParameterError("decay", decay, "it must be finite and >= 0 (1/s)", where)
-    if gamma is not None and not (np.isfinite(gamma) and gamma >= 1):
-        raise InvalidParameterError("gamma", gamma, "it must be a finite bound >= 1, or None", where)
-    if not (np.isfinite(acceleration) and acceleration >= 0):
-        raise InvalidParameterError("acceleration", acceleration, "it must be finite and >= 0 (m/s^2)", where)
-    if not (np.isfinite(margin) and margin >= 0):
-        raise InvalidParameterError("margin", margin, "it must be finite and >= 0", where)
-    if isinstance(interior, bool) or not isinstance(interior, (int, np.integer)) or interior < 0:
-        raise InvalidParameterError("interior", interior, "it must be an integer >= 0", where)
-    if not (np.isfinite(floor) and floor > 0):
-        raise InvalidParameterError("floor", floor, "it must be finite and > 0", where)
-    f = int(model.free_states)
-    w = float(model.omega_ref)
-    n_g = g.size
-    minimise = gamma is not None
-    verts = rate_vertices(r_lo, r_hi)
-    accs = (0.0,) if acceleration == 0 else (-float(acceleration), float(acceleration))
-    a_s = float(decay) / w
-    I = np.eye(f)
-    samples = sample_points(g, int(interior))
-    index, Bs = [], []
-    for L, k, t, sl in samples:
-        c = np.asarray(model.rate_polynomial(L), dtype=float)[:, :f, :f] / w
-        weights = {k: 1.0} if t == 0 else {k: 1.0 - t, k + 1: t}
-        for v1, v2 in verts:
-            for a in accs:
-                A = c[0] + v1 * c[1] + v2 * c[2] + a * c[3]
-                for i, j in (sl if v1 != 0 else sl[:1]):
-                    d = (v1 / w) / (g[j] - g[i])
-                    coef = dict(weights)
-                    coef_d = {i: -d, j: d}
-                    qs = sorted(set(coef) | set(coef_d))
-                    if len(qs) > 2:  # cannot happen for these samples
-                        raise AssertionError("a block with more than two grid spans")
-                    terms = [(q, coef.get(q, 0.0) * (A + a_s * I) + 0.5 * coef_d.get(q, 0.0) * I) for q in qs]
-                    if len(terms) == 1:
-                        terms.append((-1, np.zeros((f, f))))
-                    index.append([terms[0][0], terms[1][0]])
-                    Bs.append([terms[0][1], terms[1][1]])
-    nl = len(index)
-    zeros = np.zeros((nl, f, f))
-    if minimise:
-        C, E = zeros, np.broadcast_to(I, (nl, f, f))
-    else:
-        C, E = np.broadcast_to(-float(margin) * I, (nl, f, f)), zeros
-    bi = np.repeat(np.arange(n_g), 2)
-    bs = np.tile([1, -1], n_g)
-    bC = np.empty((2 * n_g, f, f))
-    bE = np.zeros((2 * n_g, f, f))
-    bC[0::2] = -I
-    if minimise:
-        bC[1::2] = float(gamma) * I
-    else:
-        bC[1::2] = 0.0
-        bE[1::2] = I
-    info = {"rates": (r_lo, r_hi), "decay": float(decay), "acceleration": float(acceleration),
-            "omega_ref": w, "interior": int(interior), "samples": len(samples), "lmis": nl}
-    return SDPProblem("margin" if minimise else "gamma", f, n_g, np.asarray(index, dtype=np.intp), np.asarray(Bs),
-                      C, E, bi, bs, bC, bE, float(gamma) if minimise else None, float(floor) if minimise else None,
-                      float(margin), g, info)
-
-
 @dataclass(frozen=True, eq=False)
 class SDPResult:
     """Outcome of :func:`solve_structured` or :func:`solve_clarabel`.
@@ -432,13 +274,13 @@ class SDPResult:
             raise InvalidParameterError("status", self.status, f"one of {STATUSES}", "SDPResult")
 
 
-def _svec_index(f: int) -> tuple[NDArray, NDArray, NDArray]:
+def svec_index(f: int) -> tuple[NDArray, NDArray, NDArray]:
     iu, ju = np.triu_indices(f)
-    scale = np.where(iu == ju, 1.0, _SQRT2)
+    scale = np.where(iu == ju, 1.0, SQRT2)
     return iu, ju, scale
 
 
-def _all_blocks(problem: SDPProblem) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
+def all_blocks(problem: SDPProblem) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:
     """Uniform ``(index, B, C, E)`` of every block: conditions, bounds, and the floor ``(s + floor) I >= 0``."""
     f = problem.f
     I = np.eye(f)
@@ -472,7 +314,7 @@ def _all_blocks(problem: SDPProblem) -> tuple[NDArray, NDArray, NDArray, NDArray
     return idx, B, np.concatenate(C), np.concatenate(E), problem.blocks
 
 
-def _dual_bound(problem: SDPProblem, idx: NDArray, C: NDArray, E: NDArray, Z: NDArray, GtZ_P: NDArray,
+def rigorous_dual_bound(problem: SDPProblem, idx: NDArray, C: NDArray, E: NDArray, Z: NDArray, GtZ_P: NDArray,
                 n_cond: int) -> float:
     """A lower bound on the optimum from a PSD dual point ``Z`` (any positive scaling).
 
@@ -504,13 +346,13 @@ def _dual_bound(problem: SDPProblem, idx: NDArray, C: NDArray, E: NDArray, Z: ND
     return -float(np.einsum("bij,bij->", C, Z)) / sigma
 
 
-def _verdict(problem: SDPProblem, value: float) -> str:
+def verdict_of(problem: SDPProblem, value: float) -> str:
     if problem.form == "margin":
         return "certified" if value < -problem.margin else "not certified"
     return "certified"
 
 
-def _smat(v: NDArray, iu, ju, scale, f: int) -> NDArray:
+def smat(v: NDArray, iu, ju, scale, f: int) -> NDArray:
     out = np.zeros(v.shape[:-1] + (f, f))
     x = v / scale
     out[..., iu, ju] = x
@@ -518,7 +360,7 @@ def _smat(v: NDArray, iu, ju, scale, f: int) -> NDArray:
     return out
 
 
-def _adjoint_P(idx, B, Z, g: int, f: int) -> NDArray:
+def adjoint_P(idx, B, Z, g: int, f: int) -> NDArray:
     """``sum over terms on P_q`` of ``B Z_b + Z_b B'`` (the ``P`` part of ``G' Z``), shape (g, f, f)."""
     out = np.zeros((g + 1, f, f))
     for j in range(2):
@@ -527,14 +369,14 @@ def _adjoint_P(idx, B, Z, g: int, f: int) -> NDArray:
     return out[:g]
 
 
-def _primal_residual(idx, B, C, E, P, s, f) -> float:
+def primal_residual(idx, B, C, E, P, s, f) -> float:
     """Largest violation ``max(0, -lambda_min(F_b))`` relative to ``1 + |C_b|`` at ``(P, s)``."""
-    F = _blocks_at(idx, B, C, E, P, s)
+    F = blocks_at(idx, B, C, E, P, s)
     lam = np.linalg.eigvalsh(F)[:, 0]
     return float(np.max(np.maximum(-lam, 0.0) / (1.0 + np.linalg.norm(C, axis=(1, 2), ord=2))))
 
 
-def _blocks_at(idx, B, C, E, P, s) -> NDArray:
+def blocks_at(idx, B, C, E, P, s) -> NDArray:
     f = P.shape[-1]
     Pe = np.concatenate([P, np.zeros((1, f, f))])
     F = C + s * E

@@ -29,7 +29,8 @@ from scipy.linalg import expm
 from ..checks import integer, real, reals
 from ..threads import blas_threads
 from ..timedomain.integrators import transition_matrix
-from .truth import Limit, _direction, _segment_system, _spans, check_spec, scan_limit
+from ..specification import Spec, from_spec
+from .truth import Limit, check_spec, direction_sign, scan_limit, segment_system, span_range, truth_shortcuts
 
 __all__ = ["DWELLS", "Profile", "profile_limit", "worst_profile"]
 
@@ -87,7 +88,7 @@ class _Search:
         """Times and cumulative ``Phi`` (n, f, f) sampled along ``(L0, r0, a, T)`` segments."""
         times, mats, Phi, t = [], [], np.eye(self.f), 0.0
         for L0, r0, a, T in segments:
-            system = _segment_system(self.model, L0, r0, a)
+            system = segment_system(self.model, L0, r0, a)
             n = max(1, int(math.ceil(T / self.sample - 1e-9)))
             h = T / n
             for j in range(n):
@@ -160,7 +161,7 @@ class _Search:
         return (float(g[k]), float(times[k])) if g[k] > best[0] else best
 
 
-def worst_profile(model, direction: int, rate: float, spans=None, decay: float = 0.0, acceleration: float = 0.0,
+def worst_profile(model, direction: str, rate: float, spans=None, decay: float = 0.0, acceleration: float = 0.0,
                   nodes: int = 8, dwells=DWELLS, starts: int = 3, sweeps: int = 3, sample: float = 5e-4) -> Profile:
     """The largest ``max_t |Phi(t, 0)| e^{alpha t}`` found over bang-bang profiles in the box (module docstring).
 
@@ -174,12 +175,12 @@ def worst_profile(model, direction: int, rate: float, spans=None, decay: float =
     >>> import aerostate
     >>> from functools import partial
     >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 90.0, spans=(6.096, 6.858), modes=2, lags=1)
-    >>> p = worst_profile(m, +1, 5.0, decay=0.5, nodes=3, starts=1, sweeps=1)
+    >>> p = worst_profile(m, "extension", 5.0, decay=0.5, nodes=3, starts=1, sweeps=1)
     >>> p.growth >= p.transit
     True
     """
     where = "worst_profile"
-    direction = _direction(direction, where)
+    direction = direction_sign(direction, where)
     rate = real(rate, "rate", where, low=0.0, low_open=True, unit="m/s")
     acceleration = real(acceleration, "acceleration", where, low=0.0, unit="m/s^2")
     decay = check_spec(where, decay=decay)["decay"]
@@ -187,7 +188,7 @@ def worst_profile(model, direction: int, rate: float, spans=None, decay: float =
                                                                        ("sweeps", sweeps)))
     sample = real(sample, "sample", where, low=0.0, low_open=True, high=0.01, unit="s")
     dwells = reals(dwells, "dwells", where, low=0.0, high=1.0, unit="s")
-    S = _Search(model, direction, float(rate), _spans(model, spans), float(decay), float(acceleration), int(nodes),
+    S = _Search(model, direction, float(rate), span_range(model, spans), float(decay), float(acceleration), int(nodes),
                 float(sample), dwells)
     N = int(nodes)
     with blas_threads(1):
@@ -230,9 +231,9 @@ def _ascend(S: _Search, j0: int, N: int, g0, sweeps: int):
     return best, j0, stops
 
 
-def profile_limit(model, direction: int, spans=None, decay: float = 0.0, amplification: float = np.inf,
+def profile_limit(model, direction: str, spans=None, decay: float = 0.0, amplification: float = np.inf,
                   acceleration: float = 0.0, ramp_time: float | None = None, search_limit: float = 10.0,
-                  tolerance: float = 0.25, scan: int = 4, **search) -> Limit:
+                  tolerance: float = 0.25, scan: int = 4, *, spec: Spec | None = None, **search) -> Limit:
     """The smallest rate at which a searched profile (:func:`worst_profile`) breaks the specification.
 
     ``ramp_time`` (s) makes the acceleration bound grow with the rate, ``(pi / 2) r / ramp_time``
@@ -240,7 +241,11 @@ def profile_limit(model, direction: int, spans=None, decay: float = 0.0, amplifi
     otherwise ``acceleration`` is fixed. The rates are visited by :func:`scan_limit`.
     """
     where = "profile_limit"
-    direction = _direction(direction, where)
+    direction = direction_sign(direction, where)
+    spans, decay, amplification = truth_shortcuts(spec, where, spans, decay, amplification)
+    if spec is not None:
+        acceleration, ramp_time = from_spec(spec, where, acceleration=(acceleration, 0.0),
+                                            ramp_time=(ramp_time, None)).values()
     s = check_spec(where, decay, amplification, search_limit, tolerance, scan)
     acceleration = real(acceleration, "acceleration", where, low=0.0, unit="m/s^2")
     if ramp_time is not None:
@@ -248,6 +253,7 @@ def profile_limit(model, direction: int, spans=None, decay: float = 0.0, amplifi
 
     def growth(r: float) -> float:
         a = acceleration if ramp_time is None else 0.5 * math.pi * r / ramp_time
-        return worst_profile(model, direction, r, spans, s["decay"], a, **search).growth
+        return worst_profile(model, "extension" if direction > 0 else "retraction", r, spans, s["decay"], a,
+                             **search).growth
 
     return scan_limit(growth, s["amplification"], s["search_limit"], s["tolerance"], s["scan"])

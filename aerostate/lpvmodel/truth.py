@@ -11,7 +11,7 @@ coordinates (the transition matrix by fourth-order Magnus steps,
 - :func:`worst_profile`, :func:`profile_limit`: a search over bang-bang rate profiles in the
   box (moves at the full rate, stops with dwells, acceleration-limited ramps when the
   certificate bounds the acceleration) for the largest ``max_t |Phi| e^{alpha t}``;
-- :func:`floquet`, :func:`floquet_limit`: the triangle wave between the span limits at
+- :func:`floquet_multipliers`, :func:`floquet_limit`: the triangle wave between the span limits at
   ``+-r``, repeated: Floquet multipliers of the monodromy matrix (norm-independent).
 
 A certificate for a box proves ``|z(t)| <= sqrt(gamma) e^{-alpha t} |z(0)|`` for every
@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,10 +34,12 @@ from scipy.linalg import expm
 
 from ..checks import integer, real
 from ..errors import InvalidParameterError
+from ..specification import Spec, from_spec
 from ..threads import blas_threads
 from ..timedomain.integrators import transition_matrix
 
-__all__ = ["Growth", "Limit", "check_spec", "floquet", "floquet_limit", "frozen_growth", "scan_limit", "transit_growth",
+__all__ = ["DIRECTIONS", "Growth", "Limit", "Multipliers", "check_spec", "direction_sign", "floquet_limit",
+           "floquet_multipliers", "frozen_transient", "scan_limit", "segment_system", "span_range", "transit_growth", "truth_shortcuts",
            "transit_limit"]
 
 log = logging.getLogger(__name__)
@@ -105,18 +108,18 @@ def _free(model):
 
 
 def _clip(model, L: float) -> float:
-    return float(min(max(L, model.spans[0]), model.spans[-1]))
+    return float(min(max(L, model.grid[0]), model.grid[-1]))
 
 
-def _segment_system(model, L0: float, r0: float, a: float):
+def segment_system(model, L0: float, r0: float, a: float):
     """``t -> A(L(t), r(t), a)`` of the free response on the segment ``r = r0 + a t``, ``L = L0 + r0 t + a t^2 / 2``."""
     _, A = _free(model)
     return lambda t: A(_clip(model, L0 + r0 * t + 0.5 * a * t * t), r0 + a * t, a)
 
 
 def _transition(model, L0: float, r0: float, a: float, T: float, step: float | None):
-    """``Phi`` of a segment over ``[0, T]`` (:func:`_segment_system`), halving the step on a guard trip."""
-    system = _segment_system(model, L0, r0, a)
+    """``Phi`` of a segment over ``[0, T]`` (:func:`segment_system`), halving the step on a guard trip."""
+    system = segment_system(model, L0, r0, a)
     h = MAX_STEP if step is None else float(step)
     for _ in range(6):
         tr = transition_matrix(system, T, min(h, T))
@@ -124,7 +127,7 @@ def _transition(model, L0: float, r0: float, a: float, T: float, step: float | N
             return tr, h
         h *= 0.5
     raise InvalidParameterError("step", h, f"the Magnus guard still trips at step {h:.2g} s: {tr.message}",
-                                "aerostate.lmi.truth")
+                                "aerostate.lpvmodel.truth")
 
 
 def _refined_max(system, tr, decay: float, peaks: int = 4, samples: int = 8) -> tuple[float, float]:
@@ -155,6 +158,14 @@ def _refined_max(system, tr, decay: float, peaks: int = 4, samples: int = 8) -> 
     return best
 
 
+def truth_shortcuts(spec: Spec | None, where: str, spans, decay: float, amplification: float) -> tuple:
+    """``(spans, decay, amplification)`` of a truth function from ``spec`` (absolute numbers) or as given."""
+    if spec is not None:
+        spec.require_absolute(where)
+    kw = from_spec(spec, where, spans=(spans, None), decay=(decay, 0.0), amplification=(amplification, np.inf))
+    return kw["spans"], kw["decay"], kw["amplification"]
+
+
 def check_spec(where: str, decay: float = 0.0, amplification: float = np.inf, search_limit: float = 1.0,
                tolerance: float = 0.1, scan: int = 1, low: float | None = None, step: float | None = None) -> dict:
     """The validated common arguments of the truth functions (one line naming the field when one is wrong)."""
@@ -169,17 +180,27 @@ def check_spec(where: str, decay: float = 0.0, amplification: float = np.inf, se
     return out
 
 
-def _direction(direction, where: str) -> int:
-    if direction not in (1, -1) or isinstance(direction, bool):
-        raise InvalidParameterError("direction", direction, "+1 (extension) or -1 (retraction)", where)
-    return int(direction)
+#: The two morphing directions, as the rate's sign.
+DIRECTIONS = {"extension": 1, "retraction": -1}
 
 
-def _spans(model, spans) -> tuple[float, float]:
-    lo, hi = (float(model.spans[0]), float(model.spans[-1])) if spans is None else (float(spans[0]), float(spans[1]))
-    if not (model.spans[0] - 1e-9 <= lo < hi <= model.spans[-1] + 1e-9):
+def direction_sign(direction, where: str) -> int:
+    """``+1`` for ``"extension"``, ``-1`` for ``"retraction"`` (the integers +1/-1 are deprecated)."""
+    if isinstance(direction, str) and direction in DIRECTIONS:
+        return DIRECTIONS[direction]
+    if not isinstance(direction, bool) and direction in (1, -1):
+        warnings.warn(f"{where}: direction={direction} is deprecated; say direction=\"extension\" or \"retraction\"",
+                      DeprecationWarning, stacklevel=3)
+        return int(direction)
+    raise InvalidParameterError("direction", direction, '"extension" or "retraction"', where)
+
+
+def span_range(model, spans) -> tuple[float, float]:
+    """``spans`` as ``(lo, hi)`` inside the model's grid (the whole grid when None), validated."""
+    lo, hi = (float(model.grid[0]), float(model.grid[-1])) if spans is None else (float(spans[0]), float(spans[1]))
+    if not (model.grid[0] - 1e-9 <= lo < hi <= model.grid[-1] + 1e-9):
         raise InvalidParameterError("spans", spans, f"need lo < hi inside the model's range "
-                                    f"[{model.spans[0]}, {model.spans[-1]}] m", "aerostate.lmi.truth")
+                                    f"[{model.grid[0]}, {model.grid[-1]}] m", "aerostate.lpvmodel.truth")
     return lo, hi
 
 
@@ -205,12 +226,12 @@ def transit_growth(model, rate: float, spans: tuple[float, float] | None = None,
     if rate == 0:
         raise InvalidParameterError("rate", rate, "a transit needs a finite non-zero rate (m/s)", "transit_growth")
     decay, step = (check_spec("transit_growth", decay=decay, step=step)[k] for k in ("decay", "step"))
-    lo, hi = _spans(model, spans)
+    lo, hi = span_range(model, spans)
     T = (hi - lo) / abs(rate)
     L0 = lo if rate > 0 else hi
     with blas_threads(1):
         tr, h = _transition(model, L0, float(rate), 0.0, T, step)
-        value, t = _refined_max(_segment_system(model, L0, float(rate), 0.0), tr, float(decay))
+        value, t = _refined_max(segment_system(model, L0, float(rate), 0.0), tr, float(decay))
     what = f"{'extension' if rate > 0 else 'retraction'} {lo:g}-{hi:g} m at {abs(rate):.3g} m/s"
     return Growth(value, t, T, h, what)
 
@@ -248,64 +269,100 @@ def scan_limit(growth_at, amplification: float, search_limit: float, tolerance: 
     return Limit("meets the spec to search limit", float(search_limit), None, tuple(evals))
 
 
-def transit_limit(model, direction: int, spans=None, decay: float = 0.0, amplification: float = np.inf,
+def transit_limit(model, direction: str, spans=None, decay: float = 0.0, amplification: float = np.inf,
                   search_limit: float = 10.0, tolerance: float = 0.25, scan: int = 5,
-                  low: float | None = None) -> Limit:
+                  low: float | None = None, *, spec: Spec | None = None) -> Limit:
     """The simulated one-way limit: the smallest constant rate whose transit breaks the specification.
 
-    ``direction`` +1 (extension) or -1 (retraction); the specification is met when
+    ``direction`` ``"extension"`` or ``"retraction"``; the specification is met when
     ``max_t |Phi(t, 0)| e^{decay t} <= amplification`` (:func:`scan_limit`).
     """
-    direction = _direction(direction, "transit_limit")
+    direction = direction_sign(direction, "transit_limit")
+    spans, decay, amplification = truth_shortcuts(spec, "transit_limit", spans, decay, amplification)
     a = check_spec("transit_limit", decay, amplification, search_limit, tolerance, scan, low)
     return scan_limit(lambda r: transit_growth(model, direction * r, spans, a["decay"]).value, a["amplification"],
                       a["search_limit"], a["tolerance"], a["scan"], a["low"])
 
 
-def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[NDArray[np.complex128], float]:
+@dataclass(frozen=True)
+class Multipliers:
+    """Floquet multipliers of a periodic maneuver (:func:`floquet_multipliers`).
+
+    Attributes
+    ----------
+    multipliers : ndarray of complex
+        Eigenvalues of the monodromy matrix ``Phi(T, 0)`` (independent of the state norm).
+    period : float
+        ``T`` (s).
+    """
+
+    multipliers: NDArray[np.complex128]
+    period: float
+
+    @property
+    def spectral_radius(self) -> float:
+        """``max |mu|``: above 1 the periodic maneuver grows."""
+        return float(np.max(np.abs(self.multipliers)))
+
+
+def floquet_multipliers(model, rate: float, spans=None, step: float | None = None) -> Multipliers:
     """Floquet multipliers of the triangle wave between the span limits at ``+-rate`` and its period.
 
     One period: extension from the short to the long end at ``|rate|``, retraction back at
     ``|rate|`` (constant-rate segments; the rate reverses at the span limits). The multipliers
     are the eigenvalues of the monodromy matrix ``Phi(T, 0)``, independent of the state norm.
+    (Of an LPV model; :func:`aerostate.floquet` is the same for the wing family's time-varying
+    equations with any schedule.)
     """
-    rate = real(rate, "rate", "floquet", low=0.0, low_open=True,
+    rate = real(rate, "rate", "floquet_multipliers", low=0.0, low_open=True,
                 allowed="a periodic maneuver needs a finite rate > 0 (m/s)")
-    step = check_spec("floquet", step=step)["step"]
-    lo, hi = _spans(model, spans)
+    step = check_spec("floquet_multipliers", step=step)["step"]
+    lo, hi = span_range(model, spans)
     T = (hi - lo) / rate
     with blas_threads(1):
         out, _ = _transition(model, lo, float(rate), 0.0, T, step)
         back, _ = _transition(model, hi, -float(rate), 0.0, T, step)
         mu = np.linalg.eigvals(back.matrix @ out.matrix)
-    return mu, 2 * T
+    return Multipliers(mu, 2 * T)
+
+
+def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[NDArray[np.complex128], float]:
+    """Deprecated: :func:`floquet_multipliers` (a result object; ``aerostate.floquet`` is another function)."""
+    warnings.warn("aerostate.lmi.floquet is deprecated; use aerostate.lpvmodel.floquet_multipliers (it returns a "
+                  "Multipliers result)", DeprecationWarning, stacklevel=2)
+    res = floquet_multipliers(model, rate, spans, step)
+    return res.multipliers, res.period
 
 
 def floquet_limit(model, spans=None, decay: float = 0.0, search_limit: float = 10.0, tolerance: float = 0.25,
-                  scan: int = 5, low: float | None = None) -> Limit:
+                  scan: int = 5, low: float | None = None, *, spec: Spec | None = None) -> Limit:
     """The largest ``r`` of the triangle wave at ``+-r`` whose spectral radius stays below ``exp(-decay T)``.
 
     Reported through :func:`scan_limit` on ``rho(r) e^{decay T(r)}`` against 1 (``evaluations``
     hold that ratio). A certificate of the box ``(-r, r)`` with decay ``alpha`` implies
     ``rho <= exp(-alpha T)``, so its rate lies below this limit.
     """
+    spans, decay, _ = truth_shortcuts(spec, "floquet_limit", spans, decay, np.inf)
     a = check_spec("floquet_limit", decay, 1.0, search_limit, tolerance, scan, low)
 
     def ratio(r: float) -> float:
-        mu, T = floquet(model, r, spans)
-        return float(np.max(np.abs(mu)) * math.exp(a["decay"] * T))
+        res = floquet_multipliers(model, r, spans)
+        return res.spectral_radius * math.exp(a["decay"] * res.period)
 
     return scan_limit(ratio, 1.0, a["search_limit"], a["tolerance"], a["scan"], a["low"])
 
 
-def frozen_growth(model, spans=None, decay: float = 0.0, horizon: float = 0.5, step: float = 2e-3,
+def frozen_transient(model, spans=None, decay: float = 0.0, horizon: float = 0.5, step: float = 2e-3,
                   span_points: int = 9) -> Growth:
-    """The frozen wing's own worst transient: ``max over spans and t of |e^{A(L, 0) t}| e^{decay t}``."""
-    lo, hi = _spans(model, spans)
-    decay = check_spec("frozen_growth", decay=decay)["decay"]
-    horizon = real(horizon, "horizon", "frozen_growth", low=0.0, low_open=True, unit="s")
-    step = real(step, "step", "frozen_growth", low=0.0, low_open=True, high=horizon, unit="s")
-    span_points = integer(span_points, "span_points", "frozen_growth", low=1)
+    """The frozen wing's own worst transient: ``max over spans and t of |e^{A(L, 0) t}| e^{decay t}``.
+
+    (Of an LPV model, in its coordinates; :func:`aerostate.timedomain.frozen_growth` is the growth
+    rate of the wing family's frozen-time equations.)"""
+    lo, hi = span_range(model, spans)
+    decay = check_spec("frozen_transient", decay=decay)["decay"]
+    horizon = real(horizon, "horizon", "frozen_transient", low=0.0, low_open=True, unit="s")
+    step = real(step, "step", "frozen_transient", low=0.0, low_open=True, high=horizon, unit="s")
+    span_points = integer(span_points, "span_points", "frozen_transient", low=1)
     f, A = _free(model)
     best = (1.0, 0.0, lo)
     n = int(math.ceil(horizon / step))

@@ -1,9 +1,10 @@
 """Closed loops of an LPV model: state feedback ``u = -K(L) z`` and dynamic output feedback.
 
-What enters: an open-loop :class:`~aerostate.lmi.lpvmodel.LPVModel` and a controller. What
-leaves: the closed loop as an ``LPVModel`` whose every derived quantity (the rate polynomial,
-:meth:`~LPVModel.A`, :meth:`~LPVModel.B`, :meth:`~LPVModel.C`, :meth:`~LPVModel.at`, the
-grids) is the closed loop's, evaluated *exactly* from the open loop at any span:
+What enters: an open-loop :class:`~aerostate.lpvmodel.LPVModel` and a controller. What
+leaves: the closed loop as an ``LPVModel`` whose source is the feedback (:class:`StateFeedback`,
+:class:`DynamicFeedback`), so that its every derived quantity (the rate polynomial,
+``A``, ``B``, ``C``, ``at``, the grids) is the closed loop's, evaluated *exactly* from the
+open loop at any span (the block formula of :mod:`aerostate.lti.closed_loop`):
 ``A_cl(L, r, a) = A(L, r, a) - B_u(L) K(L)`` (the feedback does not depend on the rate, so
 only ``A0`` changes and the rate polynomial stays exact). Certificates, rate limits and the
 envelope take the closed loop unchanged.
@@ -36,25 +37,45 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
+from ..interpolation import piecewise_linear
+from ..lti.closed_loop import output_feedback, state_feedback
 
-if TYPE_CHECKING:  # pragma: no cover - LPVModel imports this module for its with_feedback method
-    from .lpvmodel import LPVModel
-
-__all__ = ["DynamicFeedback", "StateFeedback", "with_feedback"]
+__all__ = ["DynamicFeedback", "OpenLoop", "StateFeedback", "input_columns", "with_feedback"]
 
 
-def _input_columns(model: "LPVModel", input: str | Sequence[str]) -> tuple[int, ...]:
+class OpenLoop(Protocol):
+    """What a feedback needs of its open loop (an :class:`~aerostate.lpvmodel.LPVModel`)."""
+
+    grid: NDArray[np.float64]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    states: tuple[str, ...]
+    free_states: int
+    transform_matrix: NDArray[np.float64]
+    D: NDArray[np.float64]
+
+    @property
+    def size(self) -> int: ...
+
+    def rate_polynomial(self, span: float) -> NDArray[np.float64]: ...
+
+    def B(self, span: float) -> NDArray[np.float64]: ...
+
+    def C(self, span: float) -> NDArray[np.float64]: ...
+
+
+def input_columns(model: OpenLoop, input: str | Sequence[str], where: str = "with_feedback") -> tuple[int, ...]:
+    """The columns of the model inputs named by ``input`` (one name or several), validated."""
     names = (input,) if isinstance(input, str) else tuple(input)
     bad = [n for n in names if n not in model.inputs]
     if bad or not names:
-        raise InvalidParameterError("input", input, f"choose from the model's inputs {list(model.inputs)}",
-                                    "with_feedback")
+        raise InvalidParameterError("input", input, f"choose from the model's inputs {list(model.inputs)}", where)
     return tuple(model.inputs.index(n) for n in names)
 
 
@@ -62,7 +83,7 @@ def _input_columns(model: "LPVModel", input: str | Sequence[str]) -> tuple[int, 
 class StateFeedback:
     """``u = -K(L) z`` on the inputs ``columns`` of an open-loop model (see the module docstring)."""
 
-    open_loop: "LPVModel" = field(repr=False)
+    open_loop: OpenLoop = field(repr=False)
     columns: tuple[int, ...]
     gain: Callable[[float], NDArray[np.float64]] = field(repr=False)
     description: str = ""
@@ -77,8 +98,9 @@ class StateFeedback:
         return self.gain(span) @ np.linalg.inv(self.open_loop.transform_matrix)
 
     def rate_polynomial(self, span: float) -> NDArray[np.float64]:
+        """The closed loop's ``(A0, A1, A2, Aa)``: only ``A0`` changes (the gain does not depend on the rate)."""
         c = self.open_loop.rate_polynomial(span).copy()
-        c[0] = c[0] - self.open_loop.B(span)[:, self.columns] @ self.gain(span)
+        c[0] = state_feedback(c[0], self.open_loop.B(span)[:, self.columns], self.gain(span))
         return c
 
     def B(self, span: float) -> NDArray[np.float64]:
@@ -92,36 +114,33 @@ class StateFeedback:
 class DynamicFeedback:
     """A dynamic controller ``xc' = Ac xc + Bc y``, ``u = -(Cc xc + Dc y)``, ``y`` the measured outputs."""
 
-    open_loop: "LPVModel" = field(repr=False)
+    open_loop: OpenLoop = field(repr=False)
     columns: tuple[int, ...]
     rows: tuple[int, ...]
     matrices: Callable[[float], tuple[NDArray, NDArray, NDArray, NDArray]] = field(repr=False)
     order: int
     description: str = ""
 
-    def _perm(self) -> NDArray[np.int64]:
+    def permutation(self) -> NDArray[np.int64]:
         """Closed-loop state order ``[z_free, xc, z_gust]`` as indices into ``[z, xc]``."""
         N, f, nc = self.open_loop.size, self.open_loop.free_states, self.order
         return np.concatenate([np.arange(f), N + np.arange(nc), np.arange(f, N)])
 
     def rate_polynomial(self, span: float) -> NDArray[np.float64]:
+        """The closed loop's ``(A0, A1, A2, Aa)`` in the state order ``[z_free, xc, z_gust]``."""
         ol = self.open_loop
         N, nc = ol.size, self.order
         c = ol.rate_polynomial(span)
         Ac, Bc, Cc, Dc = self.matrices(span)
-        Bu, Cy = ol.B(span)[:, self.columns], ol.C(span)[list(self.rows)]
         out = np.zeros((4, N + nc, N + nc))
-        out[:, :N, :N] = c
-        out[0, :N, :N] -= Bu @ Dc @ Cy
-        out[0, :N, N:] = -Bu @ Cc
-        out[0, N:, :N] = Bc @ Cy
-        out[0, N:, N:] = Ac
-        p = self._perm()
+        out[1:, :N, :N] = c[1:]
+        out[0] = output_feedback(c[0], ol.B(span)[:, self.columns], ol.C(span)[list(self.rows)], Ac, Bc, Cc, Dc)
+        p = self.permutation()
         return out[:, p][:, :, p]
 
     def B(self, span: float) -> NDArray[np.float64]:
         B = np.vstack([self.open_loop.B(span), np.zeros((self.order, len(self.open_loop.inputs)))])
-        return B[self._perm()]
+        return B[self.permutation()]
 
     def C(self, span: float) -> NDArray[np.float64]:
         ol = self.open_loop
@@ -129,15 +148,15 @@ class DynamicFeedback:
         Cy = ol.C(span)[list(self.rows)]
         C = np.hstack([ol.C(span), np.zeros((len(ol.outputs), self.order))])
         U = -np.hstack([Dc @ Cy, Cc])
-        return np.vstack([C, U])[:, self._perm()]
+        return np.vstack([C, U])[:, self.permutation()]
 
 
-def _state_gain(model: "LPVModel", controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
+def _state_gain(model: OpenLoop, controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
     """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f)."""
     N, f = model.size, model.free_states
 
     def pad(K: NDArray, where: str) -> NDArray:
-        K = np.atleast_2d(np.asarray(K, dtype=float))
+        K = _real_array(K)
         if K.shape == (m, f):
             K = np.hstack([K, np.zeros((m, N - f))])
         if K.shape != (m, N) or not np.all(np.isfinite(K)):
@@ -146,39 +165,33 @@ def _state_gain(model: "LPVModel", controller: Any, m: int) -> tuple[Callable[[f
         return K
 
     if callable(controller):
-        pad(controller(float(model.spans[0])), "at every span")
+        pad(controller(float(model.grid[0])), "at every span")
         return (lambda L: pad(controller(float(L)), "at every span")), "K(span) given as a function"
-    K = np.asarray(controller, dtype=float)
-    grid_of_rows = K.ndim == 2 and m == 1 and K.shape[0] == model.spans.size > 1     # (K spans, N) for one input
+    K = _real_array(controller)
+    grid_of_rows = K.ndim == 2 and m == 1 and K.shape[0] == model.grid.size > 1     # (K spans, N) for one input
     if K.ndim == 3 or grid_of_rows:
         if grid_of_rows:
             K = K[:, None, :]
-        if K.shape[0] != model.spans.size:
+        if K.shape[0] != model.grid.size:
             raise InvalidParameterError("controller", f"shape {K.shape}", f"gains on the grid need one per grid span "
-                                        f"({model.spans.size})", "with_feedback")
-        grid = np.stack([pad(k, "per grid span") for k in K])
-        spans = model.spans
-
-        def on_grid(L: float) -> NDArray:
-            j = int(np.clip(np.searchsorted(spans, L) - 1, 0, spans.size - 2))
-            w = (L - spans[j]) / (spans[j + 1] - spans[j])
-            return (1 - w) * grid[j] + w * grid[j + 1]
-
-        return on_grid, f"gains on the {spans.size} grid spans, linear between them"
+                                        f"({model.grid.size})", "with_feedback")
+        gains = np.stack([pad(k, "per grid span") for k in K])
+        grid = model.grid
+        return (lambda L: piecewise_linear(grid, gains, L)), f"gains on the {grid.size} grid spans, linear between them"
     Kc = pad(K, "")
     return (lambda L: Kc), "a constant gain"
 
 
-def _dynamic(model: "LPVModel", controller: Any, m: int, p: int):
+def _dynamic(model: OpenLoop, controller: Any, m: int, p: int):
     import control
 
     ctrls = list(controller) if isinstance(controller, (list, tuple)) else [controller]
     if not all(isinstance(c, control.StateSpace) for c in ctrls):
         raise InvalidParameterError("controller", type(controller).__name__, "give a control.StateSpace (or one per "
                                     "grid span)", "with_feedback")
-    if len(ctrls) not in (1, model.spans.size):
+    if len(ctrls) not in (1, model.grid.size):
         raise InvalidParameterError("controller", f"{len(ctrls)} systems", f"give one controller or one per grid span "
-                                    f"({model.spans.size})", "with_feedback")
+                                    f"({model.grid.size})", "with_feedback")
     mats = []
     for c in ctrls:
         if c.isdtime(strict=True):
@@ -191,20 +204,37 @@ def _dynamic(model: "LPVModel", controller: Any, m: int, p: int):
     if len({mm[0].shape for mm in mats}) != 1:
         raise InvalidParameterError("controller", "state dimensions differ", "controllers per grid span must have "
                                     "the same state dimension (and coordinates)", "with_feedback")
-    spans = model.spans
+    grid = model.grid
     if len(mats) == 1:
         return (lambda L: mats[0]), mats[0][0].shape[0], "one LTI controller"
+    stacks = tuple(np.stack([mm[i] for mm in mats]) for i in range(4))
 
     def at(L: float):
-        j = int(np.clip(np.searchsorted(spans, L) - 1, 0, spans.size - 2))
-        w = (L - spans[j]) / (spans[j + 1] - spans[j])
-        return tuple((1 - w) * a + w * b for a, b in zip(mats[j], mats[j + 1]))
+        return tuple(piecewise_linear(grid, x, L) for x in stacks)
 
-    return at, mats[0][0].shape[0], f"controllers on the {spans.size} grid spans, linear between them"
+    return at, mats[0][0].shape[0], f"controllers on the {grid.size} grid spans, linear between them"
 
 
-def with_feedback(model: "LPVModel", controller: Any, input: str | Sequence[str] = "torque",
-                  measurements: Sequence[str] | None = None) -> "LPVModel":
+def _real_array(K: Any) -> NDArray[np.float64]:
+    """A gain as a real 2-D (or 3-D) float array; a complex, ragged or non-numeric gain is an error."""
+    try:
+        arr = np.asarray(K)
+        if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+            raise ValueError
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError("controller", f"{type(K).__name__} {str(K)[:40]!r}", "a state-feedback gain is an "
+                                    "array of real numbers (m, N), gains per grid span (K, m, N), a callable "
+                                    "span -> K or a control.StateSpace", "with_feedback") from exc
+    if np.iscomplexobj(arr):
+        if np.any(arr.imag != 0):
+            raise InvalidParameterError("controller", "a complex gain", "a feedback gain must be real (its imaginary "
+                                        "part would be dropped)", "with_feedback")
+        arr = arr.real
+    return np.atleast_2d(arr.astype(float))
+
+
+def with_feedback(model: Any, controller: Any, input: str | Sequence[str] = "torque",
+                  measurements: Sequence[str] | None = None) -> Any:
     """The closed loop of ``model`` with a controller on ``input`` (see the module docstring).
 
     Parameters
@@ -223,14 +253,15 @@ def with_feedback(model: "LPVModel", controller: Any, input: str | Sequence[str]
     Returns
     -------
     LPVModel
-        The closed loop; its ``feedback`` holds the controller. Outputs gain ``u_<input>``.
+        The closed loop; its ``source`` (also ``feedback``) holds the controller. Outputs gain
+        ``u_<input>``.
     """
-    if not all(hasattr(model, k) for k in ("rate_polynomial", "coefficients_grid", "free_states", "feedback")):
+    if not all(hasattr(model, k) for k in ("rate_polynomial", "source", "free_states", "feedback")):
         raise InvalidParameterError("model", type(model).__name__, "pass an aerostate.LPVModel", "with_feedback")
     if model.feedback is not None:
         raise InvalidParameterError("model", "a closed loop", "close the loop on the open-loop model (combine the "
                                     "controllers into one)", "with_feedback")
-    cols = _input_columns(model, input)
+    cols = input_columns(model, input)
     m = len(cols)
     u_names = tuple(f"u_{model.inputs[c]}" for c in cols)
     import control
@@ -250,7 +281,7 @@ def with_feedback(model: "LPVModel", controller: Any, input: str | Sequence[str]
         states = tuple(model.states[:model.free_states]) + tuple(f"xc{i + 1}" for i in range(nc)) + \
             tuple(model.states[model.free_states:])
         T = np.eye(model.size + nc)
-        T[np.ix_(fb._perm(), fb._perm())] = np.block([[model.transform_matrix, np.zeros((model.size, nc))],
+        T[np.ix_(fb.permutation(), fb.permutation())] = np.block([[model.transform_matrix, np.zeros((model.size, nc))],
                                                       [np.zeros((nc, model.size)), np.eye(nc)]])
         free = model.free_states + nc
     else:
@@ -260,9 +291,6 @@ def with_feedback(model: "LPVModel", controller: Any, input: str | Sequence[str]
         gain, desc = _state_gain(model, controller, m)
         fb = StateFeedback(model, cols, gain, desc)
         states, T, free = model.states, model.transform_matrix, model.free_states
-    A_grid = np.stack([fb.rate_polynomial(float(L)) for L in model.spans])
-    B_grid = np.stack([fb.B(float(L)) for L in model.spans])
-    C_grid = np.stack([fb.C(float(L)) for L in model.spans])
     D = np.vstack([model.D, np.zeros((m, model.D.shape[1]))])
-    return replace(model, coefficients_grid=A_grid, B_grid=B_grid, C_grid=C_grid, D=D, states=states,
-                   outputs=tuple(model.outputs) + u_names, transform_matrix=T, free_states=free, feedback=fb)
+    return replace(model, source=fb, D=D, states=states, outputs=tuple(model.outputs) + u_names,
+                   transform_matrix=T, free_states=free)

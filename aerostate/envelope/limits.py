@@ -2,7 +2,7 @@
 
 What enters: an LPV model (or a wing family, or a callable ``speed -> LPVModel`` such as a
 closed loop designed per airspeed) and the specification: decay rate, amplification bound
-and the accelerations a maneuver may use (:mod:`aerostate.lmi.spec`), absolute or relative to
+and the accelerations a maneuver may use (:mod:`aerostate.specification`), absolute or relative to
 the frozen wing. What leaves: :class:`RateLimits` per airspeed, each limit a proven lower
 bound of the true one, with its status (``"limited"``, ``"certified to search limit"``,
 ``"no stable rate"``, ``"frozen not certified"``, ``"solver_failed"``), the statement of what
@@ -20,18 +20,14 @@ import numpy as np
 
 from ..checks import choice, interval, is_number, real, reals
 from ..errors import InvalidParameterError
-from .certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
-from .solver import SOLVERS
-from .spec import Spec
+from ..lmi.certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
+from ..lmi.solver import SOLVERS
+from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts
 
 __all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "SEARCHES", "RateLimits", "rate_limits"]
 
 log = logging.getLogger(__name__)
 
-#: Default ratio of the certificate's amplification bound to the frozen wing's own (relative spec).
-DEFAULT_GAMMA_FACTOR = 4.0
-#: Default fraction of the frozen wing's decay rate that a maneuver must keep (relative spec).
-DEFAULT_DECAY_FRACTION = 0.5
 #: Largest amplification bound tried when classifying a frozen wing that no P certifies.
 _GAMMA_CAP = 1e6
 #: How the limit is bracketed: bisection on the verdicts, or the Illinois variant of regula falsi
@@ -77,7 +73,7 @@ class RateLimits:
     simulated_extension_limit, simulated_retraction_limit : float or None
         The simulated one-way limits: the smallest constant rate whose transit through the
         span range breaks the specification (``max_t |Phi(t, 0)| e^{decay t} > sqrt(gamma)``,
-        :func:`aerostate.lmi.truth.transit_limit`); the search limit with status ``"meets the
+        :func:`aerostate.lpvmodel.transit_limit`); the search limit with status ``"meets the
         spec to search limit"``; None when not computed.
     simulated_extension_status, simulated_retraction_status : str
     certificates : dict
@@ -222,8 +218,13 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                 tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
                 executor=None, *, amplification: float | None = None, ramp_time: float | None = None,
                 models=None, solver: str = "structured", early: bool = True, search: str = "bisection",
-                simulate: bool = True, **lpv_options) -> list[RateLimits]:
+                simulate: bool = True, spec: Spec | None = None, **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
+
+    The specification is one :class:`~aerostate.Spec` (``spec=``) or its keyword shortcuts
+    (``spans``, ``decay``, ``decay_fraction``, ``amplification`` or ``gamma``, ``gamma_factor``,
+    ``acceleration``, ``ramp_time``), not both; a spec's ``rates`` are not used (the rate is
+    what is searched).
 
     Parameters
     ----------
@@ -264,7 +265,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         Also certify the largest decay rate for this rate box.
     executor : concurrent.futures.Executor, optional
         Runs the extension and the retraction search of each airspeed concurrently (e.g.
-        :func:`aerostate.lmi.envelope.sdp_pool`; a *forked* pool created after this process
+        :func:`aerostate.workers.sdp_pool`; a *forked* pool created after this process
         solved an SDP can hang); default both in this process.
     models : callable, optional
         ``speed -> LPVModel`` (e.g. a closed loop with a controller designed per airspeed),
@@ -277,6 +278,8 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         How each limit is bracketed (``"illinois"`` needs ``early=False``).
     simulate : bool
         Also the simulated one-way transit limits (``simulated_extension_limit``, ...).
+    spec : Spec, optional
+        The specification as one object (instead of the shortcuts).
 
     Examples
     --------
@@ -288,9 +291,11 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     >>> r.status
     'certified to search limit'
     """
-    from .lpvmodel import lpv  # the family path builds one model per airspeed
+    from ..lpvmodel import lpv  # the family path builds one model per airspeed
 
     where = "rate_limits"
+    spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time = search_shortcuts(
+        spec, where, spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time)
     if speeds is None:
         raise InvalidParameterError("speeds", speeds, "give one or more airspeeds (m/s)", where)
     speeds = np.asarray([real(speeds, "speeds", where, low=0.0, low_open=True, unit="m/s")] if is_number(speeds)
@@ -309,7 +314,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         if models is not None:
             model = models(float(V))
             _check_model(model, V, "models")
-        elif hasattr(model_or_family, "coefficients_grid"):
+        elif hasattr(model_or_family, "source") and hasattr(model_or_family, "rate_polynomial"):
             model = model_or_family
             _check_model(model, V, "speeds")
         elif callable(model_or_family):
@@ -322,7 +327,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
 
 
 def _check_model(model, V: float, field_name: str) -> None:
-    if not hasattr(model, "coefficients_grid"):
+    if not (hasattr(model, "source") and hasattr(model, "rate_polynomial")):
         raise InvalidParameterError(field_name, type(model).__name__, "models(speed) must return an LPVModel",
                                     "rate_limits")
     if abs(model.speed - V) > 1e-9 * V:
@@ -363,7 +368,7 @@ def _settings(decay, decay_fraction, gamma, gamma_factor, amplification, acceler
     return {**out, "early": bool(early), "simulate": bool(simulate)}
 
 
-def _direction(sign: int, model, spec: Spec, tolerance, search_limit, frozen, options):
+def _search_direction(sign: int, model, spec: Spec, tolerance, search_limit, frozen, options):
     """One direction's search (module level, so that a process pool can run it)."""
     counter, failures = [0], []
     lim, st, cert = _limit(model, sign, spec, tolerance, search_limit, counter, frozen, failures, options)
@@ -384,8 +389,10 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     notes = [f"decay {s['decay_fraction']:g} x the frozen wing's {-worst_re:.3g} 1/s"] if relative_decay else []
 
     def spec(gamma: float) -> Spec:
-        kind = "relative" if notes else "absolute"
-        return Spec(decay, gamma, s["acceleration"], s["ramp_time"], spans, kind, "; ".join(notes))
+        amp = float(np.sqrt(gamma)) if np.isfinite(gamma) else None
+        return Spec(spans=spans, decay=decay, amplification=amp, max_acceleration=s["acceleration"],
+                    ramp_time=s["ramp_time"], decay_fraction=s["decay_fraction"], gamma_factor=s["gamma_factor"],
+                    note="; ".join(notes))
 
     if worst_re >= -decay and not (relative_decay and worst_re < 0):
         return spec(s["gamma"] or np.nan), worst_re, None, None, "no stable rate"
@@ -438,10 +445,10 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
                           wall_time=time.perf_counter() - t0, **common)
     args = (model, spec, s["tolerance"], s["search_limit"], frozen, s)
     if executor is not None:  # the two directions are independent searches
-        futs = [executor.submit(_direction, sign, *args) for sign in (+1, -1)]
+        futs = [executor.submit(_search_direction, sign, *args) for sign in (+1, -1)]
         (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (fu.result() for fu in futs)
     else:
-        (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (_direction(sign, *args) for sign in (+1, -1))
+        (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (_search_direction(sign, *args) for sign in (+1, -1))
     counter[0] += n1 + n2
     failures = f1 + f2
     status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
@@ -460,13 +467,13 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
 
 
 def _simulated(model, spec: Spec, s: dict) -> dict:
-    """The simulated one-way transit limits of the specification (:func:`aerostate.lmi.truth.transit_limit`)."""
-    from .truth import transit_limit
+    """The simulated one-way transit limits of the specification (:func:`aerostate.lpvmodel.transit_limit`)."""
+    from ..lpvmodel import transit_limit
 
     t0 = time.perf_counter()
     out = {}
     for name, sign in (("extension", 1), ("retraction", -1)):
-        lim = transit_limit(model, sign, spec.spans, spec.decay, spec.amplification, s["search_limit"], s["tolerance"])
+        lim = transit_limit(model, "extension" if sign > 0 else "retraction", spec.spans, spec.decay, spec.amplification, s["search_limit"], s["tolerance"])
         out[f"simulated_{name}_limit"] = lim.value
         out[f"simulated_{name}_status"] = lim.status
     out["simulation_time"] = time.perf_counter() - t0

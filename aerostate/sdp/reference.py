@@ -1,6 +1,6 @@
-"""The Clarabel reference solve of a certificate SDP given as data (:class:`~aerostate.lmi.sdp.SDPProblem`).
+"""The Clarabel reference solve of a certificate SDP given as data (:class:`~aerostate.sdp.SDPProblem`).
 
-The structured solver (:mod:`aerostate.lmi.ipm`) is tested against this path: the same blocks
+The structured solver (:mod:`aerostate.sdp.ipm`) is tested against this path: the same blocks
 stated in cvxpy (one affine expression per block) and solved by Clarabel.
 """
 
@@ -12,12 +12,12 @@ import warnings
 import numpy as np
 
 from ..errors import InvalidParameterError
-from .sdp import (SDPProblem, SDPResult, _adjoint_P, _all_blocks, _dual_bound, _primal_residual, _smat, _svec_index,
-                  _verdict)
+from .problem import (SDPProblem, SDPResult, adjoint_P, all_blocks, rigorous_dual_bound, primal_residual, smat, svec_index,
+                  verdict_of)
 
-__all__ = ["CLARABEL_SETTINGS", "solve_clarabel"]
+__all__ = ["CLARABEL_SETTINGS", "clarabel_solve", "solve_clarabel"]
 
-#: Clarabel settings of every Clarabel solve in :mod:`aerostate.lmi` (the reference solve, the
+#: Clarabel settings of every Clarabel solve in aerostate (the reference solve, the
 #: synthesis, the L2-gain bound). One thread: on the 2-core development machine Clarabel's own
 #: threads made the 12-state certificate 1.6x slower (6.1 s against 3.9 s, same margin to 4e-6)
 #: and the synthesis 1.9x slower (5.1-5.3 s against 2.7-2.8 s, same effort bound to 3e-8);
@@ -25,11 +25,25 @@ __all__ = ["CLARABEL_SETTINGS", "solve_clarabel"]
 CLARABEL_SETTINGS: dict = {"max_threads": 1}
 
 
+def clarabel_solve(problem, **settings) -> list[warnings.WarningMessage]:
+    """Solve a ``cvxpy.Problem`` with Clarabel at :data:`CLARABEL_SETTINGS` (``settings`` over them),
+    capturing the warnings it raises; returns them (the caller puts them in its result).
+
+    Raises ``cvxpy.error.SolverError`` as cvxpy does.
+    """
+    import cvxpy as cp
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        problem.solve(solver=cp.CLARABEL, **{**CLARABEL_SETTINGS, **settings})
+    return list(caught)
+
+
 def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     """Solve the SDP with cvxpy and Clarabel (the reference path).
 
     The blocks are stated as numpy linear maps of the vectorised ``P_k`` (one affine cvxpy
-    expression per block, as ``aerostate.lmi._solve`` does).
+    expression per block).
 
     Parameters
     ----------
@@ -50,7 +64,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
         raise InvalidParameterError("problem", type(problem).__name__, "pass an SDPProblem", "solve_clarabel")
     t0 = time.perf_counter()
     f, g = problem.f, problem.g
-    iu, ju, scale = _svec_index(f)
+    iu, ju, scale = svec_index(f)
     m = iu.size
     # vec (row-major) of the symmetric matrix with svec p: S p
     S = np.zeros((f * f, m))
@@ -58,7 +72,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     S[ju * f + iu, np.arange(m)] = 1.0 / scale
     p = cp.Variable((g, m))
     s = cp.Variable()
-    idx, B, C, E, n_cond = _all_blocks(problem)
+    idx, B, C, E, n_cond = all_blocks(problem)
     I = np.eye(f)
 
     def mat(expr):
@@ -81,9 +95,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
             cons.append(mat(expr) >> 0)
     prob = cp.Problem(cp.Minimize(s), cons)
     try:
-        with warnings.catch_warnings(record=True) as caught:  # cvxpy's "may be inaccurate": in the status
-            warnings.simplefilter("always")
-            prob.solve(solver=cp.CLARABEL, **{**CLARABEL_SETTINGS, **settings})
+        caught = clarabel_solve(prob, **settings)  # cvxpy's "may be inaccurate": in the status
         for w in caught:
             if not (issubclass(w.category, UserWarning) and "inaccurate" in str(w.message)):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -98,7 +110,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
                          f"Clarabel status {st}", "clarabel")
     if st not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or p.value is None or s.value is None:
         return SDPResult("failed", None, np.nan, None, -np.inf, iters, wall, f"Clarabel status {st}", "clarabel")
-    P = _smat(np.asarray(p.value), iu, ju, scale, f)
+    P = smat(np.asarray(p.value), iu, ju, scale, f)
     val = float(s.value)
     # dual bound from Clarabel's multipliers (floor: a scalar multiplier times I/f on the f x f floor block)
     try:
@@ -109,11 +121,11 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
                 Z[b] = float(dv) * I / f
             else:
                 Z[b] = np.asarray(dv, dtype=float).reshape(f, f)
-        GtZ = _adjoint_P(idx, B, Z, g, f)
-        bound = _dual_bound(problem, idx, C, E, Z, GtZ, n_cond)
+        GtZ = adjoint_P(idx, B, Z, g, f)
+        bound = rigorous_dual_bound(problem, idx, C, E, Z, GtZ, n_cond)
     except (TypeError, ValueError):
         bound = -np.inf
-    res = _primal_residual(idx, B, C, E, P, val, f)
-    verdict = _verdict(problem, val)
+    res = primal_residual(idx, B, C, E, P, val, f)
+    verdict = verdict_of(problem, val)
     msg = "" if st == cp.OPTIMAL else f"Clarabel status {st} (reduced accuracy)"
     return SDPResult("optimal", verdict, val, P, bound, iters, wall, msg, "clarabel", res, val - bound)

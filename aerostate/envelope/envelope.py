@@ -2,11 +2,11 @@
 
 For each airspeed :func:`morphing_envelope` gives
 
-- the LMI-certified extension and retraction limits (:func:`aerostate.lmi.rate_limits`) with
+- the LMI-certified extension and retraction limits (:func:`aerostate.envelope.rate_limits`) with
   the specification in words, and the simulated one-way transit limits of the same model;
 - optionally more truth (``truth=``): the Floquet limit of the triangle wave at ``+-r``
-  (:func:`aerostate.lmi.truth.floquet_limit`) and the worst searched rate profiles
-  (:func:`aerostate.lmi.profiles.profile_limit`);
+  (:func:`aerostate.lpvmodel.floquet_limit`) and the worst searched rate profiles
+  (:func:`aerostate.lpvmodel.profile_limit`);
 - the frozen-time limits of the same LPV model: the smallest constant rate at which a
   frozen eigenvalue of ``A(L, r)`` reaches ``Re = -decay`` somewhere in the span range
   (:func:`frozen_limits`);
@@ -36,13 +36,13 @@ from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
 from ..stability import flutter
 from ..wing import Wing
-from ..workers import process_pool
-from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
-from .lpvmodel import lpv
-from .spec import spec_words
+from ..workers import sdp_pool
+from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts, spec_words
+from ..lpvmodel import lpv
+from .limits import RateLimits, rate_limits
 
 __all__ = ["BEYOND", "TRUTHS", "Envelope", "envelope_row", "frozen_limits", "morphing_envelope", "pk_flutter_table",
-           "pk_limits", "sdp_pool"]
+           "pk_limits"]
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +63,7 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
     (a lower bound) when no searched rate reaches it; None and ``"no stable rate"`` when the
     frozen wing already fails at rate 0.
     """
-    lo, hi = (model.spans[0], model.spans[-1]) if spans is None else spans
+    lo, hi = (model.grid[0], model.grid[-1]) if spans is None else spans
     Ls = np.linspace(lo, hi, span_points)
 
     def worst(r: float) -> float:
@@ -158,18 +158,6 @@ class Envelope:
         return f"{self.label}: {self.spec_words}" if self.label else self.spec_words
 
 
-def sdp_pool(workers: int = 2) -> Executor:
-    """A process pool safe for SDP solves: workers are *spawned*, not forked.
-
-    Clarabel's linear algebra runs on a thread pool; a process forked after the parent
-    has solved an SDP inherits that pool's locks and can hang (seen here: a forked pool
-    created after a solve in the parent never started its tasks). Spawned workers import
-    aerostate afresh (about 2 s each) and are safe whatever the parent did. Like every pool of
-    aerostate (:func:`aerostate.workers.process_pool`) they ignore Ctrl-C and exit with their parent.
-    """
-    return process_pool(workers, context="spawn")
-
-
 def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), pk_table=None, pk_rates=None,
                  lpv_options: dict | None = None, models: bool = False, **limit_options) -> tuple[dict, RateLimits]:
     """Everything an envelope shows at one airspeed: ``(JSON record, RateLimits)``.
@@ -179,8 +167,7 @@ def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), 
     :func:`aerostate.rate_limits`; ``truth`` (:data:`TRUTHS`) chooses the simulated limits;
     ``pk_table`` and ``pk_rates`` (:func:`pk_flutter_table`) give the frozen-time p-k limits.
     """
-    from .profiles import profile_limit
-    from .truth import floquet_limit
+    from ..lpvmodel import floquet_limit, profile_limit
 
     model = source(float(speed)) if models else lpv(source, float(speed), spans=spans, **(lpv_options or {}))
     [res] = rate_limits(model, [float(speed)], spans=spans, simulate="transit" in truth, **limit_options)
@@ -195,8 +182,8 @@ def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), 
         fl = floquet_limit(model, spans, res.decay, res.search_limit, res.tolerance)
         rec.update(floquet_limit=fl.value, floquet_status=fl.status)
     if "profiles" in truth and met:
-        for name, sign in (("extension", 1), ("retraction", -1)):
-            pl = profile_limit(model, sign, spans, res.decay, res.spec.amplification, res.acceleration,
+        for name in ("extension", "retraction"):
+            pl = profile_limit(model, name, spans, res.decay, res.spec.amplification, res.acceleration,
                                res.ramp_time, res.search_limit, res.tolerance)
             rec.update({f"profile_{name}_limit": pl.value, f"profile_{name}_status": pl.status})
     rec["truth_time"] = time.perf_counter() - t0 + res.simulation_time
@@ -216,7 +203,7 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
                       pk_spans: int = 5, pk_rates: int = 17, executor: Executor | None = None, label: str = "",
                       *, amplification: float | None = None, ramp_time: float | None = None, models=None,
                       truth=("transit",), solver: str = "structured", early: bool = True,
-                      **lpv_options) -> Envelope:
+                      spec: Spec | None = None, **lpv_options) -> Envelope:
     """Certified, simulated and frozen-time rate limits of a wing family at each airspeed.
 
     ``family`` (``span -> Wing``) builds one LPV model per airspeed with ``lpv_options``;
@@ -228,9 +215,12 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: spawned workers; a *forked* pool
     created after this process solved an SDP can hang) runs the airspeeds in parallel.
     ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates`` flutter solutions over
-    ``[-search_limit, search_limit]``).
+    ``[-search_limit, search_limit]``). ``spec`` (a :class:`~aerostate.Spec`) states the
+    specification as one object instead of the shortcuts (not both).
     """
     where = "morphing_envelope"
+    spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time = search_shortcuts(
+        spec, where, spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time)
     spans = interval(spans, "spans", where, low=0.0, low_open=True, unit="m",
                      grid_hint="for an LPV grid pass points= or grid= (lpv options)")
     speeds = np.asarray(reals(np.atleast_1d(speeds) if speeds is not None else speeds, "speeds", where, low=0.0,

@@ -1,13 +1,13 @@
-"""A structured interior-point solver for the rate-limit certificate SDPs (:mod:`aerostate.lmi.sdp`).
+"""A structured interior-point solver for the rate-limit certificate SDPs (:mod:`aerostate.lmi.formulation`).
 
-:func:`solve_structured` solves an :class:`~aerostate.lmi.sdp.SDPProblem` with a primal-dual
+:func:`solve_structured` solves an :class:`~aerostate.sdp.SDPProblem` with a primal-dual
 interior-point method on the homogeneous self-dual embedding (Nesterov-Todd scaling per
 block, Mehrotra predictor-corrector) whose Newton systems are reduced to the Schur complement
 ``M`` on the unknowns ``(svec P_k, s)``. ``M`` is formed from Kronecker-structured products of
 ``f x f`` matrices (numpy stacks, one matrix product per pair of grid spans), is block
 tridiagonal in the grid spans with one dense border row for ``s``, and is factorised by a
 block Cholesky. docs/sdp-solver.md describes the method, the measurements behind the design
-and its limits. It returns an :class:`~aerostate.lmi.sdp.SDPResult` and never falls back to
+and its limits. It returns an :class:`~aerostate.sdp.SDPResult` and never falls back to
 another solver: a caller that wants a fallback looks at ``status`` and says so.
 """
 
@@ -25,7 +25,7 @@ from scipy.linalg.lapack import dtrtrs as _trtrs
 
 from ..errors import InvalidParameterError
 from ..threads import blas_threads
-from .sdp import (_SHIFTS, _SQRT2, _STALL, _TINY_STEP, SDPProblem, SDPResult, _all_blocks, _dual_bound, _primal_residual, _smat, _svec_index, _verdict)
+from .problem import (SHIFTS, SQRT2, STALL, TINY_STEP, SDPProblem, SDPResult, all_blocks, rigorous_dual_bound, primal_residual, smat, svec_index, verdict_of)
 
 __all__ = ["solve_structured"]
 
@@ -41,10 +41,10 @@ class _Kernel:
     """
 
     def __init__(self, problem: SDPProblem) -> None:
-        idx, B, C, E, n_cond = _all_blocks(problem)
+        idx, B, C, E, n_cond = all_blocks(problem)
         f, g = problem.f, problem.g
         self.f, self.g = f, g
-        self.iu, self.ju, self.scale = _svec_index(f)
+        self.iu, self.ju, self.scale = svec_index(f)
         self.m = m = self.iu.size
         self.n = g * m + 1
         self.idx, self.B, self.C, self.E, self.n_cond = idx, B, C, E, n_cond
@@ -82,7 +82,7 @@ class _Kernel:
         # flat indices (i, j) and (j, i) of the svec entries, and the svec weights (see schur)
         i, j = self.iu, self.ju
         self.ij, self.ji = i * f + j, j * f + i
-        cvec = np.where(i == j, 0.5, 1.0 / _SQRT2)
+        cvec = np.where(i == j, 0.5, 1.0 / SQRT2)
         self.cc2 = 2.0 * cvec[:, None] * cvec[None, :]
         self.c = np.zeros(self.n)
         self.c[-1] = 1.0
@@ -90,7 +90,7 @@ class _Kernel:
 
     # -- vectors ------------------------------------------------------------------
     def smat(self, v: NDArray) -> NDArray:
-        return _smat(v, self.iu, self.ju, self.scale, self.f)
+        return smat(v, self.iu, self.ju, self.scale, self.f)
 
     def svec(self, X: NDArray) -> NDArray:
         return X[..., self.iu, self.ju] * self.scale
@@ -311,8 +311,8 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
     >>> import aerostate
     >>> from functools import partial
     >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 150.0, modes=2, lags=1, points=3)
-    >>> from aerostate.lmi.sdp import build_problem
-    >>> p = build_problem(m, (0.0, 5.0), m.spans, decay=0.0, gamma=1000.0, acceleration=0.0)
+    >>> from aerostate.lmi.formulation import build_problem
+    >>> p = build_problem(m, (0.0, 5.0), m.grid, decay=0.0, gamma=1000.0, acceleration=0.0)
     >>> p.f, p.g, p.blocks, p.variables
     (6, 3, 17, 64)
     >>> r = solve_structured(p)
@@ -347,8 +347,8 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
         res = replace(res, P=d[:, None] * res.P * d[None, :],
                       message=res.message + f"; equilibrated (state scales {d.min():.1e} .. {d.max():.1e})")
     if res.P is not None and np.isfinite(res.value):
-        idx, B, C, E, _ = _all_blocks(problem)
-        res = replace(res, primal_residual=_primal_residual(idx, B, C, E, res.P, res.value, problem.f))
+        idx, B, C, E, _ = all_blocks(problem)
+        res = replace(res, primal_residual=primal_residual(idx, B, C, E, res.P, res.value, problem.f))
     else:
         res = replace(res, primal_residual=np.nan)
     return res
@@ -432,24 +432,24 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         dres = float(np.linalg.norm(rx)) / tau
         gap_abs = gap / tau**2
         relgap = gap_abs / max(1.0, min(abs(pcost), abs(dcost)))
-        bound = _dual_bound(problem, K.idx, h, K.E, z, GtzP, K.n_cond)
+        bound = rigorous_dual_bound(problem, K.idx, h, K.E, z, GtzP, K.n_cond)
         best_bound = max(best_bound, bound)
         log.debug("it %2d pcost %.9g dcost %.9g bound %.9g gap %.2e pres %.2e dres %.2e tau %.2e kappa %.2e",
                   it, pcost, dcost, bound, gap_abs, pres, dres, tau, kappa)
         if pres <= feastol and dres <= feastol and (gap_abs <= abstol or relgap <= reltol):
-            return result("optimal", _verdict(problem, pcost), pcost, K.smat(x[:-1].reshape(g, m) / tau),
+            return result("optimal", verdict_of(problem, pcost), pcost, K.smat(x[:-1].reshape(g, m) / tau),
                           f"converged in {it} iterations", pres, gap_abs)
         usable = pres < 1e-6 and relgap < 1e-5
         if usable and (best is None or pres + gap_abs < best[2] + best[3]):
             best = (it, pcost, pres, gap_abs, relgap, x / tau)
-        if best is not None and it - best[0] >= _STALL:
-            return result("optimal", _verdict(problem, best[1]), best[1],
+        if best is not None and it - best[0] >= STALL:
+            return result("optimal", verdict_of(problem, best[1]), best[1],
                           K.smat(best[5][:-1].reshape(g, m)),
-                          f"no progress in {_STALL} iterations after iteration {best[0]} (primal residual "
+                          f"no progress in {STALL} iterations after iteration {best[0]} (primal residual "
                           f"{best[2]:.1e}, relative gap {best[4]:.1e}); returned it", best[2], best[3])
         if best is not None and it > best[0] and pres > 100 * max(best[2], 1e-12):
             # the residuals grew again: the Newton directions lost accuracy near a degenerate optimum
-            return result("optimal", _verdict(problem, best[1]), best[1],
+            return result("optimal", verdict_of(problem, best[1]), best[1],
                           K.smat(best[5][:-1].reshape(g, m)),
                           f"stopped at iteration {it}: the primal residual grew to {pres:.1e}; returned iteration "
                           f"{best[0]} (primal residual {best[2]:.1e}, relative gap {best[4]:.1e})", best[2], best[3])
@@ -485,7 +485,7 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         F, err = None, None
         # with a usable iterate in hand a failed Cholesky ends the solve (below); without one,
         # shifted factorisations let the iteration go on towards one
-        for shift in (_SHIFTS if best is None else _SHIFTS[:1]):
+        for shift in (SHIFTS if best is None else SHIFTS[:1]):
             try:
                 F = _Factor(M if shift == 0 else M + np.diag(shift * np.diag(M)), g, m, K.tridiagonal)
             except np.linalg.LinAlgError as exc:
@@ -498,7 +498,7 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
         if F is None:
             exc = err
             if best is not None:
-                return result("optimal", _verdict(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
+                return result("optimal", verdict_of(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
                               f"Cholesky of M failed near the optimum (iteration {it}); accepted iteration "
                               f"{best[0]} (primal residual {best[2]:.1e}, relative gap {best[4]:.1e})",
                               best[2], best[3])
@@ -569,8 +569,8 @@ def _ipm(problem: SDPProblem, max_it: int, feastol: float, abstol: float, reltol
                 ds_a, dz_a, dtau_a, dkappa_a = dst, dzt, dtau, dkappa
             else:
                 step = min(1.0, 0.99 * amax)
-        if best is not None and step < _TINY_STEP:
-            return result("optimal", _verdict(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
+        if best is not None and step < TINY_STEP:
+            return result("optimal", verdict_of(problem, best[1]), best[1], K.smat(best[5][:-1].reshape(g, m)),
                           f"step {step:.1e} at iteration {it}: stalled near the optimum; returned iteration "
                           f"{best[0]} (primal residual {best[2]:.1e}, relative gap {best[4]:.1e})", best[2], best[3])
         if not np.isfinite(step) or step <= 0:

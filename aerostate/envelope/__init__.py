@@ -1,0 +1,15 @@
+"""Certified morphing-rate limits and envelopes: searches over certificates, beside p-k and the truth.
+
+What enters: an LPV model or a wing family with airspeeds, a specification (decay, amplification,
+acceleration or ramp time: :class:`aerostate.lmi.Spec`). What leaves: the largest certified
+extension and retraction rates per airspeed (:func:`rate_limits`, :class:`RateLimits`), and the
+morphing envelope beside the frozen-time, p-k and simulated limits (:func:`morphing_envelope`,
+:class:`Envelope`, :func:`envelope_row`, :func:`frozen_limits`, :func:`pk_flutter_table`,
+:func:`pk_limits`).
+"""
+
+from .envelope import TRUTHS, Envelope, envelope_row, frozen_limits, morphing_envelope, pk_flutter_table, pk_limits
+from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
+
+__all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "TRUTHS", "Envelope", "RateLimits", "envelope_row",
+           "frozen_limits", "morphing_envelope", "pk_flutter_table", "pk_limits", "rate_limits"]

@@ -1,0 +1,26 @@
+"""The LPV model of a span-morphing wing, its closed loops and its simulated truth.
+
+What enters: a wing family ``span -> Wing`` at an airspeed (:func:`lpv`), a controller
+(:func:`with_feedback`), a rate or rate profile (the truth functions). What leaves: the
+:class:`LPVModel` scheduled on span and rate, exact in the rate, evaluated through one source
+(the grid interpolant of an open loop, the feedback of a closed loop); closed loops of it; and
+the simulated truth beside a certificate: one-way transits (:func:`transit_growth`,
+:func:`transit_limit`), worst searched rate profiles (:func:`worst_profile`,
+:func:`profile_limit`), Floquet multipliers of periodic morphing (:func:`floquet_multipliers`,
+:func:`floquet_limit`) and the frozen wing's own transient (:func:`frozen_transient`).
+
+The package is called ``lpvmodel`` because ``aerostate.lpv`` is the function that builds the
+model (a subpackage of that name would shadow it).
+"""
+
+from .build import lpv
+from .feedback import DynamicFeedback, StateFeedback, with_feedback
+from .model import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, GridInterpolant, LPVModel
+from .profiles import Profile, profile_limit, worst_profile
+from .truth import (DIRECTIONS, Growth, Limit, Multipliers, floquet_limit, floquet_multipliers, frozen_transient,
+                    transit_growth, transit_limit)
+
+__all__ = ["DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "DIRECTIONS", "DynamicFeedback", "GridInterpolant", "Growth",
+           "LPVModel", "Limit", "Multipliers", "Profile", "StateFeedback", "floquet_limit", "floquet_multipliers",
+           "frozen_transient", "lpv", "profile_limit", "transit_growth", "transit_limit", "with_feedback",
+           "worst_profile"]
