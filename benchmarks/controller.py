@@ -48,7 +48,7 @@ def main(repeat: int = 3, quick: bool = False) -> dict:
     out: dict = {"baseline_eigvals_12_s": base}
     model = aerostate.lpv(family, 130.0)                       # above the open-loop flutter speed of 7.62 m
     t_syn, s = _median(lambda: aerostate.synthesize(model, rates=(-3.0, 3.0), decay=0.5, gamma=1e3), repeat)
-    out["synthesis"] = {"states": model.free_states, "grid_spans": int(model.spans.size), "status": s.status,
+    out["synthesis"] = {"states": model.free_states, "grid_spans": int(model.grid.size), "status": s.status,
                         "seconds": t_syn, "ratio_to_eigvals": t_syn / base,
                         "sdp_seconds": s.solver.get("solve_time"),
                         "closed_loop_certificate_seconds": s.certificate.solver.get("total_time"),

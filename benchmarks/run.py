@@ -304,8 +304,8 @@ def bench_lpv(quick: bool) -> dict:
     from functools import partial
 
     from aerostate.envelope import rate_limits
-from aerostate.lmi import certify
-    from aerostate.lmi.truth import transit_limit
+    from aerostate.lmi import certify
+    from aerostate.lpvmodel import transit_limit
 
     warnings.simplefilter("ignore")  # cvxpy's "may be inaccurate": every certificate is re-checked
     family = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
@@ -328,9 +328,9 @@ from aerostate.lmi import certify
     m20 = aerostate.lpv(family, 116.0, modes=4, lags=3) if not quick else model
     t_20, c_20 = median_time(lambda: certify(m20, box, gamma=1e3), 3)
     t_tr, _ = median_time(lambda: [transit_limit(model, s, (6.096, 7.62), p116.decay, p116.amplification)
-                                   for s in (1, -1)], 1)
+                                   for s in ("extension", "retraction")], 1)
     return {
-        "lpv_states": model.size, "lpv_free_states": f, "lpv_grid_spans": int(model.spans.size),
+        "lpv_states": model.size, "lpv_free_states": f, "lpv_grid_spans": int(model.grid.size),
         "lpv_build_s": t_build, "lpv_baseline_eigvals_s": t_eig,
         "lpv_interpolation_error_A": model.interpolation_error["A"],
         "certificate_structured_s": t_s, "certificate_structured_ratio": t_s / t_eig,

@@ -83,9 +83,9 @@ def solve_cvxopt_kkt(problem):
     Returns ``(status, objective, iterations)``."""
     from cvxopt import matrix, solvers
 
-    from aerostate.sdp.ipm import _Factor, _Kernel
+    from aerostate.sdp.kernel import Factor, Kernel
 
-    K = _Kernel(problem)
+    K = Kernel(problem)
     f, nb = K.f, K.nb
 
     def to_blocks(v):  # CVXOPT 's' vectors: column-major f x f blocks, lower triangle significant
@@ -106,7 +106,7 @@ def solve_cvxopt_kkt(problem):
         rti = np.array([np.array(r) for r in W["rti"]])  # R^-T
         V = rti @ np.swapaxes(rti, 1, 2)
         try:
-            F = _Factor(K.schur(V), K.g, K.m, K.tridiagonal)
+            F = Factor(K.schur(V), K.g, K.m, K.tridiagonal)
         except np.linalg.LinAlgError as exc:
             raise ArithmeticError(str(exc)) from exc  # CVXOPT's signal for a singular KKT system
 
@@ -124,7 +124,7 @@ def solve_cvxopt_kkt(problem):
 
 
 def bench_model(label: str, model, repeat: int, clarabel_repeat: int, base: float, cvxopt: bool = False) -> dict:
-    grid = model.spans
+    grid = model.grid
     out = {"free_states": int(model.free_states), "grid_spans": int(grid.size), "boxes": {}}
     for rates in BOXES:
         def structured(early=False):

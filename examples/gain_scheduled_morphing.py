@@ -47,7 +47,7 @@ def main(quick: bool = False) -> dict:
     print(f"open-loop flutter speed over {SPANS[0]}-{SPANS[1]} m: {v_open:.1f} m/s; design speed {V} m/s "
           f"(frozen open loop max Re {worst_open:+.2f} 1/s)")
     print(f"synthesis for rates in [-{RATE:g}, {RATE:g}] m/s, |accel| <= {acc:.1f} m/s^2: {s.status}; closed loop "
-          f"decays at >= {s.certificate.alpha:g} 1/s with at most {np.sqrt(s.certificate.gamma_proven):.1f}x transient "
+          f"decays at >= {s.certificate.decay:g} 1/s with at most {np.sqrt(s.certificate.gamma_proven):.1f}x transient "
           f"growth (dense-check margin {s.certificate.worst_margin:.2g}); torque <= {s.effort_bound:.3g} N m "
           f"from 1 J")
     opts = dict(spans=SPANS, decay=DECAY, gamma=GAMMA, acceleration=acc, search_limit=6.0,

@@ -48,7 +48,7 @@ def dense_margin(model, cert, per_interval=9, n_rates=9):
         for r in np.linspace(*cert.rates, n_rates):
             for a in accs:
                 A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dP + 2 * cert.alpha * P
+                M = A.T @ P + P @ A + r * dP + 2 * cert.decay * P
                 worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
     return worst
 

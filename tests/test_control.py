@@ -46,7 +46,7 @@ def test_synthesised_gain_is_certified_and_passes_the_dense_check(synthesis):
     c = s.certificate
     assert c.feasible and c.worst_margin < 0 and c.gamma_proven <= 1e3
     assert c.acceleration >= sched.peak_acceleration         # the ramp flown below is covered
-    assert c.rates == (-3.0, 3.0) and c.alpha == 0.5
+    assert c.rates == (-3.0, 3.0) and c.decay == 0.5
 
 
 def test_simulated_closed_loop_transit_obeys_the_certified_bound(synthesis, above_flutter):

@@ -43,7 +43,7 @@ def _independent_margin(model, cert, spans=9, rates=9):
         for r in np.linspace(*cert.rates, rates):
             for a in ((0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)):
                 A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dP + 2 * cert.alpha * P
+                M = A.T @ P + P @ A + r * dP + 2 * cert.decay * P
                 worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
     return worst, pmin
 
@@ -180,7 +180,7 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
         assert sim.success
         z = (Ti @ sim.states)[:f]
         norm = np.linalg.norm(z, axis=0)
-        bound = np.sqrt(c.gamma_proven) * np.exp(-c.alpha * sim.t) * norm[0]
+        bound = np.sqrt(c.gamma_proven) * np.exp(-c.decay * sim.t) * norm[0]
         assert np.all(norm <= bound * (1 + 1e-6))
 
 

@@ -7,7 +7,7 @@ the frozen wing. What leaves: :class:`RateLimits` per airspeed, each limit a pro
 bound of the true one, with its status (``"limited"``, ``"certified to search limit"``,
 ``"no stable rate"``, ``"frozen not certified"``, ``"solver_failed"``), the statement of what
 was proven in words, the certificates at the limits and, beside them, the simulated one-way
-transit limits of the same model (:mod:`aerostate.lmi.truth`).
+transit limits of the same model (:mod:`aerostate.lpvmodel.truth`).
 """
 
 from __future__ import annotations
@@ -454,7 +454,7 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
     cd = None
     if decay_box is not None:
-        cd, _ = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box))))
+        cd = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box)))).decay
     log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
              counter[0])
     msg = f"{len(failures)} solve(s) failed, counted as not certified: " + "; ".join(failures) if failures else ""

@@ -1,7 +1,7 @@
 """LMI certificates of a morphing wing's LPV model: decay rate and amplification over a rate box.
 
 Formulation (docs/model.md section 7, docs/lpv.md). With the LPV model
-``z' = A(L, r, a) z``, ``A = A0 + r A1 + r^2 A2 + a Aa`` (:mod:`aerostate.lmi.lpvmodel`) and
+``z' = A(L, r, a) z``, ``A = A0 + r A1 + r^2 A2 + a Aa`` (:mod:`aerostate.lpvmodel`) and
 ``L' = r``, a span-dependent Lyapunov function ``V = z' P(L) z`` proves
 
     |z(t)| <= sqrt(gamma) exp(-alpha t) |z(0)|
@@ -27,13 +27,14 @@ Numerics: the LPV states are energy coordinates and time is measured in units of
 ``1 / omega_ref`` inside the solver (without such scaling Clarabel failed outright, docs/model.md
 section 7); ``P`` is invariant under the time scaling and ``alpha`` is converted back, so
 :meth:`Certificate.lyapunov` is in the coordinates and seconds of
-:meth:`aerostate.lmi.LPVModel.at`.
+:meth:`aerostate.LPVModel.at`.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 
 
@@ -50,7 +51,7 @@ from .gain import GainCertificate, l2_gain
 from .solver import SOLVERS, SDPSolution, solve_sdp
 from ..specification import Spec, describe_maneuvers, from_spec
 
-__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DenseCheck", "certificate_of", "certify",
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "certificate_of", "certify",
            "check_certificate", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",
            "validate_box"]
 
@@ -77,9 +78,9 @@ class Certificate:
         The certified rate box (m/s) and span range (m).
     acceleration : float
         Bound on ``|Ldot_dot|`` (m/s^2) the certificate covers.
-    alpha, gamma : float
+    decay, gamma : float
         The proven decay rate (1/s) and amplification bound (``V``-ratio; amplitude
-        ``sqrt(gamma)``).
+        ``sqrt(gamma)``). (``alpha`` is the deprecated name of ``decay``.)
     grid : ndarray
         Spans of the piecewise-affine ``P`` (m).
     gamma_proven : float
@@ -98,17 +99,24 @@ class Certificate:
     rates: tuple[float, float]
     spans: tuple[float, float]
     acceleration: float
-    alpha: float
+    decay: float
     gamma: float
     grid: NDArray[np.float64]
     worst_margin: float
     solver: dict
-    _P: NDArray[np.float64] | None = field(default=None, repr=False)
+    P: NDArray[np.float64] | None = field(default=None, repr=False)
     gamma_proven: float = np.nan
 
     @property
     def feasible(self) -> bool:
+        """``status == "feasible"``."""
         return self.status == "feasible"
+
+    @property
+    def alpha(self) -> float:
+        """Deprecated name of :attr:`decay`."""
+        warnings.warn("Certificate.alpha is deprecated; use Certificate.decay", DeprecationWarning, stacklevel=2)
+        return self.decay
 
     @property
     def amplification(self) -> float:
@@ -119,7 +127,7 @@ class Certificate:
         """What the certificate proves, in words (or why it proves nothing)."""
         if not self.feasible:
             return f"not certified ({self.status}): {self.message}"
-        return describe_maneuvers(self.spans, self.rates, self.alpha, self.amplification, self.acceleration)
+        return describe_maneuvers(self.spans, self.rates, self.decay, self.amplification, self.acceleration)
 
     def lyapunov(self, span: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(P, dP/dspan)`` at ``span``, in the LPV model's coordinates (``dP`` per metre).
@@ -127,10 +135,10 @@ class Certificate:
         At a grid span the slope of the interval to its right is returned (the left one at
         the upper end).
         """
-        if self._P is None:
+        if self.P is None:
             raise InvalidParameterError("certificate", self.status, "only a feasible certificate has a "
                                         "Lyapunov matrix", "Certificate.lyapunov")
-        return _interp_P(self.grid, self._P, float(span))
+        return _interp_P(self.grid, self.P, float(span))
 
 
 def _interp_P(grid: NDArray, P: NDArray, span: float) -> tuple[NDArray, NDArray]:
@@ -155,7 +163,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
 
     With ``performance=(input, output)`` (e.g. ``("gust", "root_bending_moment")``) it proves a
     rate-bounded L2-gain bound instead: :func:`aerostate.lmi.l2_gain` on the same box, grid and
-    refinements, returning a :class:`~aerostate.lmi.gain.GainCertificate`.
+    refinements, returning a :class:`~aerostate.lmi.GainCertificate`.
 
     Parameters
     ----------
@@ -244,8 +252,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin, solver=solver, accept=accept,
                           stop_above=-margin if accept is not None else None)
         if cert.status == "feasible":
-            worst, bad = check(cert._P)
-            ev = np.linalg.eigvalsh(cert._P)  # lambda_max is convex, lambda_min concave: extremes at nodes
+            worst, bad = check(cert.P)
+            ev = np.linalg.eigvalsh(cert.P)  # lambda_max is convex, lambda_min concave: extremes at nodes
             cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()))
         total += time.perf_counter() - t0
         cert.solver["refinements"] = it
@@ -257,7 +265,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         mids = 0.5 * (g[1:] + g[:-1])
         g = np.sort(np.concatenate([g, mids[np.asarray(bad, dtype=int)]]))
         log.info("certificate failed the dense check (margin %.3g); refining to %d spans", worst, g.size)
-    return _with(cert, status="infeasible", _P=None,
+    return _with(cert, status="infeasible", P=None,
                  message=f"the grid conditions were feasible but the dense re-check failed after {refinements} "
                  f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
 
@@ -355,26 +363,50 @@ def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, 
     Returns the worst margin (``< 0``: verified), and with ``_raw`` also the indices of the
     failing intervals. The amplification bound proven is :attr:`Certificate.gamma_proven`.
     """
-    if cert._P is None:
+    if cert.P is None:
         raise InvalidParameterError("certificate", cert.status, "only a solved certificate can be checked",
                                     "check_certificate")
-    worst, bad = DenseCheck(model, cert.grid, cert.rates, cert.acceleration, cert.alpha, dense_spans,
-                            dense_rates)(cert._P)
+    worst, bad = DenseCheck(model, cert.grid, cert.rates, cert.acceleration, cert.decay, dense_spans,
+                            dense_rates)(cert.P)
     return (worst, bad) if _raw else worst
+
+
+@dataclass(frozen=True)
+class DecayRate:
+    """Result of :func:`decay_rate`.
+
+    Attributes
+    ----------
+    status : str
+        ``"certified"`` (``decay`` is proven) or ``"not_certified"`` (not even decay 0 is).
+    decay : float or None
+        The largest certified decay rate found (1/s), to the bisection's tolerance.
+    certificate : Certificate
+        The certificate of ``decay`` (or the failed one at decay 0).
+    """
+
+    status: str
+    decay: float | None
+    certificate: Certificate
+
+    def __iter__(self):
+        """Deprecated tuple unpacking ``decay, certificate = decay_rate(...)``."""
+        warnings.warn("unpacking decay_rate(...) is deprecated; use its .decay and .certificate", DeprecationWarning,
+                      stacklevel=2)
+        return iter((self.decay, self.certificate))
 
 
 def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0, tolerance: float = 0.02,
-               upper: float | None = None) -> tuple[float | None, Certificate | None]:
+               upper: float | None = None) -> DecayRate:
     """Largest certified decay rate ``alpha`` (1/s) for a rate box, by bisection.
 
-    Returns ``(alpha, certificate)``; ``(None, last_result)`` when even ``alpha = 0`` is not
-    certified. ``tolerance`` is relative to ``upper`` (default: the largest frozen
-    ``-Re(lambda)`` bound, ``min over spans of -max Re`` of the frozen eigenvalues).
+    ``tolerance`` is relative to ``upper`` (default: the largest frozen ``-Re(lambda)`` bound,
+    ``min over spans of -max Re`` of the frozen eigenvalues).
     """
     c0 = certify(model, rates, spans, 0.0, gamma, acceleration)
     if not c0.feasible:
-        return None, c0
+        return DecayRate("not_certified", None, c0)
     if upper is None:
         lo_, hi_ = c0.spans
         upper = min(-float(np.max(model.frozen_eigenvalues(L, 0.0).real)) for L in np.linspace(lo_, hi_, 9))
@@ -387,4 +419,4 @@ def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
             lo, best = mid, c
         else:
             hi = mid
-    return lo, best
+    return DecayRate("certified", lo, best)

@@ -71,6 +71,8 @@ class GainCertificate:
         Largest eigenvalue of the (scaled) bounded-real matrix over the dense re-check
         (negative: verified).
     solver : dict
+    P : ndarray (K, N, N) or None
+        The Lyapunov matrices at the grid spans of a feasible bound.
     """
 
     status: str
@@ -85,10 +87,11 @@ class GainCertificate:
     grid: NDArray[np.float64]
     worst_margin: float
     solver: dict = field(default_factory=dict)
-    _P: NDArray[np.float64] | None = field(default=None, repr=False)
+    P: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def feasible(self) -> bool:
+        """``status == "feasible"``."""
         return self.status == "feasible"
 
 

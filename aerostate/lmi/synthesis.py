@@ -1,9 +1,9 @@
 """Gain-scheduled state-feedback synthesis for a morphing wing, certified under bounded morphing rates.
 
-What enters: an open-loop :class:`~aerostate.lmi.lpvmodel.LPVModel`, a rate box, a required
+What enters: an open-loop :class:`~aerostate.lpvmodel.LPVModel`, a rate box, a required
 decay rate and amplification bound, the input to drive, optionally an effort bound. What
 leaves: a :class:`Synthesis` with the gains ``K(L)`` at the grid spans (linear between them),
-the closed loop (:meth:`~aerostate.lmi.LPVModel.with_feedback`) and its certificate, proven
+the closed loop (:meth:`~aerostate.lpvmodel.LPVModel.with_feedback`) and its certificate, proven
 by :func:`aerostate.certify` on that closed loop and re-checked densely like every certificate.
 
 Formulation (docs/control.md). With ``Y(L) = P(L)^-1`` and ``W(L) = K(L) Y(L)``, the
@@ -13,7 +13,7 @@ multiplied by ``Y`` on both sides (``Y (dP/dL) Y = -dY/dL``), becomes the LMI
     A Y + Y A' - B W - W' B' - r dY/dL + 2 alpha Y < 0,     I / gamma <= Y <= I,
 
 affine in ``(Y, W)`` and in ``(r, r^2, a)``: it is imposed at the vertices of the rate triangle
-(:func:`~aerostate.lmi.solver.rate_vertices`), the accelerations ``+-a_max`` and the sample
+(:func:`~aerostate.lmi.rate_vertices`), the accelerations ``+-a_max`` and the sample
 points of a piecewise-affine ``(Y, W)`` on the grid. The gains are ``K_k = W_k Y_k^-1`` at the
 grid spans. Between grid spans ``W Y^-1`` is not linear, so the synthesis LMIs alone prove
 nothing about the implemented (linearly interpolated) ``K``: the closed loop is certified

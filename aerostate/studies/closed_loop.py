@@ -200,7 +200,7 @@ def _design_task(wing, cfg: dict) -> dict:
     if s.closed_loop is not None:
         Ti = np.linalg.inv(model.transform_matrix)
         row["gains_x"] = [(K @ Ti).tolist() for K in s.gains]
-        row["alpha"] = s.certificate.alpha
+        row["alpha"] = s.certificate.decay
         row["gamma_proven"] = s.certificate.gamma_proven
     return {"rows": [row]}
 
@@ -235,7 +235,7 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
                     workers: int = 2, progress: bool | None = None) -> ClosedLoopRun:
     """Compute (or resume) the closed-loop envelope of ``config``, cached in ``out/cases``.
 
-    ``executor`` default: ``workers`` spawned processes (:func:`aerostate.lmi.envelope.sdp_pool`;
+    ``executor`` default: ``workers`` spawned processes (:func:`aerostate.workers.sdp_pool`;
     ``workers`` 1: in this process). Writes ``out/closed_loop.json`` (every record, the design
     and the configuration). Ctrl-C keeps what finished (:class:`~aerostate.errors.Interrupted`).
 

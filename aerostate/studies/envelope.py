@@ -3,13 +3,13 @@
 What enters: an :class:`EnvelopeConfig` (wings as outboard elastic axis and spring stiffness,
 airspeeds or fractions of the lowest frozen flutter speed over the span range, the
 specification, the simulated truth wanted, the LPV model size). What leaves: one
-:class:`~aerostate.lmi.Envelope` per wing (:func:`run_envelopes`), each airspeed's record
+:class:`~aerostate.envelope.Envelope` per wing (:func:`run_envelopes`), each airspeed's record
 cached as ``DIR/cases/<key>.json`` by :func:`aerostate.studies.runner.run_cached`, so an
 interrupted run resumes and a rerun reuses every finished airspeed; the p-k tables behind the
 frozen-time p-k limits (and the lowest frozen flutter speed) are cached the same way.
 
 The airspeeds run on any ``concurrent.futures`` executor (a dask.distributed cluster's, say);
-by default on spawned worker processes (:func:`aerostate.lmi.envelope.sdp_pool`: a *forked*
+by default on spawned worker processes (:func:`aerostate.workers.sdp_pool`: a *forked*
 pool after an SDP solve in the parent can hang).
 """
 
@@ -62,7 +62,7 @@ class EnvelopeConfig:
         Fixed acceleration bound (m/s^2), or the time in which a maneuver reaches its rate (s).
     search_limit, tolerance : float
     truth : tuple of str
-        Simulated limits beside the certificates (:data:`aerostate.lmi.envelope.TRUTHS`).
+        Simulated limits beside the certificates (:data:`aerostate.envelope.TRUTHS`).
     modes, lags, points : int
         LPV model size.
     pk, pk_spans, pk_rates

@@ -170,10 +170,10 @@ for _n in (2, 3, 5):
 
 def _truth_row(V: float) -> dict:
     """Certified limits (one-sided and symmetric), transit, worst searched profile and Floquet limits at ``V``."""
-    from aerostate.lmi import certify, floquet_limit, transit_growth, transit_limit, worst_profile
-    from aerostate.lpvmodel import profile_limit
+    from aerostate.lmi import certify
+    from aerostate.lpvmodel import floquet_limit, profile_limit, transit_growth, transit_limit, worst_profile
     from aerostate.specification import ramp_acceleration
-    from aerostate.lpvmodel import frozen_transient
+    from aerostate.lpvmodel import frozen_transient as frozen_growth
 
     m = aerostate.lpv(FAM, V)
     [r] = aerostate.rate_limits(m, [V], spans=SPANS, simulate=False, **ABS)
@@ -182,13 +182,13 @@ def _truth_row(V: float) -> dict:
     if r.extension_limit is None:
         return out
     amp, dec, t = r.spec.amplification, r.decay, ABS["ramp_time"]
-    for d, sign in (("ext", 1), ("ret", -1)):
-        tl = transit_limit(m, sign, SPANS, dec, amp, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
-        pl = profile_limit(m, sign, SPANS, dec, amp, ramp_time=t, search_limit=TRUTH_LIMIT, tolerance=0.25)
+    for d, sign, name in (("ext", 1, "extension"), ("ret", -1, "retraction")):
+        tl = transit_limit(m, name, SPANS, dec, amp, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
+        pl = profile_limit(m, name, SPANS, dec, amp, ramp_time=t, search_limit=TRUTH_LIMIT, tolerance=0.25)
         out.update({f"transit_{d}": tl.value, f"transit_{d}_status": tl.status,
                     f"profile_{d}": pl.value, f"profile_{d}_status": pl.status,
                     f"transit10_{d}": transit_growth(m, sign * 10.0, SPANS, dec).value / amp,
-                    f"profile10_{d}": worst_profile(m, sign, 10.0, SPANS, dec, ramp_acceleration(10.0, t)).growth / amp})
+                    f"profile10_{d}": worst_profile(m, name, 10.0, SPANS, dec, ramp_acceleration(10.0, t)).growth / amp})
     out["frozen"] = frozen_growth(m, SPANS, dec).value / amp
     fl = floquet_limit(m, SPANS, dec, TRUTH_LIMIT, 0.25, scan=10, low=0.25)
     lo, hi = 0.0, 10.0  # the certified symmetric box (-r, r), by bisection to 0.25 m/s
@@ -294,7 +294,7 @@ number("lpv.flutter.0.13.7.62.pk", fmt="{:.1f}", abs=0.1, slow=True)(lambda: mod
 def quadratic_bound() -> dict:
     """``sqrt(gamma_min)`` of the frozen wing against its worst transient (decay 0.5 1/s), 60-95 % of flutter."""
     from aerostate.lmi.certificate import initial_grid, solve_grid
-    from aerostate.lpvmodel import frozen_transient
+    from aerostate.lpvmodel import frozen_transient as frozen_growth
 
     def compute():
         out = {}
