@@ -58,7 +58,7 @@ def main(quick: bool = False) -> dict:
     def show(lim) -> str:
         if lim.extension_limit is None:
             return lim.status
-        ge = lambda x, st: (">=" if st == "certified to search limit" else "") + f"{x:.2f}"  # noqa: E731
+        ge = lambda x, st: (">=" if st == "certified_to_search_limit" else "") + f"{x:.2f}"  # noqa: E731
         return (f"extension {ge(lim.extension_limit, lim.extension_status)}, retraction "
                 f"{ge(lim.retraction_limit, lim.retraction_status)} m/s")
 

@@ -35,7 +35,7 @@ def test_the_per_airspeed_controller_is_certified_past_flutter_for_at_least_its_
     past = [r for r in run.records if r["speed"] > run.flutter_speed]
     assert past
     for r in past:
-        assert r["open_status"] in ("no stable rate", "frozen not certified")
+        assert r["open_status"] in ("no_stable_rate", "frozen_not_certified")
         assert r["scheduled_synthesis"] == "certified"
         for name in ("extension", "retraction"):
             assert r[f"scheduled_{name}_limit"] >= CFG.design_rate - CFG.tolerance
@@ -62,7 +62,7 @@ def test_an_unstable_fixed_loop_also_grows_in_the_time_varying_wing(run, tmp_pat
     [r] = [r for r in run.records if r["speed"] == max(x["speed"] for x in run.records)]
     if r["fixed_frozen_max_real"] <= 0:
         pytest.skip("the fixed controller still stabilises the frozen loop at the highest airspeed")
-    assert r["fixed_status"] == "no stable rate"
+    assert r["fixed_status"] == "no_stable_rate"
     family = partial(aerostate.asapp, outboard_ea=CFG.wing[0], spring_gj=CFG.wing[1])
     model = aerostate.lpv(family, r["speed"], spans=CFG.spans, modes=CFG.modes, lags=CFG.lags, points=CFG.points)
     Kz = run.design_gains @ model.transform_matrix          # the fixed law in this model's coordinates

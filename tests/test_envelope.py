@@ -31,7 +31,7 @@ def test_pk_limits_of_a_hand_made_table_and_their_lower_bounds():
     out = pk_limits(table, rates, 115.0)       # retraction: V_f = 115 between -5 (110) and 0 (120)
     assert out["retraction"] == pytest.approx(2.5) and out["retraction_status"] == "limited"
     assert out["extension"] == 10.0 and out["extension_status"] == BEYOND   # never: a lower bound
-    assert pk_limits(table, rates, 125.0)["status"] == "no stable rate"
+    assert pk_limits(table, rates, 125.0)["status"] == "no_stable_rate"
 
 
 def test_frozen_limits_say_when_nothing_limits():
@@ -39,7 +39,7 @@ def test_frozen_limits_say_when_nothing_limits():
     fz = frozen_limits(m, SPANS, 0.0, search_limit=5.0, rates=6, span_points=3)
     assert fz["extension"] == 5.0 and fz["extension_status"] == BEYOND
     hot = aerostate.lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
-    assert frozen_limits(hot, (7.3, 7.62))["status"] == "no stable rate"
+    assert frozen_limits(hot, (7.3, 7.62))["status"] == "no_stable_rate"
 
 
 def _closed(V: float):
@@ -70,7 +70,7 @@ def test_envelope_figure_draws_lower_bounds_and_the_spec(tmp_path):
     # at 20 m/s the frozen wing decays at 0.91 1/s only: nothing meets a decay of 1.5 1/s
     env = morphing_envelope(FAM, [20.0, 90.0], spans=SPANS, decay=1.5, amplification=5.0, ramp_time=0.05,
                             search_limit=2.0, tolerance=1.0, pk=False, **QUICK)
-    assert env.rows[0]["status"] == "no stable rate" and env.rows[0]["extension_limit"] is None
+    assert env.rows[0]["status"] == "no_stable_rate" and env.rows[0]["extension_limit"] is None
     assert "full rate reached in 0.05 s" in env.title()
     fig = plot_envelope(env)
     ax = fig.axes[0]
@@ -133,7 +133,7 @@ def test_cli_rate_limits_prints_the_spec_and_lower_bounds(tmp_path, capsys):
     assert main(args + ["--json"]) == 0
     rec = json.loads(capsys.readouterr().out)[0]
     assert rec["ramp_time"] == 0.05 and rec["floquet_status"] and "extension" in rec["extension_statement"]
-    assert rec["simulated_extension_status"] in ("limited", "meets the spec to search limit")
+    assert rec["simulated_extension_status"] in ("limited", "meets_spec_to_search_limit")
 
 
 @pytest.mark.parametrize("extra, flag", [

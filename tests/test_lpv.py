@@ -186,17 +186,17 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
 
 def test_rate_limits_statuses(small):
     [low] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1e3, search_limit=4.0, tolerance=0.5)
-    assert low.status == "certified to search limit" and low.extension_limit == 4.0
+    assert low.status == "certified_to_search_limit" and low.extension_limit == 4.0
     hot = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
     [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
-    assert high.status == "no stable rate" and high.extension_limit is None
+    assert high.status == "no_stable_rate" and high.extension_limit is None
     [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
-    assert tight.status == "frozen not certified" and "raise the amplification bound" in tight.message
+    assert tight.status == "frozen_not_certified" and "raise the amplification bound" in tight.message
     coarse = lpv(FAM, 116.0, modes=2, lags=1, points=3)   # stable at 33 spans, no common P on 3 spans
     [nop] = rate_limits(coarse, [116.0])
-    assert nop.status == "frozen not certified" and nop.frozen_growth < 0
+    assert nop.status == "frozen_not_certified" and nop.frozen_growth < 0
     [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5)
-    assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
+    assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen_not_certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
         rate_limits(small, [100.0])
     with pytest.raises(InvalidParameterError, match="grid="):

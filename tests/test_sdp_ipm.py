@@ -228,13 +228,13 @@ def test_twelve_states_above_flutter_not_certified(twelve):
     p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     s = solve_structured(p)
     assert_agree(s, solve_clarabel(p))
-    assert s.verdict == "not certified"
+    assert s.verdict == "not_certified"
     e = solve_structured(p, stop_above=-MARGIN)
-    assert (e.status, e.verdict) == ("stopped", "not certified")
+    assert (e.status, e.verdict) == ("stopped", "not_certified")
     assert e.dual_bound > -MARGIN and e.iterations < s.iterations
     pg = build_problem(m, (0.0, 5.0), m.grid, 0.0, None, 0.0, margin=MARGIN)
     sg = solve_structured(pg)
-    assert sg.status == "infeasible" and sg.verdict == "not certified", sg.message
+    assert sg.status == "infeasible" and sg.verdict == "not_certified", sg.message
     assert_agree(sg, solve_clarabel(pg))
 
 
@@ -246,9 +246,9 @@ def test_stop_above_gives_the_full_verdict_early(small):
     m = small[100.0]
     p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     full = solve_structured(p)
-    assert full.verdict == "not certified"
+    assert full.verdict == "not_certified"
     e = solve_structured(p, stop_above=-MARGIN)
-    assert (e.status, e.verdict) == ("stopped", "not certified")
+    assert (e.status, e.verdict) == ("stopped", "not_certified")
     assert e.iterations < full.iterations
     assert full.value >= e.dual_bound - BOUND_TOL  # the bound it stopped on is a real lower bound
 
@@ -263,7 +263,7 @@ def test_early_rules_do_not_fire_on_the_other_side(small):
     p = build_problem(m, (0.0, 5.0), m.grid, 0.0, GAMMA, 0.0, margin=MARGIN)
     calls = []
     r = solve_structured(p, accept=lambda P: calls.append(1) or True)
-    assert (r.status, r.verdict) == ("optimal", "not certified")
+    assert (r.status, r.verdict) == ("optimal", "not_certified")
     assert not calls  # never asked: the objective never went below -margin
 
 

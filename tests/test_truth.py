@@ -98,7 +98,7 @@ def test_certificates_lie_below_every_simulated_limit(tight):
     search, tol = 30.0, 1.0
     [lim] = rate_limits(m, [90.0], spans=SPANS, decay=decay, amplification=amp, search_limit=search, tolerance=tol,
                         simulate=True)
-    assert lim.status != "frozen not certified", lim.message
+    assert lim.status != "frozen_not_certified", lim.message
     for d, sign in (("extension", 1), ("retraction", -1)):
         cert, st = lim.limit(d)
         sim = getattr(lim, f"simulated_{d}_limit")

@@ -296,7 +296,7 @@ def _print_limits(records: list[dict], env, run) -> None:
 
     def fmt(x, status: str | None) -> str:
         if x is None:
-            return "none" if status in ("no stable rate", "frozen not certified") else "-"
+            return "none" if status in ("no_stable_rate", "frozen_not_certified") else "-"
         return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
     def pair(r: dict, key: str) -> str:

@@ -16,7 +16,7 @@ For each airspeed :func:`morphing_envelope` gives
   wing flutters".
 
 A frozen-time or simulated limit that nothing reaches within its search is reported as the
-search limit with a status saying so (``"beyond search limit"``): a lower bound, drawn and
+search limit with a status saying so (``"beyond_search_limit"``): a lower bound, drawn and
 printed as such, never a property of the wing. The frozen-time limits say nothing about a
 maneuver (docs/time-varying.md); they are drawn beside the certificate for comparison.
 """
@@ -34,11 +34,10 @@ from numpy.typing import NDArray
 
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
+from ..lpvmodel import lpv
+from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts, spec_words
 from ..stability import flutter
 from ..wing import Wing
-from ..workers import sdp_pool
-from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts, spec_words
-from ..lpvmodel import lpv
 from .limits import RateLimits, rate_limits
 
 __all__ = ["BEYOND", "TRUTHS", "Envelope", "envelope_row", "frozen_limits", "morphing_envelope", "pk_flutter_table",
@@ -47,7 +46,7 @@ __all__ = ["BEYOND", "TRUTHS", "Envelope", "envelope_row", "frozen_limits", "mor
 log = logging.getLogger(__name__)
 
 #: Status of a frozen-time limit that nothing reached within the search: its value is a lower bound.
-BEYOND = "beyond search limit"
+BEYOND = "beyond_search_limit"
 #: The simulated truth an envelope can carry beside the certificates.
 TRUTHS = ("transit", "floquet", "profiles")
 
@@ -59,8 +58,8 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
     Returns ``{"extension": r, "retraction": r, "extension_status": ..., "retraction_status":
     ..., "status": ...}``: the smallest rate magnitude (searched on ``rates`` points up to
     ``search_limit`` and refined linearly) at which ``max Re lambda(A(L, r)) >= -decay`` for
-    some span, status ``"limited"``; the search limit with status ``"beyond search limit"``
-    (a lower bound) when no searched rate reaches it; None and ``"no stable rate"`` when the
+    some span, status ``"limited"``; the search limit with status ``"beyond_search_limit"``
+    (a lower bound) when no searched rate reaches it; None and ``"no_stable_rate"`` when the
     frozen wing already fails at rate 0.
     """
     lo, hi = (model.grid[0], model.grid[-1]) if spans is None else spans
@@ -71,8 +70,8 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
 
     w0 = worst(0.0)
     if w0 >= 0:
-        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
-                "retraction_status": "no stable rate", "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no_stable_rate",
+                "retraction_status": "no_stable_rate", "status": "no_stable_rate"}
     out = {"status": "limited"}
     for name, sign in (("extension", 1.0), ("retraction", -1.0)):
         prev_r, prev_w = 0.0, w0
@@ -105,15 +104,15 @@ def pk_limits(table: NDArray, rates: NDArray, speed: float) -> dict:
     The frozen wing flutters at rate ``r`` when ``min over spans V_f(L, r) <= speed``; the
     limit in each direction is the smallest ``|r|`` where that happens (linear interpolation
     between tabulated rates, status ``"limited"``); the largest tabulated ``|r|`` with status
-    ``"beyond search limit"`` (a lower bound) when never; None (status ``"no stable rate"``)
+    ``"beyond_search_limit"`` (a lower bound) when never; None (status ``"no_stable_rate"``)
     when it does already at rate 0.
     """
     rates = np.asarray(rates, dtype=float)
     vmin = np.nanmin(np.where(np.isnan(table), np.inf, table), axis=0)
     i0 = int(np.argmin(np.abs(rates)))
     if vmin[i0] <= speed:
-        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
-                "retraction_status": "no stable rate", "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no_stable_rate",
+                "retraction_status": "no_stable_rate", "status": "no_stable_rate"}
     out = {"status": "limited"}
     for name, idx in (("extension", range(i0 + 1, rates.size)), ("retraction", range(i0 - 1, -1, -1))):
         prev = i0
@@ -212,7 +211,7 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     ``pk=False``). The specification arguments are those of :func:`aerostate.rate_limits`.
     ``truth`` chooses the simulated limits beside the certificates (:data:`TRUTHS`; the profile
     search costs tens of seconds per airspeed). ``executor`` (any
-    ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: spawned workers; a *forked* pool
+    ``concurrent.futures.Executor``, e.g. :func:`aerostate.workers.sdp_pool`: spawned workers; a *forked* pool
     created after this process solved an SDP can hang) runs the airspeeds in parallel.
     ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates`` flutter solutions over
     ``[-search_limit, search_limit]``). ``spec`` (a :class:`~aerostate.Spec`) states the

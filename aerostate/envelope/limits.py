@@ -4,8 +4,8 @@ What enters: an LPV model (or a wing family, or a callable ``speed -> LPVModel``
 closed loop designed per airspeed) and the specification: decay rate, amplification bound
 and the accelerations a maneuver may use (:mod:`aerostate.specification`), absolute or relative to
 the frozen wing. What leaves: :class:`RateLimits` per airspeed, each limit a proven lower
-bound of the true one, with its status (``"limited"``, ``"certified to search limit"``,
-``"no stable rate"``, ``"frozen not certified"``, ``"solver_failed"``), the statement of what
+bound of the true one, with its status (``"limited"``, ``"certified_to_search_limit"``,
+``"no_stable_rate"``, ``"frozen_not_certified"``, ``"solver_failed"``), the statement of what
 was proven in words, the certificates at the limits and, beside them, the simulated one-way
 transit limits of the same model (:mod:`aerostate.lpvmodel.truth`).
 """
@@ -44,19 +44,19 @@ class RateLimits:
     speed : float
     extension_limit, retraction_limit : float or None
         Largest certified rate (m/s; retraction as a positive number). With status
-        ``"certified to search limit"`` it is the search limit (a lower bound of the true
-        limit); None when nothing is certified (``"no stable rate"``, ``"frozen not
+        ``"certified_to_search_limit"`` it is the search limit (a lower bound of the true
+        limit); None when nothing is certified (``"no_stable_rate"``, ``"frozen not
         certified"``: the frozen wing itself does not meet the specification; plotted at 0).
     extension_status, retraction_status : str
-        ``"limited"`` (bracketed to ``tolerance``), ``"certified to search limit"``,
-        ``"no stable rate"``, ``"frozen not certified"`` or ``"solver_failed"``.
+        ``"limited"`` (bracketed to ``tolerance``), ``"certified_to_search_limit"``,
+        ``"no_stable_rate"``, ``"frozen_not_certified"`` or ``"solver_failed"``.
     status : str
-        ``"no stable rate"`` when a frozen eigenvalue (rate 0, dense spans) has
-        ``Re >= -decay`` somewhere in the span range; ``"frozen not certified"`` when it does not
+        ``"no_stable_rate"`` when a frozen eigenvalue (rate 0, dense spans) has
+        ``Re >= -decay`` somewhere in the span range; ``"frozen_not_certified"`` when it does not
         but no Lyapunov matrix within ``gamma`` proves the frozen wing; ``"certified to search
         limit"`` when both directions are; ``"limited"`` when at least one limit was found;
         ``"solver_failed"`` when the frozen-wing solve failed. A failed solve during the search
-        counts as "not certified" (the limit stays a proven lower bound): ``solver_failures``
+        counts as "not_certified" (the limit stays a proven lower bound): ``solver_failures``
         counts them and ``message`` lists them.
     decay, gamma : float
         The specification used (1/s; ``I <= P <= gamma I``: amplification ``sqrt(gamma)``).
@@ -73,8 +73,8 @@ class RateLimits:
     simulated_extension_limit, simulated_retraction_limit : float or None
         The simulated one-way limits: the smallest constant rate whose transit through the
         span range breaks the specification (``max_t |Phi(t, 0)| e^{decay t} > sqrt(gamma)``,
-        :func:`aerostate.lpvmodel.transit_limit`); the search limit with status ``"meets the
-        spec to search limit"``; None when not computed.
+        :func:`aerostate.lpvmodel.transit_limit`); the search limit with status
+        ``"meets_spec_to_search_limit"``; None when not computed.
     simulated_extension_status, simulated_retraction_status : str
     certificates : dict
         ``"extension"``/``"retraction"`` -> the certificate at the reported limit.
@@ -108,8 +108,8 @@ class RateLimits:
     spec: Spec | None = field(default=None, repr=False)
     simulated_extension_limit: float | None = None
     simulated_retraction_limit: float | None = None
-    simulated_extension_status: str = "not computed"
-    simulated_retraction_status: str = "not computed"
+    simulated_extension_status: str = "not_computed"
+    simulated_retraction_status: str = "not_computed"
     simulation_time: float = 0.0
 
     @property
@@ -189,7 +189,7 @@ def _limit(model, sign: int, spec: Spec, tolerance, search_limit, counter, froze
 
     top = run(search_limit)
     if top.feasible:
-        return float(search_limit), "certified to search limit", top
+        return float(search_limit), "certified_to_search_limit", top
     lo, hi = 0.0, float(search_limit)
     f_lo, f_hi = _score(frozen), _score(top)
     best, side = frozen, 0
@@ -289,7 +289,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     >>> [r] = rate_limits(fam, [90.0], spans=(6.096, 6.6), gamma=1e3, search_limit=2.0, tolerance=0.5,
     ...                   modes=2, lags=1, points=3, simulate=False)
     >>> r.status
-    'certified to search limit'
+    'certified_to_search_limit'
     """
     from ..lpvmodel import lpv  # the family path builds one model per airspeed
 
@@ -395,7 +395,7 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
                     note="; ".join(notes))
 
     if worst_re >= -decay and not (relative_decay and worst_re < 0):
-        return spec(s["gamma"] or np.nan), worst_re, None, None, "no stable rate"
+        return spec(s["gamma"] or np.nan), worst_re, None, None, "no_stable_rate"
     g0 = None
     if s["gamma"] is None:
         # the smallest bound on the grid (one SDP); the certificate at gamma_factor times it is then
@@ -408,7 +408,7 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
             counter[0] += 1  # classify with the (always feasible) margin form at a generous bound
             big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"])
             if not big.feasible:
-                st = "solver_failed" if big.status == "solver_failed" else "frozen not certified"
+                st = "solver_failed" if big.status == "solver_failed" else "frozen_not_certified"
                 return spec(np.nan), worst_re, None, big, st
             g0 = big.gamma_proven
         gamma = s["gamma_factor"] * max(g0, 1.0)
@@ -419,7 +419,7 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"])
     if not frozen.feasible:
         return spec(gamma), worst_re, g0, frozen, "solver_failed" if frozen.status == "solver_failed" else \
-            "frozen not certified"
+            "frozen_not_certified"
     return spec(gamma), worst_re, g0, frozen, ""
 
 
@@ -436,7 +436,7 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     gamma = None if not np.isfinite(spec.gamma) else spec.gamma
     if why:
         msg = (f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -{spec.decay:.3g} somewhere in "
-               f"[{spans[0]:g}, {spans[1]:g}] m" if why == "no stable rate" else
+               f"[{spans[0]:g}, {spans[1]:g}] m" if why == "no_stable_rate" else
                f"the frozen wing is stable (max Re {worst_re:.4g} 1/s) but no P with I <= P <= "
                f"{spec.gamma:g} I proves it on this grid (raise the amplification bound). "
                + (frozen.message if frozen is not None else ""))
@@ -451,7 +451,7 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
         (ext, ext_st, ext_c, n1, f1), (ret, ret_st, ret_c, n2, f2) = (_search_direction(sign, *args) for sign in (+1, -1))
     counter[0] += n1 + n2
     failures = f1 + f2
-    status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
+    status = "certified_to_search_limit" if {ext_st, ret_st} == {"certified_to_search_limit"} else "limited"
     cd = None
     if decay_box is not None:
         cd = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box)))).decay

@@ -18,11 +18,11 @@ The names that lived here before the split (``aerostate.lmi.lpv``, ``aerostate.l
 import importlib
 import warnings
 
+from ..specification import Spec, ramp_acceleration
 from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, DecayRate, certify, check_certificate, decay_rate
 from .formulation import build_problem, rate_vertices, sample_points
 from .gain import GainCertificate, l2_gain
 from .solver import SDPSolution, solve_sdp
-from ..specification import Spec, ramp_acceleration
 from .synthesis import Synthesis, synthesize
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "GainCertificate", "SDPSolution", "Spec", "Synthesis",

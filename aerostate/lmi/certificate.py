@@ -37,7 +37,6 @@ import time
 import warnings
 from dataclasses import dataclass, field, replace
 
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -45,11 +44,11 @@ from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear, piecewise_linear_slope
 from ..lpvmodel import LPVModel
+from ..specification import Spec, describe_maneuvers, from_spec
 from .box import initial_grid, validate_box
 from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
 from .solver import SOLVERS, SDPSolution, solve_sdp
-from ..specification import Spec, describe_maneuvers, from_spec
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "certificate_of", "certify",
            "check_certificate", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",

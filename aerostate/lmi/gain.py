@@ -36,10 +36,10 @@ from numpy.typing import NDArray
 
 from ..checks import integer
 from ..errors import InvalidParameterError
-from .box import initial_grid, validate_box
 from ..lpvmodel import LPVModel
 from ..lti.hinf import hinf_norm
 from ..sdp import clarabel_solve
+from .box import initial_grid, validate_box
 from .formulation import rate_vertices, sample_points
 
 __all__ = ["GainCertificate", "l2_gain"]

@@ -40,11 +40,11 @@ from numpy.typing import NDArray
 from ..checks import real
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear
-from ..specification import Spec
-from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
 from ..lpvmodel import LPVModel
 from ..lpvmodel.feedback import input_columns
 from ..sdp import clarabel_solve
+from ..specification import Spec
+from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
 from .formulation import rate_vertices, sample_points
 
 __all__ = ["Synthesis", "synthesize"]
@@ -60,7 +60,7 @@ class Synthesis:
     ----------
     status : str
         ``"certified"`` (the synthesis LMIs were feasible and the closed loop with the
-        interpolated gains passed :func:`aerostate.certify`), ``"not certified"`` (the
+        interpolated gains passed :func:`aerostate.certify`), ``"not_certified"`` (the
         synthesis was feasible, the closed-loop certificate was not: see ``certificate``),
         ``"infeasible"`` (no gain of this form meets the specification) or ``"solver_failed"``.
     message : str
@@ -279,7 +279,7 @@ def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info
     if cert.feasible:
         st, msg = "certified", ""
     else:
-        st = "not certified"
+        st = "not_certified"
         msg = (f"the synthesis LMIs were feasible but the closed loop with the interpolated gains was not certified "
                f"({cert.status}: {cert.message}); refine the LPV grid (points=) or relax the specification")
     log.info("synthesis: %s, effort bound %.4g, %d LMIs", st, bound, info["lmis"])

@@ -17,8 +17,17 @@ from .build import lpv
 from .feedback import DynamicFeedback, StateFeedback, with_feedback
 from .model import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, GridInterpolant, LPVModel
 from .profiles import Profile, profile_limit, worst_profile
-from .truth import (DIRECTIONS, Growth, Limit, Multipliers, floquet_limit, floquet_multipliers, frozen_transient,
-                    transit_growth, transit_limit)
+from .truth import (
+                    DIRECTIONS,
+                    Growth,
+                    Limit,
+                    Multipliers,
+                    floquet_limit,
+                    floquet_multipliers,
+                    frozen_transient,
+                    transit_growth,
+                    transit_limit,
+)
 
 __all__ = ["DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "DIRECTIONS", "DynamicFeedback", "GridInterpolant", "Growth",
            "LPVModel", "Limit", "Multipliers", "Profile", "StateFeedback", "floquet_limit", "floquet_multipliers",

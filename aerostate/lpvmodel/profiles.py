@@ -27,9 +27,9 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from ..checks import integer, real, reals
+from ..specification import Spec, from_spec
 from ..threads import blas_threads
 from ..timedomain.integrators import transition_matrix
-from ..specification import Spec, from_spec
 from .truth import Limit, check_spec, direction_sign, scan_limit, segment_system, span_range, truth_shortcuts
 
 __all__ = ["DWELLS", "Profile", "profile_limit", "worst_profile"]

@@ -84,7 +84,7 @@ class Limit:
     Attributes
     ----------
     status : str
-        ``"limited"`` (bracketed to ``tolerance``) or ``"meets the spec to search limit"`` (no
+        ``"limited"`` (bracketed to ``tolerance``) or ``"meets_spec_to_search_limit"`` (no
         searched rate up to the search limit broke it: ``value`` is the search limit, a
         lower bound of this limit).
     value : float
@@ -266,7 +266,7 @@ def scan_limit(growth_at, amplification: float, search_limit: float, tolerance: 
                     lo = mid
             return Limit("limited", lo, hi, tuple(evals))
         lo = float(r)
-    return Limit("meets the spec to search limit", float(search_limit), None, tuple(evals))
+    return Limit("meets_spec_to_search_limit", float(search_limit), None, tuple(evals))
 
 
 def transit_limit(model, direction: str, spans=None, decay: float = 0.0, amplification: float = np.inf,

@@ -280,7 +280,7 @@ def plot_envelope(envelope: "Envelope", path: str | Path | None = None, title: s
     for name, sign, color in (("extension", 1.0, "C0"), ("retraction", -1.0, "C3")):
         y, st = get(f"{name}_limit")
         none = np.isnan(y)
-        capped = st == "certified to search limit"
+        capped = st == "certified_to_search_limit"
         ax.plot(V, sign * np.where(none, 0.0, y), "-", color=color, lw=1.6, label=f"certified {name}")
         ax.plot(V[~capped & ~none], sign * y[~capped & ~none], "o", color=color, ms=5)
         ax.plot(V[capped], sign * y[capped], "^" if sign > 0 else "v", color=color, mfc="none", ms=7,
@@ -345,7 +345,7 @@ def plot_closed_loop_envelope(run: "ClosedLoopRun", path: str | Path | None = No
             y = np.array([np.nan if r.get(f"{prefix}_{name}_limit") is None else r[f"{prefix}_{name}_limit"]
                           for r in rows], dtype=float)
             st = np.array([str(r.get(f"{prefix}_{name}_status", "")) for r in rows])
-            none, capped = np.isnan(y), st == "certified to search limit"
+            none, capped = np.isnan(y), st == "certified_to_search_limit"
             Vs = V + shift                     # a small offset keeps coinciding markers apart
             ax.plot(Vs, sign * np.where(none, 0.0, y), "-", color=color, lw=1.4,
                     label=what if sign > 0 else None)

@@ -254,7 +254,7 @@ REPORT_LPV = {"wings": ((0.33, 1.0), (0.13, 0.01)),
 def _fmt_limit(x, status) -> str:
     """A limit for the tables: '>=' marks a lower bound (nothing limited up to the search limit), 'none' no rate."""
     if x is None:
-        return "none" if status in ("no stable rate", "frozen not certified") else "-"
+        return "none" if status in ("no_stable_rate", "frozen_not_certified") else "-"
     return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
 

@@ -24,8 +24,17 @@ from numpy.typing import NDArray
 from ..errors import InvalidParameterError
 from ..threads import blas_threads
 from .kernel import Factor, Kernel, max_step, scaling, sym
-from .problem import (SHIFTS, STALL, TINY_STEP, SDPProblem, SDPResult, all_blocks, primal_residual,
-                      rigorous_dual_bound, verdict_of)
+from .problem import (
+    SHIFTS,
+    STALL,
+    TINY_STEP,
+    SDPProblem,
+    SDPResult,
+    all_blocks,
+    primal_residual,
+    rigorous_dual_bound,
+    verdict_of,
+)
 
 __all__ = ["solve_structured"]
 
@@ -62,7 +71,7 @@ def solve_structured(problem: SDPProblem, *, max_iterations: int = 100, feastol:
         residual below ``accept_residual``; True stops with verdict ``"certified"`` (the caller's
         own check, e.g. the dense eigenvalue re-check, is what proves it).
     stop_above : float, optional
-        Stop with verdict ``"not certified"`` as soon as the proven dual lower bound on the
+        Stop with verdict ``"not_certified"`` as soon as the proven dual lower bound on the
         objective exceeds this (e.g. ``-margin``).
     accept_residual : float
         See ``accept``.
@@ -285,7 +294,7 @@ def _stop(problem: SDPProblem, run: _Run, pt: _Point, r: dict, feastol: float, a
         # the residuals grew again: the Newton directions lost accuracy near a degenerate optimum
         return run.best_result(f"stopped at iteration {it}: the primal residual grew to {pres:.1e}")
     if stop_above is not None and run.best_bound > stop_above:
-        return run.result("stopped", "not certified", np.nan, None,
+        return run.result("stopped", "not_certified", np.nan, None,
                           f"dual bound {run.best_bound:.6g} > {stop_above:.6g} after {it} iterations", pres, gap_abs)
     if accept is not None and pcost < -problem.margin and pres <= accept_residual:
         P_now = run.P_of(pt.x / pt.tau)
@@ -305,7 +314,7 @@ def _rays(problem: SDPProblem, run: _Run, r: dict, feastol: float) -> SDPResult 
                               f"a dual ray (residual {pinf:.2e}, iteration {it}) in the margin form, which is "
                               f"always feasible: numerical breakdown or malformed data", pres, gap_abs)
         if pinf <= feastol:
-            return run.result("infeasible", "not certified", np.nan, None,
+            return run.result("infeasible", "not_certified", np.nan, None,
                               f"primal infeasible: a dual ray with residual {pinf:.2e} (iteration {it})", pres, gap_abs)
     if r["cx"] < 0:
         dinf = float(np.max(np.linalg.norm(r["Gx"] + r["s"], axis=(1, 2)) / (1 + run.K.hnorm))) / (-r["cx"])

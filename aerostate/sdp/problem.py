@@ -232,7 +232,7 @@ class SDPResult:
         the conditions), ``"failed"`` (no reliable answer: see ``message``) or ``"stopped"``
         (an early termination settled the verdict).
     verdict : str or None
-        ``"certified"`` / ``"not certified"``: margin form, optimal ``s < -margin`` or an
+        ``"certified"`` / ``"not_certified"``: margin form, optimal ``s < -margin`` or an
         early stop (``accept`` passed, resp. the dual bound exceeded ``stop_above``); gamma
         form, optimal (``value`` is the smallest bound) resp. infeasible or stopped above
         ``stop_above``. None when failed.
@@ -348,7 +348,7 @@ def rigorous_dual_bound(problem: SDPProblem, idx: NDArray, C: NDArray, E: NDArra
 
 def verdict_of(problem: SDPProblem, value: float) -> str:
     if problem.form == "margin":
-        return "certified" if value < -problem.margin else "not certified"
+        return "certified" if value < -problem.margin else "not_certified"
     return "certified"
 
 

@@ -12,8 +12,17 @@ import warnings
 import numpy as np
 
 from ..errors import InvalidParameterError
-from .problem import (SDPProblem, SDPResult, adjoint_P, all_blocks, rigorous_dual_bound, primal_residual, smat, svec_index,
-                  verdict_of)
+from .problem import (
+    SDPProblem,
+    SDPResult,
+    adjoint_P,
+    all_blocks,
+    primal_residual,
+    rigorous_dual_bound,
+    smat,
+    svec_index,
+    verdict_of,
+)
 
 __all__ = ["CLARABEL_SETTINGS", "clarabel_solve", "solve_clarabel"]
 
@@ -106,7 +115,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     iters = int(getattr(prob.solver_stats, "num_iters", 0) or 0)
     wall = time.perf_counter() - t0
     if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        return SDPResult("infeasible", "not certified", np.nan, None, np.inf, iters, wall,
+        return SDPResult("infeasible", "not_certified", np.nan, None, np.inf, iters, wall,
                          f"Clarabel status {st}", "clarabel")
     if st not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or p.value is None or s.value is None:
         return SDPResult("failed", None, np.nan, None, -np.inf, iters, wall, f"Clarabel status {st}", "clarabel")

@@ -49,7 +49,7 @@ __all__ = ["CLOSED_LOOP_VERSION", "ClosedLoopConfig", "ClosedLoopRun", "run_clos
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-CLOSED_LOOP_VERSION = 1
+CLOSED_LOOP_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -245,7 +245,7 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
     >>> cfg = ClosedLoopConfig(fractions=(1.2,), modes=2, lags=1, points=3)
     >>> run = run_closed_loop("out/closed-loop", cfg, workers=1)       # doctest: +SKIP
     >>> r = run.records[0]; r["open_status"], r["scheduled_extension_status"]   # doctest: +SKIP
-    ('no stable rate', 'certified to search limit')
+    ('no_stable_rate', 'certified_to_search_limit')
     """
     cfg = config or ClosedLoopConfig()
     out = Path(out)

@@ -39,7 +39,7 @@ __all__ = ["ENVELOPE_VERSION", "EnvelopeConfig", "EnvelopeRun", "lowest_flutter_
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-ENVELOPE_VERSION = 1
+ENVELOPE_VERSION = 2
 
 
 @dataclass(frozen=True)

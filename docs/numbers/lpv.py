@@ -201,7 +201,7 @@ def _truth_row(V: float) -> dict:
         else:
             hi = mid
     out.update(floquet=fl.value, floquet_status=fl.status, symmetric=lo, symmetric_status="limited" if lo < 10 else
-               "certified to search limit")
+               "certified_to_search_limit")
     return out
 
 
