@@ -22,11 +22,12 @@ from ..specification import Spec, ramp_acceleration
 from .certificate import DEFAULT_DECAY, DEFAULT_GAMMA, Certificate, DecayRate, certify, check_certificate, decay_rate
 from .formulation import build_problem, rate_vertices, sample_points
 from .gain import GainCertificate, l2_gain
+from .proof import Proof, prove
 from .solver import SDPSolution, solve_sdp
 from .synthesis import Synthesis, synthesize
 
-__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "GainCertificate", "SDPSolution", "Spec", "Synthesis",
-           "build_problem", "certify", "check_certificate", "decay_rate", "l2_gain", "ramp_acceleration",
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "GainCertificate", "Proof", "SDPSolution", "Spec", "Synthesis",
+           "build_problem", "certify", "check_certificate", "decay_rate", "l2_gain", "prove", "ramp_acceleration",
            "rate_vertices", "sample_points", "solve_sdp", "synthesize"]
 
 #: Names moved out of ``aerostate.lmi``: old name -> (module, new name).

@@ -48,6 +48,7 @@ from ..specification import Spec, describe_maneuvers, from_spec
 from .box import initial_grid, validate_box
 from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
+from .proof import Proof, prove, proven_decay
 from .solver import SOLVERS, SDPSolution, solve_sdp
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "certificate_of", "certify",
@@ -87,8 +88,17 @@ class Certificate:
         amplification bound the Lyapunov matrix actually proves, ``|z(t)|^2 <= gamma_proven
         exp(-2 alpha t) |z(0)|^2``.
     worst_margin : float
-        Largest eigenvalue of ``(A'P + PA + r dP/dL + 2 alpha P) / omega_ref`` over the dense
-        re-check (negative: verified); NaN when there was nothing to check.
+        An upper bound of the largest eigenvalue of ``(A'P + PA + r dP/dL + 2 alpha P) / omega_ref``
+        over the whole box, spans between the samples included (:mod:`aerostate.lmi.proof`; negative:
+        proven); the largest sampled value when the model's form does not allow a proof
+        (``proof == "sampled_only"``); NaN when there was nothing to check.
+    proof : str
+        ``"proven"`` (the LMI holds at every span, rate and acceleration of the box),
+        ``"sampled_only"`` (a feedback of unknown span dependence: checked at the dense samples
+        only), ``"not_proven"`` or ``"none"`` (nothing to check).
+    decay_proven : float
+        The decay rate actually proven (1/s): the one asked for when feasible; when the proof did
+        not close, the smaller rate the bound still proves (negative: none). NaN when unknown.
     solver : dict
         Solver name, status, solve time, problem size, refinements.
     """
@@ -105,6 +115,8 @@ class Certificate:
     solver: dict
     P: NDArray[np.float64] | None = field(default=None, repr=False)
     gamma_proven: float = np.nan
+    proof: str = "none"
+    decay_proven: float = np.nan
 
     @property
     def feasible(self) -> bool:
@@ -241,19 +253,19 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     cert = None
     for it in range(int(refinements) + 1):
         t0 = time.perf_counter()
-        check = DenseCheck(model, g, rates, acceleration, decay, dense_spans, dense_rates)
+        check = _Verifier(model, g, rates, acceleration, decay, dense_spans, dense_rates)
         accept = None
         if early and gamma is not None and solver == "structured":
             def accept(P: NDArray, check=check) -> bool:
                 ev = np.linalg.eigvalsh(P)
-                return bool(ev[:, 0].min() > 0 and ev[:, -1].max() <= gamma * ev[:, 0].min()
-                            and check(P)[0] < 0)
+                return bool(ev[:, 0].min() > 0 and ev[:, -1].max() <= gamma * ev[:, 0].min() and check(P)[0] < 0)
         cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin, solver=solver, accept=accept,
                           stop_above=-margin if accept is not None else None)
         if cert.status == "feasible":
             worst, bad = check(cert.P)
             ev = np.linalg.eigvalsh(cert.P)  # lambda_max is convex, lambda_min concave: extremes at nodes
-            cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()))
+            cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()),
+                         proof=check.proof_status, decay_proven=decay if worst < 0 else np.nan)
         total += time.perf_counter() - t0
         cert.solver["refinements"] = it
         cert.solver["total_time"] = total
@@ -263,10 +275,43 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
             break
         mids = 0.5 * (g[1:] + g[:-1])
         g = np.sort(np.concatenate([g, mids[np.asarray(bad, dtype=int)]]))
-        log.info("certificate failed the dense check (margin %.3g); refining to %d spans", worst, g.size)
-    return _with(cert, status="infeasible", P=None,
-                 message=f"the grid conditions were feasible but the dense re-check failed after {refinements} "
-                 f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
+        log.info("certificate not proven between its samples (bound %.3g); refining to %d spans", worst, g.size)
+    tight = check.tight(cert.P)
+    decay_proven = proven_decay(model, g, cert.P, rates, acceleration, decay) if check.proof_status != "sampled_only" \
+        else np.nan
+    cert = _with(cert, decay_proven=decay_proven)
+    words = (f"it proves decay {decay_proven:.4g} 1/s only (asked {decay:g})" if decay_proven >= 0 else
+             "it proves no decay" if np.isfinite(decay_proven) or decay_proven < 0 else "")
+    return _with(cert, status="infeasible",
+                 message=f"the grid conditions were feasible but the LMI is not proven between the samples after "
+                 f"{refinements} refinements (bound {tight.bound:.3g} > 0; largest sampled {tight.sampled:.3g}): "
+                 f"not a certificate of the specification; {words}")
+
+
+class _Verifier:
+    """The certificate's check on one grid: the dense sample (:class:`DenseCheck`) first, then the
+    proof between samples (:func:`aerostate.lmi.proof.prove`) when the model's span dependence is a
+    known polynomial. Returns ``(bound, failing intervals)`` like :class:`DenseCheck`."""
+
+    def __init__(self, model, g, rates, acceleration, decay, dense_spans, dense_rates) -> None:
+        self.dense = DenseCheck(model, g, rates, acceleration, decay, dense_spans, dense_rates)
+        self.args = (model, g, rates, acceleration, decay)
+        self.proof_status = "none"
+
+    def __call__(self, P: NDArray) -> tuple[float, list[int]]:
+        worst, bad = self.dense(P)
+        if worst >= 0:
+            self.proof_status = "not_proven"
+            return worst, bad
+        proof = prove(*self.args[:2], P, *self.args[2:])
+        self.proof_status = "sampled_only" if proof.status == "unknown_form" else proof.status
+        if proof.status == "unknown_form":
+            return worst, bad
+        return proof.bound, list(proof.failing)
+
+    def tight(self, P: NDArray) -> Proof:
+        """The tight bound of ``P`` (every piece refined) for the decay it proves."""
+        return prove(*self.args[:2], P, *self.args[2:], tight=True)
 
 
 def spec_shortcuts(spec: Spec | None, where: str, rates, spans, decay, gamma, acceleration) -> tuple:

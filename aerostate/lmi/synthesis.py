@@ -39,9 +39,8 @@ from numpy.typing import NDArray
 
 from ..checks import real
 from ..errors import InvalidParameterError
-from ..interpolation import piecewise_linear
 from ..lpvmodel import LPVModel
-from ..lpvmodel.feedback import input_columns
+from ..lpvmodel.feedback import PiecewiseLinearGain, input_columns
 from ..sdp import clarabel_solve
 from ..specification import Spec
 from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
@@ -268,10 +267,7 @@ def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info
     if g.size == model.grid.size and np.allclose(g, model.grid):
         closed = model.with_feedback(K, input=names)
     else:   # a sub-range of the model: gains on the synthesis grid, linear between (held outside)
-        def gain(L: float, K=K, g=g) -> NDArray:
-            return piecewise_linear(g, K, float(np.clip(L, g[0], g[-1])))
-
-        closed = model.with_feedback(gain, input=names)
+        closed = model.with_feedback(PiecewiseLinearGain(g, K), input=names)
     opts = dict(options)
     opts.setdefault("spans", (float(g[0]), float(g[-1])))
     cert = certify(closed, rates=spec["rates"], decay=spec["decay"], gamma=spec["gamma"],

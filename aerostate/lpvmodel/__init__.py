@@ -14,7 +14,7 @@ model (a subpackage of that name would shadow it).
 """
 
 from .build import lpv
-from .feedback import DynamicFeedback, StateFeedback, with_feedback
+from .feedback import DynamicFeedback, PiecewiseLinearGain, StateFeedback, with_feedback
 from .model import DEFAULT_LPV_LAGS, DEFAULT_LPV_MODES, GridInterpolant, LPVModel
 from .profiles import Profile, profile_limit, worst_profile
 from .truth import (
@@ -30,6 +30,6 @@ from .truth import (
 )
 
 __all__ = ["DEFAULT_LPV_LAGS", "DEFAULT_LPV_MODES", "DIRECTIONS", "DynamicFeedback", "GridInterpolant", "Growth",
-           "LPVModel", "Limit", "Multipliers", "Profile", "StateFeedback", "floquet_limit", "floquet_multipliers",
+           "LPVModel", "Limit", "Multipliers", "PiecewiseLinearGain", "Profile", "StateFeedback", "floquet_limit", "floquet_multipliers",
            "frozen_transient", "lpv", "profile_limit", "transit_growth", "transit_limit", "with_feedback",
            "worst_profile"]

@@ -46,7 +46,8 @@ from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear
 from ..lti.closed_loop import output_feedback, state_feedback
 
-__all__ = ["DynamicFeedback", "OpenLoop", "StateFeedback", "input_columns", "with_feedback"]
+__all__ = ["DynamicFeedback", "OpenLoop", "PiecewiseLinearGain", "StateFeedback", "input_columns", "merge_knots",
+           "with_feedback"]
 
 
 class OpenLoop(Protocol):
@@ -79,14 +80,49 @@ def input_columns(model: OpenLoop, input: str | Sequence[str], where: str = "wit
     return tuple(model.inputs.index(n) for n in names)
 
 
+@dataclass(frozen=True, eq=False)
+class PiecewiseLinearGain:
+    """Gains ``K_k`` on the spans ``grid``, linear between them and held at the ends: a callable
+    ``span -> K`` whose form a proof can use (knots and polynomial degree 1)."""
+
+    grid: NDArray[np.float64]
+    values: NDArray[np.float64]
+
+    knots = property(lambda self: self.grid)
+    degree = 1
+
+    def __call__(self, span: float) -> NDArray[np.float64]:
+        return piecewise_linear(self.grid, self.values, float(np.clip(span, self.grid[0], self.grid[-1])))
+
+
+def merge_knots(*knots: NDArray | None) -> NDArray[np.float64]:
+    """The sorted union of knot arrays (None skipped)."""
+    arrays = [np.asarray(k, dtype=float) for k in knots if k is not None]
+    return np.unique(np.concatenate(arrays)) if arrays else np.zeros(0)
+
+
 @dataclass(frozen=True)
 class StateFeedback:
-    """``u = -K(L) z`` on the inputs ``columns`` of an open-loop model (see the module docstring)."""
+    """``u = -K(L) z`` on the inputs ``columns`` of an open-loop model (see the module docstring).
+
+    ``gain_knots`` and ``gain_degree`` describe the gain's span dependence (a polynomial of that
+    degree between knots; None: unknown, e.g. a user's callable) for :meth:`polynomial`.
+    """
 
     open_loop: OpenLoop = field(repr=False)
     columns: tuple[int, ...]
     gain: Callable[[float], NDArray[np.float64]] = field(repr=False)
     description: str = ""
+    gain_knots: NDArray[np.float64] | None = field(default=None, repr=False)
+    gain_degree: int | None = None
+
+    def polynomial(self) -> tuple[NDArray[np.float64], int | None]:
+        """``(knots, degree)``: between knots ``A_cl = A - B_u K`` is a polynomial in the span of at
+        most this degree (None: unknown)."""
+        knots, degree = self.open_loop.source.polynomial()
+        if degree is None or self.gain_degree is None:
+            return knots, None
+        return merge_knots(knots, self.gain_knots), degree + self.gain_degree
 
     def K(self, span: float) -> NDArray[np.float64]:
         """The gain ``(m, N)`` at ``span`` in the LPV coordinates (zeros on the gust-filter states)."""
@@ -120,6 +156,15 @@ class DynamicFeedback:
     matrices: Callable[[float], tuple[NDArray, NDArray, NDArray, NDArray]] = field(repr=False)
     order: int
     description: str = ""
+    controller_degree: int = 0
+
+    def polynomial(self) -> tuple[NDArray[np.float64], int | None]:
+        """``(knots, degree)`` of the closed loop's span dependence (``B_u D_c C_y``: twice the open
+        loop's degree plus the controller's)."""
+        knots, degree = self.open_loop.source.polynomial()
+        if degree is None:
+            return knots, None
+        return merge_knots(knots, self.open_loop.grid), 2 * degree + self.controller_degree
 
     def permutation(self) -> NDArray[np.int64]:
         """Closed-loop state order ``[z_free, xc, z_gust]`` as indices into ``[z, xc]``."""
@@ -151,8 +196,9 @@ class DynamicFeedback:
         return np.vstack([C, U])[:, self.permutation()]
 
 
-def _state_gain(model: OpenLoop, controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
-    """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f)."""
+def _state_gain(model: OpenLoop, controller: Any, m: int) -> tuple[Callable[[float], NDArray], str, Any, Any]:
+    """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f),
+    its description, and its knots and polynomial degree between them (None: unknown)."""
     N, f = model.size, model.free_states
 
     def pad(K: NDArray, where: str) -> NDArray:
@@ -164,9 +210,13 @@ def _state_gain(model: OpenLoop, controller: Any, m: int) -> tuple[Callable[[flo
                                         f"shape ({m}, {f}) (free states) or ({m}, {N}) {where}", "with_feedback")
         return K
 
+    if isinstance(controller, PiecewiseLinearGain):
+        gains = np.stack([pad(k, "per grid span") for k in controller.values])
+        fn = PiecewiseLinearGain(controller.grid, gains)
+        return fn, f"gains on {controller.grid.size} spans, linear between them", fn.knots, 1
     if callable(controller):
         pad(controller(float(model.grid[0])), "at every span")
-        return (lambda L: pad(controller(float(L)), "at every span")), "K(span) given as a function"
+        return (lambda L: pad(controller(float(L)), "at every span")), "K(span) given as a function", None, None
     K = _real_array(controller)
     grid_of_rows = K.ndim == 2 and m == 1 and K.shape[0] == model.grid.size > 1     # (K spans, N) for one input
     if K.ndim == 3 or grid_of_rows:
@@ -175,11 +225,10 @@ def _state_gain(model: OpenLoop, controller: Any, m: int) -> tuple[Callable[[flo
         if K.shape[0] != model.grid.size:
             raise InvalidParameterError("controller", f"shape {K.shape}", f"gains on the grid need one per grid span "
                                         f"({model.grid.size})", "with_feedback")
-        gains = np.stack([pad(k, "per grid span") for k in K])
-        grid = model.grid
-        return (lambda L: piecewise_linear(grid, gains, L)), f"gains on the {grid.size} grid spans, linear between them"
+        fn = PiecewiseLinearGain(model.grid, np.stack([pad(k, "per grid span") for k in K]))
+        return fn, f"gains on the {model.grid.size} grid spans, linear between them", fn.knots, 1
     Kc = pad(K, "")
-    return (lambda L: Kc), "a constant gain"
+    return (lambda L: Kc), "a constant gain", None, 0
 
 
 def _dynamic(model: OpenLoop, controller: Any, m: int, p: int):
@@ -206,13 +255,13 @@ def _dynamic(model: OpenLoop, controller: Any, m: int, p: int):
                                     "the same state dimension (and coordinates)", "with_feedback")
     grid = model.grid
     if len(mats) == 1:
-        return (lambda L: mats[0]), mats[0][0].shape[0], "one LTI controller"
+        return (lambda L: mats[0]), mats[0][0].shape[0], "one LTI controller", 0
     stacks = tuple(np.stack([mm[i] for mm in mats]) for i in range(4))
 
     def at(L: float):
         return tuple(piecewise_linear(grid, x, L) for x in stacks)
 
-    return at, mats[0][0].shape[0], f"controllers on the {grid.size} grid spans, linear between them"
+    return at, mats[0][0].shape[0], f"controllers on the {grid.size} grid spans, linear between them", 1
 
 
 def _real_array(K: Any) -> NDArray[np.float64]:
@@ -276,8 +325,8 @@ def with_feedback(model: Any, controller: Any, input: str | Sequence[str] = "tor
         if bad:
             raise InvalidParameterError("measurements", bad, f"choose from {list(model.outputs)}", "with_feedback")
         rows = tuple(model.outputs.index(y) for y in measurements)
-        mats, nc, desc = _dynamic(model, controller, m, len(rows))
-        fb = DynamicFeedback(model, cols, rows, mats, nc, desc)
+        mats, nc, desc, degree = _dynamic(model, controller, m, len(rows))
+        fb = DynamicFeedback(model, cols, rows, mats, nc, desc, degree)
         states = tuple(model.states[:model.free_states]) + tuple(f"xc{i + 1}" for i in range(nc)) + \
             tuple(model.states[model.free_states:])
         T = np.eye(model.size + nc)
@@ -288,8 +337,8 @@ def with_feedback(model: Any, controller: Any, input: str | Sequence[str] = "tor
         if measurements:
             raise InvalidParameterError("measurements", measurements, "state feedback reads the whole state; "
                                         "measurements apply to a StateSpace controller", "with_feedback")
-        gain, desc = _state_gain(model, controller, m)
-        fb = StateFeedback(model, cols, gain, desc)
+        gain, desc, knots, degree = _state_gain(model, controller, m)
+        fb = StateFeedback(model, cols, gain, desc, knots, degree)
         states, T, free = model.states, model.transform_matrix, model.free_states
     D = np.vstack([model.D, np.zeros((m, model.D.shape[1]))])
     return replace(model, source=fb, D=D, states=states, outputs=tuple(model.outputs) + u_names,

@@ -109,6 +109,11 @@ class GridInterpolant:
         """``C(L)``."""
         return self._value(2, self.C_values, span)
 
+    def polynomial(self) -> tuple[NDArray[np.float64], int]:
+        """``(knots, degree)``: between the grid spans every matrix is a polynomial in the span of
+        this degree (3 for the cubic spline, 1 for linear interpolation)."""
+        return self.grid, 3 if self.interpolation == "cubic" else 1
+
 
 @dataclass(frozen=True)
 class LPVModel:
@@ -276,6 +281,12 @@ class LPVModel:
                          "speed": self.speed, "density": self.density, "wing": self.family(float(span)).name,
                          "coordinates": "LPV energy coordinates", "closed_loop": self.feedback is not None}
         return sys
+
+    def polynomial(self) -> tuple[NDArray[np.float64], int | None]:
+        """``(knots, degree)``: between knots, ``A(L, r, a)`` is a polynomial in the span of at most
+        this degree (None: unknown, e.g. a feedback gain given as a callable) -- what a proof of a
+        certificate between sample spans needs (:mod:`aerostate.lmi.proof`)."""
+        return self.source.polynomial()
 
     def transform(self, span: float) -> NDArray[np.float64]:
         """``T`` with ``x_statespace = T z`` at ``span`` (the coordinates are the same at every span)."""
