@@ -297,7 +297,7 @@ def test_ill_scaled_basis_same_verdict(small):
     mb = aerostate.lpv(FAM, 145.0, basis=bad, **SMALL)
     for rates in ((0.0, 7.4), (0.0, 7.6)):
         ref = solve_structured(build_problem(m, rates, m.grid, 0.0, GAMMA, 0.0))
-        s = solve_structured(build_problem(mb, rates, mb.spans, 0.0, GAMMA, 0.0))
+        s = solve_structured(build_problem(mb, rates, mb.grid, 0.0, GAMMA, 0.0))
         assert s.verdict == ref.verdict and abs(s.value - ref.value) < 1e-5
 
 

@@ -124,6 +124,11 @@ class Certificate:
         return self.status == "feasible"
 
     @property
+    def success(self) -> bool:
+        """The success flag every result has (here: :attr:`feasible`)."""
+        return self.feasible
+
+    @property
     def alpha(self) -> float:
         """Deprecated name of :attr:`decay`."""
         warnings.warn("Certificate.alpha is deprecated; use Certificate.decay", DeprecationWarning, stacklevel=2)
@@ -432,6 +437,11 @@ class DecayRate:
     status: str
     decay: float | None
     certificate: Certificate
+
+    @property
+    def success(self) -> bool:
+        """``status == "certified"``."""
+        return self.status == "certified"
 
     def __iter__(self):
         """Deprecated tuple unpacking ``decay, certificate = decay_rate(...)``."""

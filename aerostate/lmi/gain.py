@@ -94,6 +94,11 @@ class GainCertificate:
         """``status == "feasible"``."""
         return self.status == "feasible"
 
+    @property
+    def success(self) -> bool:
+        """The success flag every result has (here: :attr:`feasible`)."""
+        return self.feasible
+
 
 def _performance(model: LPVModel, performance) -> tuple[list[int], list[int]]:
     if not (isinstance(performance, (tuple, list)) and len(performance) == 2):

@@ -89,6 +89,11 @@ class Proof:
         """``status == "proven"``."""
         return self.status == "proven"
 
+    @property
+    def success(self) -> bool:
+        """The success flag every result has (here: :attr:`proven`)."""
+        return self.proven
+
 
 def _pieces(grid: NDArray, knots: NDArray) -> list[tuple[int, float, float]]:
     """``(certificate interval, L_a, L_b)`` pieces: every certificate interval split at the knots."""

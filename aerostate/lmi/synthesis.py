@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,12 +66,12 @@ class Synthesis:
     message : str
     gains : ndarray (K, m, N)
         ``K`` at the grid spans (``u = -K z``, LPV coordinates; zeros on the gust-filter states).
-    spans : ndarray (K,)
-        The grid spans of the gains.
+    grid : ndarray (K,)
+        The grid spans of the gains (``spans`` is its deprecated name).
     inputs : tuple of str
     closed_loop : LPVModel or None
     certificate : Certificate or None
-        The closed loop's certificate (its ``alpha``, ``gamma_proven``, dense-check margin).
+        The closed loop's certificate (its ``decay``, ``gamma_proven``, proven margin).
     effort_bound : float or None
         Proven bound on ``|u(t)|`` (input units, e.g. N m) for every maneuver in the box from
         initial states of unit energy (1 J), from the synthesis LMIs.
@@ -81,7 +82,7 @@ class Synthesis:
     status: str
     message: str
     gains: NDArray[np.float64]
-    spans: NDArray[np.float64]
+    grid: NDArray[np.float64]
     inputs: tuple[str, ...]
     closed_loop: LPVModel | None = field(repr=False)
     certificate: Certificate | None = field(repr=False)
@@ -94,7 +95,19 @@ class Synthesis:
 
     @property
     def certified(self) -> bool:
+        """``status == "certified"``."""
         return self.status == "certified"
+
+    @property
+    def success(self) -> bool:
+        """The success flag every result has (here: :attr:`certified`)."""
+        return self.certified
+
+    @property
+    def spans(self) -> NDArray[np.float64]:
+        """Deprecated name of :attr:`grid` (``spans`` means a (lo, hi) range everywhere else)."""
+        warnings.warn("Synthesis.spans is deprecated; use Synthesis.grid", DeprecationWarning, stacklevel=2)
+        return self.grid
 
     def gain(self, span: float) -> NDArray[np.float64]:
         """``K(span)``, linear between the grid spans (what the closed loop implements)."""
