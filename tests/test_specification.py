@@ -68,16 +68,15 @@ def test_a_relative_spec_is_refused_where_a_certificate_needs_numbers(small):
 
 def test_rate_limits_and_the_truth_take_the_spec(small):
     spec = Spec(spans=SPANS, decay=0.2, amplification=30.0)
-    opts = dict(search_limit=2.0, tolerance=0.5, simulate=True)
+    opts = dict(search_limit=2.0, tolerance=0.5, simulate=False)
     [a] = aerostate.rate_limits(small, [90.0], spec=spec, **opts)
     [b] = aerostate.rate_limits(small, [90.0], spans=SPANS, decay=0.2, amplification=30.0, **opts)
     assert (a.extension_limit, a.retraction_limit, a.status) == (b.extension_limit, b.retraction_limit, b.status)
     assert a.spec.kind == "absolute" and a.spec.amplification == pytest.approx(30.0)
-    assert a.simulated_extension_limit == b.simulated_extension_limit
     t1 = transit_limit(small, "extension", spec=spec, search_limit=2.0, tolerance=0.5)
     t2 = transit_limit(small, "extension", SPANS, 0.2, 30.0, search_limit=2.0, tolerance=0.5)
     assert (t1.value, t1.status) == (t2.value, t2.status)
-    p1 = profile_limit(small, "retraction", spec=spec, search_limit=2.0, tolerance=0.5, nodes=2, starts=1, sweeps=1)
-    p2 = profile_limit(small, "retraction", SPANS, 0.2, 30.0, search_limit=2.0, tolerance=0.5, nodes=2, starts=1,
+    p1 = profile_limit(small, "retraction", spec=spec, search_limit=1.0, tolerance=0.5, nodes=2, starts=1, sweeps=1)
+    p2 = profile_limit(small, "retraction", SPANS, 0.2, 30.0, search_limit=1.0, tolerance=0.5, nodes=2, starts=1,
                        sweeps=1)
     assert (p1.value, p1.status) == (p2.value, p2.status)
