@@ -5,7 +5,7 @@ bound and the accelerations a maneuver may use, absolute or relative to the froz
 leaves: a :class:`Spec`, the one object that :func:`aerostate.certify`, :func:`aerostate.synthesize`,
 :func:`aerostate.rate_limits`, :func:`aerostate.morphing_envelope` and the simulated truth
 (:mod:`aerostate.lpvmodel`) take, and the sentences printed with every certificate and limit
-(:meth:`Spec.describe`, :meth:`Spec.words`, :func:`describe_maneuvers`, :func:`spec_words`).
+(:meth:`Spec.statement`, :func:`describe_maneuvers`, :func:`spec_words`).
 
 A relative part (``decay=None`` or ``amplification=None``) is resolved at each airspeed against
 the frozen wing (``decay_fraction`` of its decay rate, ``sqrt(gamma_factor)`` times its smallest
@@ -23,7 +23,7 @@ Examples
 >>> s = Spec(spans=(6.096, 7.62), decay=0.5, amplification=20.0, ramp_time=0.1)
 >>> s.gamma, s.kind, round(s.acceleration_at(4.0), 2)
 (400.0, 'absolute', 62.83)
->>> s.describe((0.0, 4.0))
+>>> s.statement((0.0, 4.0))
 'every extension in 6.096-7.62 m at up to 4 m/s, accelerating at up to 62.8 m/s^2 (full rate reached in 0.1 s), decays at >= 0.5 1/s with at most 20x transient growth'
 >>> Spec(decay=-1.0)
 Traceback (most recent call last):
@@ -34,6 +34,7 @@ aerostate.errors.InvalidParameterError: Spec: decay = -1.0 is not allowed; it mu
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, fields, replace
 
 from .checks import interval, real
@@ -152,18 +153,29 @@ class Spec:
                                         "rate_limits)", where)
         return self
 
-    def describe(self, rates: tuple[float, float] | None = None) -> str:
-        """The statement for the box ``rates`` (default :attr:`rates`), e.g. "every extension in ..."."""
+    def statement(self, rates: tuple[float, float] | None = None) -> str:
+        """The specification in words: for the box ``rates`` (default :attr:`rates`) "every extension
+        in ... decays at >= ... with at most ...x transient growth"; without a box (or while it is
+        relative) "absolute spec: spans ..., decay >= A 1/s, transient growth <= B x, accelerations ..."."""
         rates = self.rates if rates is None else rates
         if rates is None or self.spans is None or self.decay is None or self.amplification is None:
-            return self.words()
+            return self._without_rate()
         r = max(abs(rates[0]), abs(rates[1]))
         text = describe_maneuvers(self.spans, rates, self.decay, self.amplification, self.acceleration_at(r),
                                   self.ramp_time)
         return text + (f" ({self.note})" if self.note else "")
 
+    def describe(self, rates: tuple[float, float] | None = None) -> str:
+        """Deprecated: :meth:`statement` (one spelling of "in words")."""
+        warnings.warn("Spec.describe is deprecated; use Spec.statement(rates)", DeprecationWarning, stacklevel=2)
+        return self.statement(rates)
+
     def words(self) -> str:
-        """The specification without a rate: "decay >= A 1/s, growth <= B x, accelerations ..."."""
+        """Deprecated: :meth:`statement` without a box."""
+        warnings.warn("Spec.words is deprecated; use Spec.statement()", DeprecationWarning, stacklevel=2)
+        return self._without_rate()
+
+    def _without_rate(self) -> str:
         if self.ramp_time is not None:
             acc = f"full rate reached in {self.ramp_time:.3g} s (|a| <= (pi/2) r / {self.ramp_time:.3g} s)"
         elif self.max_acceleration:

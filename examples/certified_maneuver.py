@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     warnings.simplefilter("ignore")
     logging.basicConfig(level=logging.WARNING)
     model, lim, sched, cert = certified_ramp(args.speed, args.ramp_time, args.quick)
-    print(f"V = {args.speed:g} m/s, {model.free_states} aeroelastic states: {lim.spec.words()}")
+    print(f"V = {args.speed:g} m/s, {model.free_states} aeroelastic states: {lim.spec.statement()}")
     print("  " + lim.statement("extension"))
     print("  " + lim.statement("retraction"))
     print(f"  {lim.solves} solves, {lim.wall_time:.1f} s")

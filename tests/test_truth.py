@@ -168,7 +168,7 @@ def test_constant_rate_certificates_say_so(small):
     [lim] = rate_limits(small, [90.0], spans=SPANS, search_limit=2.0, tolerance=1.0, simulate=False)
     assert lim.spec.kind == "relative" and "frozen wing" in lim.spec.note
     assert "constant-rate segments only" in lim.statement("extension")
-    assert "constant-rate segments only" in lim.spec.words()
+    assert "constant-rate segments only" in lim.spec.statement()
 
 
 @pytest.mark.parametrize("call, field", [

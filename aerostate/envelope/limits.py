@@ -129,7 +129,7 @@ class RateLimits:
             return f"{direction}: nothing certified ({st}). {self.message}".strip()
         box = (0.0, lim) if direction == "extension" else (-lim, 0.0)
         text = f"{direction} {'certified to the search limit (a lower bound)' if st != 'limited' else 'certified'}: "
-        return text + self.spec.describe(box)
+        return text + self.spec.statement(box)
 
     def as_dict(self) -> dict:
         """The JSON record of ``aerostate rate-limits``."""
@@ -139,7 +139,7 @@ class RateLimits:
                "decay": self.decay, "gamma": self.gamma, "amplification": self.amplification,
                "acceleration": self.acceleration, "ramp_time": self.ramp_time,
                "spec": None if self.spec is None else self.spec.kind,
-               "spec_words": None if self.spec is None else self.spec.words(),
+               "spec_words": None if self.spec is None else self.spec.statement(),
                "extension_statement": self.statement("extension"),
                "retraction_statement": self.statement("retraction"),
                "tolerance": self.tolerance, "search_limit": self.search_limit, "spans": list(self.spans),
