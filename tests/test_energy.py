@@ -101,7 +101,7 @@ def test_a_wrong_speed_breaks_the_balance(fam, extension):
     """The check is sensitive: the power evaluated at 125 instead of 120 m/s does not close."""
     sim, good = extension
     bad = energy_balance(fam, sim, 125.0)
-    assert bad.status == "residual above tolerance"
+    assert bad.status == "residual_above_tolerance"
     assert bad.relative_residual > 1e3 * good.relative_residual
 
 

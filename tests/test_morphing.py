@@ -382,4 +382,4 @@ def test_magnus_flags_a_step_too_large():
     fam = matrix_family(family_of(sec), (1.0, 1.3), points=41)
     q0 = 0.01 * aerostate.modes(family_of(sec)(1.0), count=2).shapes.sum(axis=1)
     bad = simulate_structure(fam, ramp(1.0, 1.3, 0.1), q0, method="magnus4", step=5e-3)
-    assert bad.status == 1 and not bad.success and "reduce the step" in bad.message
+    assert bad.status == "step_too_large" and not bad.success and "reduce the step" in bad.message

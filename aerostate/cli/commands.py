@@ -235,7 +235,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status == 1 else EXIT_NO_ANSWER
+    return EXIT_ACCURACY if res.status == "step_too_large" else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:

@@ -189,7 +189,7 @@ def _design_task(wing, cfg: dict) -> dict:
     tab = pk_flutter_table(family, np.linspace(c.spans[0], c.spans[1], 5), np.array([0.0]))
     vf = float(np.nanmin(tab)) if np.any(np.isfinite(tab)) else float("nan")
     if not np.isfinite(vf):
-        return {"rows": [{"flutter_speed": None, "design_speed": None, "status": "no flutter found",
+        return {"rows": [{"flutter_speed": None, "design_speed": None, "status": "no_flutter",
                           "gains_x": None}]}
     Vd = round(c.design_fraction * vf, 2)
     model = lpv(family, Vd, **c.lpv_options())

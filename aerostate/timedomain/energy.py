@@ -80,6 +80,7 @@ from numpy.typing import NDArray
 from scipy.integrate import cumulative_simpson, cumulative_trapezoid
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..structure.fe import mesh
 from ..structure.morphing import root_strain_rows, to_nodal
@@ -141,9 +142,9 @@ class EnergyBalance:
         relative to ``scale``: an estimate of how well the samples ``t`` resolve the
         power (the Simpson rule's own error is much smaller when this is small).
     status : str
-        ``"ok"`` (``relative_residual <= tolerance``), ``"residual above tolerance"``,
-        ``"under-resolved"`` (``quadrature_error > tolerance``: use a denser ``t_eval``)
-        or ``"simulation failed"``.
+        ``"ok"`` (``relative_residual <= tolerance``), ``"residual_above_tolerance"``,
+        ``"under_resolved"`` (``quadrature_error > tolerance``: use a denser ``t_eval``)
+        or ``"simulation_failed"``.
     tolerance : float
     """
 
@@ -169,8 +170,15 @@ class EnergyBalance:
     tolerance: float
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """Whether the balance holds to ``tolerance`` (status ``"ok"``)."""
         return self.status == "ok"
+
+    @property
+    def ok(self) -> bool:
+        """Deprecated spelling of :attr:`success`."""
+        warn_deprecated("EnergyBalance.ok", "EnergyBalance.success")
+        return self.success
 
 
 def structural_flux(mats: dict[str, NDArray], slopes: dict[str, NDArray], q: NDArray, qdot: NDArray,
@@ -404,13 +412,13 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
     rel = float(np.abs(residual).max() / scale)
     quad = float(np.abs(simpson - trap).max() / scale)
     if not sim.success:
-        status = "simulation failed"
+        status = "simulation_failed"
     elif rel <= tolerance:
         status = "ok"
     elif quad > tolerance:
-        status = "under-resolved"
+        status = "under_resolved"
     else:
-        status = "residual above tolerance"
+        status = "residual_above_tolerance"
     phys = physical_sleeve_flux(fam, sim) if physical else None
     return EnergyBalance(t, E, S, P, Pt, Pax, phys, IS, IP, IT, residual, ID, integ, scale, rel,
                          float(np.abs(ID).max() / scale), float(np.abs(integ).max() / scale), quad, status,

@@ -16,21 +16,45 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compat import Status
 from ..errors import InvalidParameterError
 
-__all__ = ["MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "Transition", "magnus4", "transition_matrix"]
+__all__ = ["INTEGRATION_STATUSES", "MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "Transition", "integration_status",
+           "magnus4", "transition_matrix"]
+
+#: The status words of a time integration, with the integer code of ``solve_ivp`` (and of the
+#: Magnus guard) each replaced: ``"ok"`` reached the end; ``"step_too_large"`` the Magnus
+#: commutator guard tripped (reduce the step); ``"solver_failed"`` ``solve_ivp`` gave up (a step
+#: failed); ``"terminated"`` a termination event stopped it.
+INTEGRATION_STATUSES = {"ok": 0, "step_too_large": 1, "solver_failed": -1, "terminated": 1}
+
+
+def integration_status(sol: object) -> Status:
+    """The status word of an integrator's solution (``solve_ivp``'s integer code, or a Magnus status)."""
+    status = getattr(sol, "status")
+    if isinstance(status, Status):
+        return status
+    word = {0: "ok", -1: "solver_failed", 1: "terminated"}[int(status)]
+    return Status(word, INTEGRATION_STATUSES[word])
 
 
 @dataclass
 class MagnusSolution:
-    """Result of :func:`magnus4`, shaped like ``solve_ivp``'s (``t``, ``y``, ``nfev``, ``status``, ``message``)."""
+    """Result of :func:`magnus4`, shaped like ``solve_ivp``'s (``t``, ``y``, ``nfev``, ``status``, ``message``).
+
+    ``status`` is ``"ok"`` or ``"step_too_large"`` (:data:`INTEGRATION_STATUSES`).
+    """
 
     t: NDArray
     y: NDArray
     nfev: int
-    status: int = 0
+    status: Status = Status("ok", 0)
     message: str = "magnus4: reached the end of the interval"
     max_commutator: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return self.status == "ok"
 
 
 #: Largest accepted norm of the commutator correction of one Magnus step (see :func:`magnus4`).
@@ -62,7 +86,7 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
     unexcited high modes is fine *while A changes slowly*. The truncation error grows
     with the commutator term ``C = (sqrt(3)/12) h^2 [A2, A1]``. The largest relative size of
     its effect on the actual state, ``|C y| / |y|``, is returned; a run where it exceeded
-    ``MAGNUS_COMMUTATOR_LIMIT`` reports status 1 (step too large for how fast the
+    ``MAGNUS_COMMUTATOR_LIMIT`` reports status ``"step_too_large"`` (step too large for how fast the
     matrices change). This is a coarse guard against gross failure (measured: runs below
     the limit were within 0.3 % of DOP853, runs above it off by 3 % to 100 %), not an
     error estimate: confirm a result with a second step size.
@@ -88,9 +112,10 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
         y = expm(0.5 * h * (A1 + A2) + comm) @ y
         ys[:, k + 1] = y
     if worst > MAGNUS_COMMUTATOR_LIMIT:
-        return MagnusSolution(ts, ys, 2 * nsteps, 1, f"magnus4: step {h:.3g} s too large for the rate of change "
-                               f"of the matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); "
-                               "reduce the step", worst)
+        return MagnusSolution(ts, ys, 2 * nsteps, Status("step_too_large", 1),
+                              f"magnus4: step {h:.3g} s too large for the rate of change "
+                              f"of the matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); "
+                              "reduce the step", worst)
     return MagnusSolution(ts, ys, 2 * nsteps, max_commutator=worst)
 
 
@@ -100,8 +125,8 @@ class Transition:
 
     Attributes
     ----------
-    status : int
-        0 on success; 1 when the Magnus commutator guard was exceeded (reduce the step).
+    status : str
+        ``"ok"``; ``"step_too_large"`` when the Magnus commutator guard was exceeded (reduce the step).
     message : str
     matrix : ndarray (N, N)
         ``Phi(T, 0)``: ``y(T) = Phi y(0)`` for every initial state.
@@ -114,7 +139,7 @@ class Transition:
     max_commutator : float
     """
 
-    status: int
+    status: Status
     message: str
     matrix: NDArray[np.float64]
     t: NDArray[np.float64]
@@ -124,7 +149,7 @@ class Transition:
 
     @property
     def success(self) -> bool:
-        return self.status == 0
+        return self.status == "ok"
 
     def worst_growth(self, decay: float = 0.0) -> tuple[float, float]:
         """``(max_t |Phi(t)| e^{decay t}, t at the max)``: the smallest ``sqrt(gamma)`` that a bound
@@ -192,7 +217,9 @@ def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
         if norms or k == nsteps - 1:
             hist[k + 1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
     if worst > MAGNUS_COMMUTATOR_LIMIT:
-        return Transition(1, f"transition_matrix: step {h:.3g} s too large for the rate of change of the "
+        return Transition(Status("step_too_large", 1),
+                          f"transition_matrix: step {h:.3g} s too large for the rate of change of the "
                           f"matrices (commutator correction {worst:.3g} > {MAGNUS_COMMUTATOR_LIMIT}); reduce the step",
                           Phi, ts, hist, nsteps, worst)
-    return Transition(0, "transition_matrix: reached the end of the interval", Phi, ts, hist, nsteps, worst)
+    return Transition(Status("ok", 0), "transition_matrix: reached the end of the interval", Phi, ts, hist, nsteps,
+                      worst)

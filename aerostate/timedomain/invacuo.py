@@ -20,13 +20,14 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
+from ..compat import Status
 from ..errors import InvalidParameterError
 from ..model import RateMatrices, rate_matrices
 from ..schedule import Schedule
 from ..structure.fe import DOF_PER_NODE, mesh
 from ..structure.morphing import root_strain_rows, to_nodal
 from ..wing import Wing
-from .integrators import magnus4
+from .integrators import integration_status, magnus4
 
 __all__ = ["MatrixFamily", "matrix_family", "StructuralSimulation", "simulate_structure"]
 
@@ -127,8 +128,9 @@ class StructuralSimulation:
 
     Attributes
     ----------
-    status : int
-        ``solve_ivp`` status (0: reached the end).
+    status : str
+        ``"ok"`` (reached the end), ``"step_too_large"`` (the Magnus guard tripped),
+        ``"solver_failed"`` or ``"terminated"`` (:data:`~aerostate.timedomain.integrators.INTEGRATION_STATUSES`).
     message : str
     t : ndarray (nt,)
     q, qdot : ndarray (n, nt)
@@ -141,7 +143,7 @@ class StructuralSimulation:
     stats : dict
     """
 
-    status: int
+    status: Status
     message: str
     t: NDArray
     q: NDArray
@@ -157,7 +159,7 @@ class StructuralSimulation:
 
     @property
     def success(self) -> bool:
-        return self.status == 0
+        return self.status == "ok"
 
     def flux_integral(self) -> NDArray:
         """Cumulative trapezoidal integral of the flux, same length as ``t``."""
@@ -243,5 +245,5 @@ def simulate_structure(fam: MatrixFamily, schedule: Schedule, q0: NDArray, qdot0
     stats = {"nfev": int(sol.nfev), "rhs_calls": calls[0], "njev": int(getattr(sol, "njev", 0)),
              "nlu": int(getattr(sol, "nlu", 0)), "method": method, "rtol": rtol, "atol": atol, "step": step,
              "max_commutator": getattr(sol, "max_commutator", None)}
-    return StructuralSimulation(int(sol.status), str(sol.message), t, q, qd, span, rate, acc, energy, flux,
+    return StructuralSimulation(integration_status(sol), str(sol.message), t, q, qd, span, rate, acc, energy, flux,
                                 tip_h, tip_a, stats)

@@ -22,6 +22,7 @@ from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
 from ..checks import choice, integer, real
+from ..compat import Status
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
@@ -29,7 +30,7 @@ from ..threads import blas_threads
 from ..wing import Wing
 from .family import AeroFamily, aero_family
 from .feedback import closed_loop
-from .integrators import magnus4
+from .integrators import integration_status, magnus4
 
 __all__ = ["METHODS", "Simulation", "simulate", "simulate_family"]
 
@@ -43,8 +44,9 @@ class Simulation:
 
     Attributes
     ----------
-    status : int
-        ``solve_ivp`` status (0: reached the end).
+    status : str
+        ``"ok"`` (reached the end), ``"step_too_large"`` (the Magnus guard tripped),
+        ``"solver_failed"`` or ``"terminated"`` (:data:`~aerostate.timedomain.integrators.INTEGRATION_STATUSES`).
     message : str
     t : ndarray (nt,)
     states : ndarray (N, nt)
@@ -60,7 +62,7 @@ class Simulation:
     stats : dict
     """
 
-    status: int
+    status: Status
     message: str
     t: NDArray
     states: NDArray
@@ -75,7 +77,7 @@ class Simulation:
 
     @property
     def success(self) -> bool:
-        return self.status == 0
+        return self.status == "ok"
 
 
 def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float = 1.225,
@@ -183,7 +185,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
              "speed": float(speed), "density": float(density), "lags": int(lags), "k_max": float(k_max),
              "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
     stats["controller"] = None if loop is None else {"input": loop.names, "states": loop.order}
-    return Simulation(int(sol.status), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
+    return Simulation(integration_status(sol), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
                       action, stats)
 
 
