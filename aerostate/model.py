@@ -33,90 +33,27 @@ __all__ = ["AeroelasticModel", "DEFAULT_MODES", "RateMatrices", "build_model", "
 DEFAULT_MODES = 8
 
 
-@dataclass(frozen=True)
-class RateMatrices:
-    """Frozen-time matrices with their exact dependence on rate and acceleration.
+@dataclass(frozen=True, kw_only=True)
+class RateMatrices(StructuralRates):
+    """Frozen-time matrices with their exact dependence on rate and acceleration, aerodynamics included.
 
     ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q = Q_aero`` at morphing rate ``r``
     (m/s, positive = extension) and acceleration ``a`` (m/s^2), in some coordinates
-    (FE DOF or a modal basis).
+    (FE DOF or a modal basis): the structural matrices of
+    :class:`~aerostate.structure.morphing.StructuralRates` (its fields, :meth:`energy`,
+    :meth:`damping`, :meth:`stiffness_at`) with the strip-theory matrices.
 
     Attributes
     ----------
-    mass, stiffness : ndarray
-        ``M`` and the elastic stiffness ``K_s``.
-    damping_rate : ndarray
-        ``C1 = dM/dL + H1 - H1'``.
-    stiffness_rate2 : ndarray
-        ``K2 = dH1/dL - R2``.
-    stiffness_accel : ndarray
-        ``Ka = H1 + Kg1``.
-    mass_rate : ndarray
-        ``dM/dL`` (symmetric; its trace is positive: more material as the span grows).
-    coupling : ndarray
-        ``H1``: kinetic energy ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``.
-    coupling_quadratic : ndarray
-        ``R2``.
-    axial : ndarray
-        ``Kg1``: geometric stiffness per unit acceleration.
-    bending_stiffness, torsion_stiffness : ndarray
-        The ``EI`` and ``GJ`` parts of ``K_s``.
     aero : AeroMatrices
         Strip-theory matrices with the Eulerian rate terms per unit rate.
-    mesh : Mesh
-    morphing : bool
-        Whether the wing has a telescoping section.
-    slope_reference : float or None
-        None for nodal coordinates; else the reference length of the shape coordinates.
     """
 
-    mass: NDArray[np.float64]
-    stiffness: NDArray[np.float64]
-    damping_rate: NDArray[np.float64]
-    stiffness_rate2: NDArray[np.float64]
-    stiffness_accel: NDArray[np.float64]
-    mass_rate: NDArray[np.float64]
-    coupling: NDArray[np.float64]
-    coupling_quadratic: NDArray[np.float64]
-    axial: NDArray[np.float64]
-    bending_stiffness: NDArray[np.float64]
-    torsion_stiffness: NDArray[np.float64]
     aero: AeroMatrices
-    mesh: Mesh
-    morphing: bool
-    slope_reference: float | None = None
-
-    def damping(self, rate: float) -> NDArray[np.float64]:
-        """Structural ``C(r) = r C1`` (N s/m in DOF units)."""
-        return rate * self.damping_rate
-
-    def stiffness_at(self, rate: float, acceleration: float = 0.0) -> NDArray[np.float64]:
-        """Structural ``K(r, a) = K_s + r^2 K2 + a Ka``."""
-        return self.stiffness + rate**2 * self.stiffness_rate2 + acceleration * self.stiffness_accel
 
     def project(self, basis: NDArray[np.float64]) -> "RateMatrices":
         """Ritz projection ``basis' A basis`` of every matrix (a fixed basis for all rates)."""
-        def pr(A: NDArray) -> NDArray:
-            return basis.T @ A @ basis
-
-        return replace(
-            self, mass=pr(self.mass), stiffness=pr(self.stiffness), damping_rate=pr(self.damping_rate),
-            stiffness_rate2=pr(self.stiffness_rate2), stiffness_accel=pr(self.stiffness_accel),
-            mass_rate=pr(self.mass_rate), coupling=pr(self.coupling), coupling_quadratic=pr(self.coupling_quadratic),
-            axial=pr(self.axial), bending_stiffness=pr(self.bending_stiffness),
-            torsion_stiffness=pr(self.torsion_stiffness), aero=self.aero.project(basis),
-        )
-
-    def energy(self, q: NDArray, qdot: NDArray, rate: float) -> NDArray:
-        """Mechanical energy ``E = T + U`` with material rates (docs/model.md section 3).
-
-        ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``, ``U = 1/2 q'K_s q``.
-        ``q``, ``qdot`` may be (n,) or (n, nt).
-        """
-        T = 0.5 * np.einsum("i...,ij,j...->...", qdot, self.mass, qdot)
-        T = T + rate * np.einsum("i...,ij,j...->...", qdot, self.coupling, q)
-        T = T + 0.5 * rate**2 * np.einsum("i...,ij,j...->...", q, self.coupling_quadratic, q)
-        return T + 0.5 * np.einsum("i...,ij,j...->...", q, self.stiffness, q)
+        return replace(super().project(basis), aero=self.aero.project(basis))
 
 
 def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatrices:
@@ -147,8 +84,7 @@ def rate_matrices(wing: Wing, slope_reference: float | None = None) -> RateMatri
             d, d1, _ = scaling_diagonals(st.mesh, st.slope_reference)
             H_E = d[:, None] * H_E * d[None, :] + st.mass * (d1 / d)[None, :]
         aero = replace(aero, lag_convection=H_E)
-    values = {f.name: getattr(st, f.name) for f in fields(StructuralRates) if f.name != "eulerian"}
-    return RateMatrices(aero=aero, **values)
+    return RateMatrices(aero=aero, **{f.name: getattr(st, f.name) for f in fields(StructuralRates)})
 
 
 def eulerian_acceleration_rows(m: Mesh) -> dict:

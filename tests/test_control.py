@@ -258,7 +258,14 @@ def test_energy_coordinates_are_the_same_system_better_scaled():
     assert np.allclose(control.frequency_response(modal, w).complex, control.frequency_response(energy, w).complex,
                        rtol=1e-8)
     assert np.abs(energy.A).max() < 3 * np.abs(energy.poles()).max() < np.abs(modal.A).max()
-    assert energy.name == modal.name == "asapp" and energy.aerostate["coordinates"] == "energy"
+    assert energy.name == modal.name == "asapp" and energy.aerostate.coordinates == "energy"
+    # the description survives slicing: a subsystem's states are still x = T z of the whole model
+    sub = energy["root_bending_moment", "gust"]
+    assert sub.aerostate is energy.aerostate and sub.state_labels == energy.state_labels
+    T = sub.aerostate.T
+    assert np.allclose(T @ sub.A @ np.linalg.inv(T), modal.A, rtol=1e-8, atol=1e-8 * np.abs(modal.A).max())
+    with pytest.warns(DeprecationWarning, match=r"SystemInfo\['speed'\]"):
+        assert energy.aerostate["speed"] == 110.0                      # the dict it was, for one release
 
 
 def test_python_control_plots_and_margins_work_on_the_models(tmp_path):
@@ -268,10 +275,24 @@ def test_python_control_plots_and_margins_work_on_the_models(tmp_path):
     import matplotlib.pyplot as plt
 
     sys = aerostate.statespace(aerostate.patil_hale(elements=8), 20.0, modes=4)
-    control.bode_plot(sys[sys.output_labels.index("tip_twist"), 1], omega_limits=(0.5, 100.0))
+    G = sys["tip_twist", "torque"]
+    i, j = sys.output_labels.index("tip_twist"), sys.input_labels.index("torque")
+    assert np.array_equal(G.B[:, 0], sys.B[:, j]) and np.array_equal(G.C[0], sys.C[i]) and G.D[0, 0] == sys.D[i, j]
+
+    def direct(w: float) -> complex:          # C (jw I - A)^-1 B + D, independently of python-control
+        return complex((G.C @ np.linalg.solve(1j * w * np.eye(G.nstates) - G.A, G.B) + G.D)[0, 0])
+
+    w = np.array([1.0, 10.0, 50.0])
+    assert np.allclose(control.frequency_response(G, w).complex.ravel(), [direct(x) for x in w], rtol=1e-9)
+    control.bode_plot(G, omega_limits=(0.5, 100.0))
     plt.savefig(tmp_path / "bode.png")
     plt.close("all")
-    control.margin(sys[sys.output_labels.index("tip_twist"), 1])
+    assert (tmp_path / "bode.png").stat().st_size > 10_000
+    # a loop gain with a crossover: margin()'s crossover and phase margin are those of the direct response
+    k = 3.0 / max(abs(direct(x)) for x in np.logspace(-0.3, 2.0, 200))
+    gm, pm, wcg, wcp = control.margin(k * G)
+    assert np.isfinite(wcp) and abs(k * direct(wcp)) == pytest.approx(1.0, rel=1e-6)
+    assert pm == pytest.approx(180.0 + np.degrees(np.angle(k * direct(wcp))), abs=1e-6)
 
 
 def test_model_reduction_with_slycot_obeys_the_balanced_truncation_bound():

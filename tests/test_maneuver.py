@@ -57,9 +57,13 @@ def test_rate_zero_time_domain_boundary_is_the_flutter_speed():
     r = maneuver_amplification(fam, 140.0, sched, step=1e-3)
     assert r.status == "ok"
     assert np.log(r.amplification) == pytest.approx(np.log(r.frozen_amplification), abs=0.02)
-    status, vb = time_domain_boundary(fam, sched, (128.0, 146.0), step=1e-3, xtol=0.02)
+    b = time_domain_boundary(fam, sched, (128.0, 146.0), step=1e-3, xtol=0.02)
     pk = aerostate.flutter(fam_f(L)).flutter_speed
-    assert status == "boundary" and vb == pytest.approx(pk, rel=5e-3)
+    assert b.status == "boundary" and b.speed == pytest.approx(pk, rel=5e-3)
+    assert b.evaluations >= 3 and abs(np.log(b.at.amplification)) < 0.05     # the run nearest the root: no growth
+    with pytest.warns(DeprecationWarning, match="unpacking ManeuverBoundary"):
+        status, vb = b                                                          # the old tuple, for one release
+    assert (status, vb) == (b.status, b.speed)
 
 
 def test_harmonic_torque_response_matches_exact_frequency_domain():

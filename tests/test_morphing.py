@@ -245,8 +245,8 @@ def _adiabatic_measures(elements: int, start: float, end: float, step: float) ->
 
     def omega_mode(L: float) -> tuple[float, np.ndarray, np.ndarray]:
         m = fam(L)
-        w2, phi = scipy.linalg.eigh(m["stiffness"], m["mass"], subset_by_index=[0, 0])
-        return float(np.sqrt(w2[0])), phi[:, 0], m["mass"]
+        w2, phi = scipy.linalg.eigh(m.stiffness, m.mass, subset_by_index=[0, 0])
+        return float(np.sqrt(w2[0])), phi[:, 0], m.mass
 
     def mean_action(window: np.ndarray) -> float:
         J = np.empty(window.size)
@@ -310,7 +310,7 @@ def test_spline_family_matches_direct_assembly_between_grid_points():
     interp = fam(L)
     for key in ("mass", "stiffness", "damping_rate", "stiffness_rate2"):
         ref = getattr(direct, key)
-        assert np.abs(interp[key] - ref).max() <= 1e-6 * np.abs(ref).max()
+        assert np.abs(getattr(interp, key) - ref).max() <= 1e-6 * np.abs(ref).max()
 
 
 # --- shape coordinates and a fixed modal basis across spans ---------------------------------------

@@ -61,8 +61,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidParameterError
-from .minimum_state_input import (_WHERE, _check_A0, _check_data, _check_flags, _check_k, _check_lags,
-                                  _check_weights)
+from .minimum_state_input import (WHERE, check_A0, check_data, check_flags, check_k, check_lags,
+                                  check_weights)
 
 __all__ = ["MinimumStateFit", "fit_minimum_state", "default_lags"]
 
@@ -457,19 +457,19 @@ def fit_minimum_state(k: ArrayLike, data: Sequence[ArrayLike], lags: ArrayLike,
     >>> np.round(fit.A0[0], 6).tolist()
     [[2.0, 2.0]]
     """
-    kk = _check_k(k)
-    beta = _check_lags(lags)
-    F_sets = _check_data(data, kk.size)
+    kk = check_k(k)
+    beta = check_lags(lags)
+    F_sets = check_data(data, kk.size)
     S = len(F_sets)
-    A0_pin = _check_A0(A0, F_sets)
-    fix1 = _check_flags(fix_A1_zero, "fix_A1_zero", S)
-    fix2 = _check_flags(fix_A2_zero, "fix_A2_zero", S)
-    W = _check_weights(weights, S, kk.size)
+    A0_pin = check_A0(A0, F_sets)
+    fix1 = check_flags(fix_A1_zero, "fix_A1_zero", S)
+    fix2 = check_flags(fix_A2_zero, "fix_A2_zero", S)
+    W = check_weights(weights, S, kk.size)
     if isinstance(max_iter, (bool, np.bool_)) or not isinstance(max_iter, (int, np.integer)) \
             or max_iter < 0:
-        raise InvalidParameterError("max_iter", max_iter, "an integer >= 0", _WHERE)
+        raise InvalidParameterError("max_iter", max_iter, "an integer >= 0", WHERE)
     if not np.isscalar(tol) or not np.isfinite(tol) or not tol > 0:
-        raise InvalidParameterError("tol", tol, "a finite tolerance > 0", _WHERE)
+        raise InvalidParameterError("tol", tol, "a finite tolerance > 0", WHERE)
 
     n = F_sets[0].shape[1]
     p = 1j * kk

@@ -198,8 +198,8 @@ def cmd_statespace(args: argparse.Namespace) -> int:
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
             "rate": args.rate, "coordinates": args.coordinates}
-    if sys_.aerostate["T"] is not None:
-        data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
+    if sys_.aerostate.T is not None:
+        data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
     if out.suffix.lower() == ".npz":
         np.savez(out, **data)

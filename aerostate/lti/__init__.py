@@ -9,8 +9,9 @@ the stability, time-domain and LPV stages build.
 
 from .basis import ModalBasis, modal_basis, model_on_basis
 from .coordinates import energy_transform
+from .described import SystemInfo, system_info
 from .signals import load_vectors
 from .system import SystemMatrices, rate_polynomial, statespace, system_matrices
 
-__all__ = ["ModalBasis", "SystemMatrices", "energy_transform", "load_vectors", "modal_basis", "model_on_basis", "rate_polynomial",
-           "statespace", "system_matrices"]
+__all__ = ["ModalBasis", "SystemInfo", "SystemMatrices", "energy_transform", "load_vectors", "modal_basis", "model_on_basis", "rate_polynomial",
+           "statespace", "system_info", "system_matrices"]

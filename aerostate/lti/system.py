@@ -38,6 +38,7 @@ from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
 from ..wing import Wing
 from .basis import ModalBasis, modal_basis, model_on_basis
 from .coordinates import energy_transform
+from .described import SystemInfo, described
 from .signals import load_vectors
 
 __all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
@@ -261,11 +262,13 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
 
     Returns
     -------
-    control.StateSpace
-        Named signals; a short name (the wing's, e.g. ``"goland"``: long names with underscores
-        break python-control's plot titles). The details are in the attribute ``aerostate``
-        (wing, speed, density, rate, acceleration, rfa, lags, coordinates, and ``T`` with
-        ``x_modal = T z`` for energy coordinates).
+    DescribedStateSpace
+        A ``control.StateSpace`` (:class:`~aerostate.lti.described.DescribedStateSpace`) with named
+        signals; a short name (the wing's, e.g. ``"goland"``: long names with underscores
+        break python-control's plot titles). The details are in the attribute ``aerostate``, a
+        :class:`~aerostate.lti.described.SystemInfo` (wing, speed, density, rate, acceleration, rfa,
+        lags, modes, coordinates, and ``T`` with ``x_modal = T z`` for energy coordinates), which
+        ``sys[outputs, inputs]`` keeps.
 
     Examples
     --------
@@ -279,7 +282,6 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     >>> bool(abs(z.A).max() < 1e-2 * abs(sys.A).max()), z.state_labels[0]
     (True, 'z_q1')
     """
-    import control
 
     if not isinstance(wing, Wing):
         raise InvalidParameterError("wing", wing, "pass an aerostate.Wing (e.g. aerostate.goland())", "statespace")
@@ -308,18 +310,18 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         T = energy_transform(sm.A, model.stiffness, model.mass, n_gust)
         A, B, C = np.linalg.solve(T, sm.A @ T), np.linalg.solve(T, sm.B), sm.C @ T
         states = [f"z_{x}" for x in sm.states]
-    sys = control.StateSpace(A, B, C, sm.D, inputs=list(sm.inputs), outputs=list(sm.outputs), states=states,
-                             name=system_name(wing))
-    sys.aerostate = {"wing": wing.name, "speed": speed, "density": rho, "rate": rate, "acceleration": acceleration,
-                     "rfa": rfa, "lags": lags, "modes": basis.size, "coordinates": coordinates, "T": T}
-    return sys
+    info = SystemInfo(wing=wing.name, speed=speed, density=rho, rate=rate, acceleration=acceleration, rfa=rfa,
+                      lags=lags, modes=basis.size, coordinates=coordinates, T=T)
+    return described(A, B, C, sm.D, info, inputs=list(sm.inputs), outputs=list(sm.outputs), states=states,
+                     name=system_name(wing))
 
 
 def system_name(wing: Wing, *_) -> str:
     """A short python-control name: the wing's name up to its first punctuation, no underscores.
 
     Long names with underscores made matplotlib fail in python-control's Bode titles ("Double
-    subscript"); python-control forbids ``.`` in names. The details travel in ``sys.aerostate``.
+    subscript"); python-control forbids ``.`` in names. The details travel in ``sys.aerostate`` (a
+    :class:`~aerostate.lti.described.SystemInfo`).
 
     >>> system_name(aerostate_wing := __import__("aerostate").asapp(6.111))
     'asapp'

@@ -32,16 +32,18 @@ assembles both).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compat import LegacyMapping
 from ..wing import Wing
 from .fe import (DOF_PER_NODE, GAUSS_XI, Mesh, assemble, element_stiffness, integrate, mesh, section_energy,
                  shape_functions, to_reference)
 
-__all__ = ["StructuralRates", "structural_rates", "kinematics", "scaling_diagonals", "to_nodal", "root_strain_rows"]
+__all__ = ["COEFFICIENT_FIELDS", "MATRIX_FIELDS", "StructuralCoefficients", "StructuralRates", "kinematics",
+           "mechanical_energy", "root_strain_rows", "scaling_diagonals", "sleeve_flux", "structural_rates", "to_nodal"]
 
 _COMPLEX_STEP = 1e-30
 
@@ -84,13 +86,45 @@ def _mass_and_coupling(m: Mesh, length: NDArray, ldot: NDArray, xsdot: NDArray) 
     return section_energy(m, Nw, Nw, length), section_energy(m, Nw, G, length)
 
 
-@dataclass(frozen=True)
-class StructuralRates:
-    """Structural frozen-time matrices with their exact dependence on rate and acceleration.
+#: The fields of :class:`StructuralCoefficients`, in the order of their stacks (``AeroFamily.structure_stack``).
+COEFFICIENT_FIELDS = ("mass", "damping_rate", "stiffness", "stiffness_rate2", "stiffness_accel", "coupling",
+                      "coupling_quadratic")
 
-    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q`` is the structural part of the equations
-    of motion at morphing rate ``r`` (m/s, positive = extension) and acceleration ``a``
-    (m/s^2), in FE DOF (nodal or shape coordinates).
+
+def mechanical_energy(m: "StructuralCoefficients", q: NDArray, qdot: NDArray, rate: float | NDArray) -> NDArray:
+    """Mechanical energy ``E = T + U`` with material rates (docs/model.md section 3), the one formula of the package.
+
+    ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``, ``U = 1/2 q'K_s q`` with the matrices of
+    ``m`` (any object with ``mass``, ``coupling``, ``coupling_quadratic`` and ``stiffness``).
+    ``q``, ``qdot`` are (n,) or (n, nt) (columns are instants); the matrices are (n, n), or (nt, n, n)
+    for one span per instant; ``rate`` a scalar or (nt,).
+
+    Examples
+    --------
+    A mass-spring pair at rest has no kinetic energy, ``U = 1/2 k x^2``:
+
+    >>> import numpy as np
+    >>> m = StructuralCoefficients(*(np.eye(1) * v for v in (1.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0)))
+    >>> float(mechanical_energy(m, np.array([0.5]), np.array([0.0]), 0.0))
+    0.5
+    """
+    q = np.moveaxis(np.asarray(q), 0, -1)          # (..., n): instants first
+    qd = np.moveaxis(np.asarray(qdot), 0, -1)
+
+    def quad(a: NDArray, X: NDArray, b: NDArray) -> NDArray:
+        return np.einsum("...i,...ij,...j->...", a, X, b)
+
+    return (0.5 * quad(qd, m.mass, qd) + rate * quad(qd, m.coupling, q)
+            + 0.5 * rate**2 * quad(q, m.coupling_quadratic, q) + 0.5 * quad(q, m.stiffness, q))
+
+
+@dataclass(frozen=True)
+class StructuralCoefficients(LegacyMapping):
+    """The structural matrices of the rate polynomial at one span (or stacked over many).
+
+    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q`` at morphing rate ``r`` (m/s, positive =
+    extension) and acceleration ``a`` (m/s^2). What :meth:`aerostate.timedomain.AeroFamily.structure`
+    returns; ``obj["mass"]`` (the dict it used to be) works for one release with a DeprecationWarning.
 
     Attributes
     ----------
@@ -102,12 +136,53 @@ class StructuralRates:
         ``K2 = dH1/dL - R2``.
     stiffness_accel : ndarray
         ``Ka = H1 + Kg1``.
-    mass_rate : ndarray
-        ``dM/dL`` (symmetric; its trace is positive: more material as the span grows).
     coupling : ndarray
         ``H1``: kinetic energy ``T = 1/2 qdot'M qdot + r qdot'H1 q + 1/2 r^2 q'R2 q``.
     coupling_quadratic : ndarray
         ``R2``.
+    """
+
+    mass: NDArray[np.float64]
+    damping_rate: NDArray[np.float64]
+    stiffness: NDArray[np.float64]
+    stiffness_rate2: NDArray[np.float64]
+    stiffness_accel: NDArray[np.float64]
+    coupling: NDArray[np.float64]
+    coupling_quadratic: NDArray[np.float64]
+
+    @classmethod
+    def from_stack(cls, stack: NDArray) -> "StructuralCoefficients":
+        """From an array ``(..., 7, n, n)`` in the order of :data:`COEFFICIENT_FIELDS`."""
+        stack = np.asarray(stack)
+        return StructuralCoefficients(*(stack[..., i, :, :] for i in range(len(COEFFICIENT_FIELDS))))
+
+    def damping(self, rate: float) -> NDArray[np.float64]:
+        """Structural ``C(r) = r C1`` (N s/m in DOF units)."""
+        return rate * self.damping_rate
+
+    def stiffness_at(self, rate: float, acceleration: float = 0.0) -> NDArray[np.float64]:
+        """Structural ``K(r, a) = K_s + r^2 K2 + a Ka``."""
+        return self.stiffness + rate**2 * self.stiffness_rate2 + acceleration * self.stiffness_accel
+
+    def energy(self, q: NDArray, qdot: NDArray, rate: float) -> NDArray:
+        """Mechanical energy ``E = T + U`` with material rates: :func:`mechanical_energy`."""
+        return mechanical_energy(self, q, qdot, rate)
+
+
+@dataclass(frozen=True)
+class StructuralRates(StructuralCoefficients):
+    """Structural frozen-time matrices with their exact dependence on rate and acceleration.
+
+    ``M qddot + r C1 qdot + (K_s + r^2 K2 + a Ka) q`` is the structural part of the equations
+    of motion at morphing rate ``r`` (m/s, positive = extension) and acceleration ``a``
+    (m/s^2), in FE DOF (nodal or shape coordinates).
+
+    Attributes
+    ----------
+    mass, stiffness, damping_rate, stiffness_rate2, stiffness_accel, coupling, coupling_quadratic : ndarray
+        As :class:`StructuralCoefficients`.
+    mass_rate : ndarray
+        ``dM/dL`` (symmetric; its trace is positive: more material as the span grows).
     axial : ndarray
         ``Kg1``: geometric stiffness per unit acceleration.
     bending_stiffness, torsion_stiffness : ndarray
@@ -123,14 +198,7 @@ class StructuralRates:
         of the aerodynamic moving-mesh terms.
     """
 
-    mass: NDArray[np.float64]
-    stiffness: NDArray[np.float64]
-    damping_rate: NDArray[np.float64]
-    stiffness_rate2: NDArray[np.float64]
-    stiffness_accel: NDArray[np.float64]
     mass_rate: NDArray[np.float64]
-    coupling: NDArray[np.float64]
-    coupling_quadratic: NDArray[np.float64]
     axial: NDArray[np.float64]
     bending_stiffness: NDArray[np.float64]
     torsion_stiffness: NDArray[np.float64]
@@ -138,6 +206,14 @@ class StructuralRates:
     morphing: bool
     slope_reference: float | None = None
     eulerian: dict | None = field(default=None, repr=False, compare=False)
+
+    def project(self, basis: NDArray[np.float64]) -> "StructuralRates":
+        """Ritz projection ``basis' A basis`` of every matrix (a fixed basis for all rates)."""
+        return replace(self, **{k: basis.T @ getattr(self, k) @ basis for k in MATRIX_FIELDS})
+
+
+#: The matrix fields of :class:`StructuralRates` (what a Ritz projection transforms).
+MATRIX_FIELDS = COEFFICIENT_FIELDS + ("mass_rate", "axial", "bending_stiffness", "torsion_stiffness")
 
 
 def structural_rates(wing: Wing, slope_reference: float | None = None) -> StructuralRates:
@@ -250,3 +326,18 @@ def root_strain_rows(m: Mesh) -> tuple[NDArray[np.float64], NDArray[np.float64]]
     ch[0], ch[1], ch[2] = 6 / l**2, -2 / l, 6 / l**2 * d
     ca[2] = 1 / l
     return ch, ca
+
+
+def sleeve_flux(wing: Wing, coordinates: NDArray, rate: float, slope_reference: float | None) -> float:
+    """Physical sleeve energy flux ``-1/2 r [EI h_XX(0)^2 + (GJ - I_a r^2) alpha_X(0)^2]`` (W) at the root.
+
+    ``coordinates`` are the FE coordinates of ``wing`` (nodal, or shape coordinates with
+    ``slope_reference``: :func:`to_nodal` maps them); the root strains are those of the first
+    element (:func:`root_strain_rows`), the section data those of the root section.
+    """
+    msh = mesh(wing)
+    dof = to_nodal(msh, slope_reference) * np.asarray(coordinates, dtype=float)
+    ch, ca = root_strain_rows(msh)
+    root = wing.sections[0]
+    r = float(rate)
+    return float(-0.5 * r * (root.EI * (ch @ dof) ** 2 + (root.GJ - root.pitch_inertia * r * r) * (ca @ dof) ** 2))

@@ -90,8 +90,8 @@ def norm_matrices(fam: AeroFamily, span: float, size: int, omega: float, omega_s
     out: dict[str, tuple[NDArray, NDArray]] = {}
     s0, s1 = fam.structure(span), fam.structure(span, 1)
     QE, QE_L = np.zeros((size, size)), np.zeros((size, size))
-    QE[:n, :n], QE[n:2 * n, n:2 * n] = 0.5 * s0["stiffness"], 0.5 * s0["mass"]
-    QE_L[:n, :n], QE_L[n:2 * n, n:2 * n] = 0.5 * s1["stiffness"], 0.5 * s1["mass"]
+    QE[:n, :n], QE[n:2 * n, n:2 * n] = 0.5 * s0.stiffness, 0.5 * s0.mass
+    QE_L[:n, :n], QE_L[n:2 * n, n:2 * n] = 0.5 * s1.stiffness, 0.5 * s1.mass
     rows, rows_L = fam.output_rows(span), fam.output_rows(span, 1)
     for key in norms:
         if key == "energy":

@@ -21,33 +21,9 @@ from scipy.optimize import brentq
 from ..schedule import Schedule
 from ..wing import SEA_LEVEL_DENSITY
 from .family import AeroFamily
-from .measures import TrackedGrowth, frozen_growth, local_growth, tracked_growth
+from .measures import Boundary, TrackedGrowth, frozen_growth, local_growth, tracked_growth
 
 __all__ = ["Boundary", "NormBoundaries", "local_boundary", "maneuver_boundary", "maneuver_step", "norm_boundaries"]
-
-
-@dataclass(frozen=True)
-class Boundary:
-    """A time-domain or frozen-time boundary speed.
-
-    Attributes
-    ----------
-    status : str
-        ``"boundary"``, ``"below_range"`` (growing at the lowest speed tried),
-        ``"above_range"`` (decaying at the highest) or ``"failed"``; ``message`` says more.
-    speed : float or None
-        The airspeed (m/s) of no net growth.
-    evaluations : int
-        Growth evaluations (simulations, or frozen-time tracks) used.
-    at : TrackedGrowth or None
-        The evaluation at ``speed``.
-    """
-
-    status: str
-    speed: float | None
-    evaluations: int
-    message: str
-    at: TrackedGrowth | None
 
 
 class _GrowthUndefined(Exception):

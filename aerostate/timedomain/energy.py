@@ -82,8 +82,7 @@ from scipy.integrate import cumulative_simpson, cumulative_trapezoid
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
 from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
-from ..structure.fe import mesh
-from ..structure.morphing import root_strain_rows, to_nodal
+from ..structure.morphing import StructuralCoefficients, mechanical_energy, sleeve_flux
 from .family import AeroFamily
 from .maneuver import Simulation
 
@@ -181,19 +180,17 @@ class EnergyBalance:
         return self.success
 
 
-def structural_flux(mats: dict[str, NDArray], slopes: dict[str, NDArray], q: NDArray, qdot: NDArray,
+def structural_flux(mats: StructuralCoefficients, slopes: StructuralCoefficients, q: NDArray, qdot: NDArray,
                     rate: float, acceleration: float) -> tuple[float, NDArray, NDArray]:
     """Structural flux ``S``, structural force ``F_s`` and projected material velocity ``v`` at one instant.
 
     Parameters
     ----------
-    mats : dict
-        Structural matrices at the span (keys of :meth:`AeroFamily.structure`: mass,
-        damping_rate, stiffness, stiffness_rate2, stiffness_accel, coupling,
-        coupling_quadratic).
-    slopes : dict
-        Their derivatives with respect to the span (same keys; mass, stiffness, coupling
-        and coupling_quadratic are used).
+    mats : StructuralCoefficients
+        Structural matrices at the span (:meth:`AeroFamily.structure`).
+    slopes : StructuralCoefficients
+        Their derivatives with respect to the span (mass, stiffness, coupling and
+        coupling_quadratic are used).
     q, qdot : ndarray (n,)
     rate, acceleration : float
         ``dL/dt`` (m/s) and ``d2L/dt2`` (m/s^2).
@@ -209,9 +206,9 @@ def structural_flux(mats: dict[str, NDArray], slopes: dict[str, NDArray], q: NDA
         ``qd + r M^-1 H1 q``.
     """
     r, a = float(rate), float(acceleration)
-    M, H1, R2, Ks = mats["mass"], mats["coupling"], mats["coupling_quadratic"], mats["stiffness"]
-    dM, dH1, dR2, dKs = slopes["mass"], slopes["coupling"], slopes["coupling_quadratic"], slopes["stiffness"]
-    F_s = -r * mats["damping_rate"] @ qdot - (Ks + r * r * mats["stiffness_rate2"] + a * mats["stiffness_accel"]) @ q
+    M, H1, R2, Ks = mats.mass, mats.coupling, mats.coupling_quadratic, mats.stiffness
+    dM, dH1, dR2, dKs = slopes.mass, slopes.coupling, slopes.coupling_quadratic, slopes.stiffness
+    F_s = -r * mats.damping_rate @ qdot - mats.stiffness_at(r, a) @ q
     v = qdot + r * np.linalg.solve(M, H1 @ q)
     H1q = H1 @ q
     # dE/dt at fixed qdd (the qdd terms are (M qdd)' v), every term written for non-symmetric matrices
@@ -297,7 +294,7 @@ def aero_force(fam: AeroFamily, tf: TheodorsenFit, speed: float, density: float,
         eta = y[2 * n + n_aero + g * nl: 2 * n + n_aero + (g + 1) * nl]
         Q0 = Q0 + rho * V * gv * (asum * gust - a @ eta)
     Qt = torque * ld["torque"]
-    qdd = np.linalg.solve(mats["mass"] + rho * ae.noncirc_mass, F_s + Qt + Q0)
+    qdd = np.linalg.solve(mats.mass + rho * ae.noncirc_mass, F_s + Qt + Q0)
     return Q0 - rho * ae.noncirc_mass @ qdd, qdd, F_s, v, S
 
 
@@ -309,16 +306,8 @@ def physical_sleeve_flux(fam: AeroFamily, sim: Simulation) -> NDArray:
     reduced basis this is a truncation check of :func:`structural_flux`, not an identity.
     """
     n = fam.size
-    out = np.empty(sim.t.size)
-    for i in range(sim.t.size):
-        wing = fam.family(float(sim.span[i]))
-        msh = mesh(wing)
-        dof = to_nodal(msh, fam.basis.slope_reference) * (fam.basis.vectors @ sim.states[:n, i])
-        ch, ca = root_strain_rows(msh)
-        root = wing.sections[0]
-        r = sim.rate[i]
-        out[i] = -0.5 * r * (root.EI * (ch @ dof) ** 2 + (root.GJ - root.pitch_inertia * r * r) * (ca @ dof) ** 2)
-    return out
+    return np.array([sleeve_flux(fam.family(float(sim.span[i])), fam.basis.vectors @ sim.states[:n, i], sim.rate[i],
+                                 fam.basis.slope_reference) for i in range(sim.t.size)])
 
 
 def _cumulative(t: NDArray, f: NDArray) -> tuple[NDArray, NDArray]:
@@ -392,13 +381,11 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
         Q, qdd, _, v, S[i] = aero_force(fam, tf, speed, density, L, r, a, y, w, u)
         mats = fam.structure(L)
         P[i] = Q @ v
-        Pax[i] = -a * ((mats["stiffness_accel"] - mats["coupling"]) @ y[:n]) @ v   # Kg1 = Ka - H1
+        Pax[i] = -a * ((mats.stiffness_accel - mats.coupling) @ y[:n]) @ v   # Kg1 = Ka - H1
         Pt[i] = u * (fam.loads(L)["torque"] @ v)
         ydot = poly.A(L, r, a) @ y + poly.B(L) @ np.array([w, u])
-        D[i] = (mats["mass"] @ (ydot[n:2 * n] - qdd)) @ v
-        q, qd = y[:n], y[n:2 * n]
-        E[i] = (0.5 * qd @ mats["mass"] @ qd + r * qd @ mats["coupling"] @ q
-                + 0.5 * r * r * q @ mats["coupling_quadratic"] @ q + 0.5 * q @ mats["stiffness"] @ q)
+        D[i] = (mats.mass @ (ydot[n:2 * n] - qdd)) @ v
+        E[i] = mechanical_energy(mats, y[:n], y[n:2 * n], r)
     t = sim.t
     IS, _ = _cumulative(t, S)
     IP, _ = _cumulative(t, P)

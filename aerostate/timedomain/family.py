@@ -29,11 +29,11 @@ from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.signals import load_vectors
 from ..lti.system import rate_polynomial, system_matrices
 from ..model import DEFAULT_MODES
+from ..structure.morphing import COEFFICIENT_FIELDS, StructuralCoefficients
 from ..wing import Wing
 
 __all__ = ["AERO_TERMS", "AeroFamily", "SystemSplines", "aero_family"]
 
-_STRUCT = ("mass", "damping_rate", "stiffness", "stiffness_rate2", "stiffness_accel", "coupling", "coupling_quadratic")
 _AERO = ("noncirc_mass", "noncirc_damping", "circ_damping", "circ_stiffness", "rate_noncirc", "rate_circ",
          "rate_mass", "rate2_mass", "lag_convection")
 
@@ -86,17 +86,18 @@ class AeroFamily:
             raise InvalidParameterError("span", span, f"it must lie in the precomputed range [{lo}, {hi}] m",
                                         "AeroFamily")
 
-    def structure(self, span: float, derivative: int = 0) -> dict[str, NDArray]:
+    def structure(self, span: float, derivative: int = 0) -> StructuralCoefficients:
         """Interpolated structural matrices only, or their ``derivative``-th span derivative (per metre^k).
 
-        Keys: ``mass``, ``damping_rate``, ``stiffness``, ``stiffness_rate2``, ``stiffness_accel``,
-        ``coupling``, ``coupling_quadratic`` (the fields of :class:`aerostate.model.RateMatrices`).
+        Attributes ``mass``, ``damping_rate``, ``stiffness``, ``stiffness_rate2``, ``stiffness_accel``,
+        ``coupling``, ``coupling_quadratic`` (:class:`~aerostate.structure.morphing.StructuralCoefficients`;
+        the ``["mass"]`` lookup of the dict it used to be works for one release, with a DeprecationWarning).
         """
         self._check(span)
         if derivative not in (0, 1, 2):
             raise InvalidParameterError("derivative", derivative, "choose 0, 1 or 2 (cubic splines)",
                                         "AeroFamily.structure")
-        return dict(zip(_STRUCT, self._struct(span, derivative)))
+        return StructuralCoefficients.from_stack(self._struct(span, derivative))
 
     def system(self, speed: float, density: float, theodorsen_fit: TheodorsenFit | None = None,
                lags: int = DEFAULT_LAGS, k_max: float = DEFAULT_K_MAX) -> "SystemSplines":
@@ -144,13 +145,11 @@ class AeroFamily:
         aero = AeroMatrices(a["noncirc_mass"], a["noncirc_damping"], self.semichords, a["circ_damping"],
                             a["circ_stiffness"], a["rate_noncirc"], a["rate_circ"], a["rate_mass"], a["rate2_mass"],
                             a["lag_convection"])
-        return SimpleNamespace(mass=s["mass"], damping=rate * s["damping_rate"],
-                               stiffness=s["stiffness"] + rate**2 * s["stiffness_rate2"]
-                               + acceleration * s["stiffness_accel"], aero=aero, rate=rate,
-                               acceleration=acceleration, size=self.size)
+        return SimpleNamespace(mass=s.mass, damping=s.damping(rate), stiffness=s.stiffness_at(rate, acceleration),
+                               aero=aero, rate=rate, acceleration=acceleration, size=self.size)
 
     def structure_stack(self, spans: NDArray, derivative: int = 0) -> NDArray[np.float64]:
-        """The structural matrices at many spans at once, ``(nt, 7, n, n)`` in the order of :meth:`structure`'s keys."""
+        """The structural matrices at many spans at once, ``(nt, 7, n, n)`` in the order of ``COEFFICIENT_FIELDS``."""
         spans = np.asarray(spans, dtype=float)
         if spans.size:
             self._check(float(spans.min()))
@@ -200,7 +199,7 @@ def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], mod
     for L in grid:
         m = model_on_basis(family(float(L)), basis)
         rm = m.rate_matrices
-        st.append(np.stack([getattr(rm, k) for k in _STRUCT]))
+        st.append(np.stack([getattr(rm, k) for k in COEFFICIENT_FIELDS]))
         ae.append([getattr(m.aero, k) for k in _AERO])
         ld = load_vectors(m)
         names = tuple(ld["rows"])

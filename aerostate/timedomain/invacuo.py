@@ -25,14 +25,13 @@ from ..errors import InvalidParameterError
 from ..model import RateMatrices, rate_matrices
 from ..schedule import Schedule
 from ..structure.fe import DOF_PER_NODE, mesh
-from ..structure.morphing import root_strain_rows, to_nodal
+from ..structure.morphing import (COEFFICIENT_FIELDS, StructuralCoefficients, mechanical_energy, sleeve_flux,
+                                  to_nodal)
 from ..wing import Wing
 from .integrators import integration_status, magnus4
 
 __all__ = ["MatrixFamily", "matrix_family", "StructuralSimulation", "simulate_structure"]
 
-_FIELDS = ("mass", "stiffness", "damping_rate", "stiffness_rate2", "stiffness_accel", "coupling",
-           "coupling_quadratic")
 #: ``M^-1`` times the dynamic matrices: the right-hand side needs only these.
 _DYNAMIC = ("Minv_stiffness", "Minv_stiffness_rate2", "Minv_stiffness_accel", "Minv_damping_rate")
 
@@ -64,15 +63,14 @@ class MatrixFamily:
     def size(self) -> int:
         return self._n
 
-    def __call__(self, span: float) -> dict[str, NDArray[np.float64]]:
-        """Interpolated matrices at ``span``: keys mass, stiffness, damping_rate, stiffness_rate2,
-        stiffness_accel, coupling, coupling_quadratic."""
+    def __call__(self, span: float) -> StructuralCoefficients:
+        """Interpolated matrices at ``span``: a :class:`~aerostate.structure.morphing.StructuralCoefficients`
+        (``["mass"]``, the lookup of the dict it used to be, works for one release with a DeprecationWarning)."""
         lo, hi = self.spans[0], self.spans[-1]
         if not lo - 1e-9 * hi <= span <= hi * (1 + 1e-9):
             raise InvalidParameterError("span", span, f"it must lie in the precomputed range [{lo}, {hi}] m",
                                         "MatrixFamily")
-        stack = self._spline(span)
-        return {k: stack[i] for i, k in enumerate(_FIELDS)}
+        return StructuralCoefficients.from_stack(self._spline(span))
 
     def system(self, span: float, rate: float, acceleration: float) -> NDArray[np.float64]:
         """First-order in-vacuo system matrix ``A`` of ``d/dt [q, qdot] = A [q, qdot]`` at one instant."""
@@ -113,7 +111,7 @@ def matrix_family(family: Callable[[float], Wing], spans: tuple[float, float], p
         elif rm.mass.shape[0] != n:
             raise InvalidParameterError("family", L, "the wing family must keep its element counts for every span",
                                         "matrix_family")
-        mats.append(np.stack([getattr(rm, k) for k in _FIELDS]))
+        mats.append(np.stack([getattr(rm, k) for k in COEFFICIENT_FIELDS]))
         dyn.append(np.linalg.solve(rm.mass, np.stack([rm.stiffness, rm.stiffness_rate2, rm.stiffness_accel,
                                                       rm.damping_rate])))
     spline = CubicSpline(grid, np.asarray(mats), axis=0)
@@ -223,23 +221,16 @@ def simulate_structure(fam: MatrixFamily, schedule: Schedule, q0: NDArray, qdot0
     span = np.asarray(schedule.span(t), dtype=float)
     rate = np.asarray(schedule.rate(t), dtype=float)
     acc = np.asarray(schedule.acceleration(t), dtype=float)
-    energy = np.empty(t.size)
+    energy = mechanical_energy(StructuralCoefficients.from_stack(fam._spline(span)), q, qd, rate)
     flux = np.empty(t.size)
     tip_h = np.empty(t.size)
     tip_a = np.empty(t.size)
     basis = fam.basis
     for i in range(t.size):
-        m = fam(span[i])
-        qi, qdi = q[:, i], qd[:, i]
-        energy[i] = (0.5 * qdi @ m["mass"] @ qdi + rate[i] * qdi @ m["coupling"] @ qi
-                     + 0.5 * rate[i] ** 2 * qi @ m["coupling_quadratic"] @ qi + 0.5 * qi @ m["stiffness"] @ qi)
         wing = fam.family(float(span[i]))
-        msh = mesh(wing)
-        dof = to_nodal(msh, fam.slope_reference) * (qi if basis is None else basis @ qi)
-        ch, ca = root_strain_rows(msh)
-        root = wing.sections[0]
-        hxx, ax = ch @ dof, ca @ dof
-        flux[i] = -0.5 * rate[i] * (root.EI * hxx**2 + (root.GJ - root.pitch_inertia * rate[i] ** 2) * ax**2)
+        coords = q[:, i] if basis is None else basis @ q[:, i]
+        flux[i] = sleeve_flux(wing, coords, rate[i], fam.slope_reference)
+        dof = to_nodal(mesh(wing), fam.slope_reference) * coords
         tip_h[i] = dof[-DOF_PER_NODE]
         tip_a[i] = dof[-1]
     stats = {"nfev": int(sol.nfev), "rhs_calls": calls[0], "njev": int(getattr(sol, "njev", 0)),

@@ -26,6 +26,7 @@ from ..compat import Status
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
+from ..structure.morphing import StructuralCoefficients, mechanical_energy
 from ..threads import blas_threads
 from ..wing import Wing
 from .family import AeroFamily, aero_family
@@ -222,13 +223,11 @@ def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lag
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
     """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution."""
     n = fam.size
-    st = fam.structure_stack(span)               # (nt, 7, n, n), one spline evaluation
-    M, Ks, H1, R2 = st[:, 0], st[:, 2], st[:, 5], st[:, 6]
+    st = StructuralCoefficients.from_stack(fam.structure_stack(span))   # (nt, n, n) each, one spline evaluation
+    M, Ks = st.mass, st.stiffness
     rows = fam.output_rows(span)           # (nt, n_outputs, n)
-    q, qd = y[:n].T, y[n:2 * n].T
-    outs = {k: np.einsum("ti,ti->t", rows[:, i], q) for i, k in enumerate(fam.output_names)}
-    quad = lambda a, X, b: np.einsum("ti,tij,tj->t", a, X, b)  # noqa: E731
-    energy = 0.5 * quad(qd, M, qd) + rate * quad(qd, H1, q) + 0.5 * rate**2 * quad(q, R2, q) + 0.5 * quad(q, Ks, q)
+    outs = {k: np.einsum("ti,it->t", rows[:, i], y[:n]) for i, k in enumerate(fam.output_names)}
+    energy = mechanical_energy(st, y[:n], y[n:2 * n], rate)
     # in-vacuo frequency of basis vector j: generalised symmetric eigenproblem via Cholesky, batched
     C = np.linalg.cholesky(M)
     Ci = np.linalg.inv(C)

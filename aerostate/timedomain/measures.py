@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
+from ..compat import LegacyTuple
 from ..errors import InvalidParameterError
 from ..lti.system import system_matrices
 from ..schedule import Schedule, from_callable, ramp
@@ -36,7 +37,7 @@ from ..wing import SEA_LEVEL_DENSITY
 from .family import AeroFamily
 from .maneuver import Simulation, simulate
 
-__all__ = ["LocalGrowth", "ManeuverResult", "TrackedGrowth", "action_slope", "flutter_reference", "frozen_growth",
+__all__ = ["Boundary", "LocalGrowth", "ManeuverBoundary", "ManeuverResult", "TrackedGrowth", "action_slope", "flutter_reference", "frozen_growth",
            "frozen_mode", "least_damped_mode", "local_growth", "local_growth_rate", "local_window",
            "maneuver_amplification", "time_domain_boundary", "tracked_growth"]
 
@@ -175,23 +176,68 @@ def maneuver_amplification(fam: AeroFamily, speed: float, schedule: Schedule, mo
                           float(rb[-k:].max() / rb[:k].max()), sim, np.interp(sim.t, tf, sig))
 
 
+@dataclass(frozen=True)
+class Boundary:
+    """A time-domain or frozen-time boundary speed.
+
+    Attributes
+    ----------
+    status : str
+        ``"boundary"``, ``"below_range"`` (growing at the lowest speed tried),
+        ``"above_range"`` (decaying at the highest) or ``"failed"``; ``message`` says more.
+    speed : float or None
+        The airspeed (m/s) of no net growth.
+    evaluations : int
+        Growth evaluations (simulations, or frozen-time tracks) used.
+    at : TrackedGrowth, ManeuverResult or None
+        The evaluation at ``speed`` (:class:`ManeuverBoundary`: the one nearest to it).
+    """
+
+    status: str
+    speed: float | None
+    evaluations: int
+    message: str
+    at: "TrackedGrowth | ManeuverResult | None"
+
+
+@dataclass(frozen=True)
+class ManeuverBoundary(Boundary, LegacyTuple):
+    """The result of :func:`time_domain_boundary`: a :class:`Boundary` whose ``at`` is the
+    :class:`ManeuverResult` evaluated nearest to ``speed``.
+
+    ``status, speed = time_domain_boundary(...)`` (the tuple it used to return) works for one
+    release, with a DeprecationWarning.
+    """
+
+    _legacy_fields = ("status", "speed")
+
+
 def time_domain_boundary(fam: AeroFamily, schedule: Schedule, speeds: tuple[float, float], mode: int | None = None,
-                         density: float = 1.225, step: float = 5e-4, xtol: float = 0.01) -> tuple[str, float | None]:
+                         density: float = 1.225, step: float = 5e-4, xtol: float = 0.01) -> ManeuverBoundary:
     """Airspeed in ``speeds`` where :func:`maneuver_amplification` equals 1.
 
-    Returns ``(status, speed)``: ``"boundary"`` with the speed, or ``"below_range"`` /
-    ``"above_range"`` when the amplification is above / below 1 over the whole range.
+    Returns a :class:`ManeuverBoundary`: status ``"boundary"`` with the ``speed``, or
+    ``"below_range"`` / ``"above_range"`` (``speed`` None) when the amplification is above / below 1
+    over the whole range.
     """
+    runs: dict[float, ManeuverResult] = {}
+
     def f(V: float) -> float:
-        return np.log(maneuver_amplification(fam, V, schedule, mode, density, step).amplification)
+        runs[V] = maneuver_amplification(fam, V, schedule, mode, density, step)
+        return float(np.log(runs[V].amplification))
 
     lo, hi = float(min(speeds)), float(max(speeds))
     flo, fhi = f(lo), f(hi)
     if flo > 0:
-        return "below_range", None
+        return ManeuverBoundary("below_range", None, len(runs), f"the maneuver amplifies already at {lo:g} m/s "
+                                f"({np.exp(flo):.4g}x)", runs[lo])
     if fhi < 0:
-        return "above_range", None
-    return "boundary", float(brentq(f, lo, hi, xtol=xtol))
+        return ManeuverBoundary("above_range", None, len(runs), f"the maneuver still decays at {hi:g} m/s "
+                                f"({np.exp(fhi):.4g}x)", runs[hi])
+    root = float(brentq(f, lo, hi, xtol=xtol))
+    nearest = runs[min(runs, key=lambda V: abs(V - root))]
+    return ManeuverBoundary("boundary", root, len(runs), f"amplification 1 at {root:.4g} m/s (xtol {xtol:g} m/s)",
+                            nearest)
 
 
 @dataclass(frozen=True)

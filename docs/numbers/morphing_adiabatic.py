@@ -37,8 +37,8 @@ def _adiabatic(elements: int, start: float, end: float, step: float) -> dict:
 
     def omega_mode(L):
         m = fam(L)
-        w2, phi = scipy.linalg.eigh(m["stiffness"], m["mass"], subset_by_index=[0, 0])
-        return float(np.sqrt(w2[0])), phi[:, 0], m["mass"]
+        w2, phi = scipy.linalg.eigh(m.stiffness, m.mass, subset_by_index=[0, 0])
+        return float(np.sqrt(w2[0])), phi[:, 0], m.mass
 
     def mean_action(window):
         J = np.empty(window.size)
