@@ -8,11 +8,14 @@ names the new spelling. Everything here is removed one release after it was adde
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import fields
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator, TypeVar
 
-__all__ = ["LegacyMapping", "LegacyTuple", "Status", "renamed_keyword", "warn_deprecated"]
+__all__ = ["LegacyMapping", "LegacyTuple", "Status", "renamed_parameter", "warn_deprecated"]
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 def warn_deprecated(old: str, new: str, stacklevel: int = 3) -> None:
@@ -21,18 +24,24 @@ def warn_deprecated(old: str, new: str, stacklevel: int = 3) -> None:
                   DeprecationWarning, stacklevel=stacklevel)
 
 
-def renamed_keyword(kwargs: dict, old: str, new: str, value: Any, where: str) -> Any:
-    """The value of a keyword renamed from ``old`` to ``new``: ``kwargs[old]`` (with a warning) or ``value``.
+def renamed_parameter(old: str, new: str) -> Callable[[F], F]:
+    """Decorator: the keyword ``old`` of a function is now ``new``; ``old=`` still works, with a warning.
 
-    ``kwargs`` is the function's ``**kwargs``; the old keyword is removed from it. Passing both
-    spellings is an error (``TypeError``, like any keyword given twice).
+    Passing both spellings is a ``TypeError``, like any argument given twice.
     """
-    if old not in kwargs:
-        return value
-    if value is not None:
-        raise TypeError(f"{where}() got the keyword {new!r} and its old spelling {old!r}; pass {new!r} only")
-    warn_deprecated(f"{where}({old}=...)", f"{where}({new}=...)", stacklevel=4)
-    return kwargs.pop(old)
+    def decorate(func: F) -> F:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            if old in kwargs:
+                if new in kwargs:
+                    raise TypeError(f"{func.__name__}() got {new!r} and its old spelling {old!r}; pass {new!r} only")
+                warn_deprecated(f"{func.__name__}({old}=...)", f"{func.__name__}({new}=...)")
+                kwargs[new] = kwargs.pop(old)
+            return func(*args, **kwargs)
+
+        return wrapper  # type: ignore[return-value]
+
+    return decorate
 
 
 class LegacyMapping:

@@ -42,8 +42,8 @@ RESOLVED = {
     ("aerostate.lti.statespace", "lags"): (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
     ("aerostate.lti.system.statespace", "lags"): (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
     # "default: velocity 1e-3 of basis vector tracked_mode ... the default 1": the default of tracked_mode
-    ("aerostate.timedomain.simulate", "initial"): (
-        inspect.signature(aerostate.timedomain.simulate).parameters["tracked_mode"].default,),
+    ("aerostate.timedomain.SimulationOptions", "initial"): (
+        inspect.signature(aerostate.timedomain.SimulationOptions).parameters["tracked_mode"].default,),
     # "Default 1": unit weights at every reduced frequency (None means all ones)
     ("aerostate.aero.minimum_state.fit_minimum_state", "weights"): (1.0,),
 }

@@ -86,7 +86,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
-            print("  " + rng.describe(result.mode_labels[rng.mode]))
+            print("  " + rng.statement(result.mode_labels[rng.mode]))
     sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_vg

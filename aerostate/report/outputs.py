@@ -12,7 +12,7 @@ from typing import Any
 
 from ..studies.frozen import StudyResult, summarize
 from ..studies.runner import atomic_write
-from ..studies.timedomain import TimeDomainResult, describe, summarize_time_domain
+from ..studies.timedomain import TimeDomainResult, statement, summarize_time_domain
 from .plots import plot_study, plot_time_domain, plot_time_domain_maneuvers
 
 __all__ = ["remove_stale", "write_study_outputs", "write_time_domain_outputs"]
@@ -67,7 +67,7 @@ def write_time_domain_outputs(result: TimeDomainResult, out: str | Path,
             plot_time_domain_maneuvers(result.rows, span=s, path=p)
             figs.append(p)
     paths += figs
-    md = ["# Morphing-rate study: time-domain boundaries in five norms", "", describe(result), ""]
+    md = ["# Morphing-rate study: time-domain boundaries in five norms", "", statement(result), ""]
     md += summarize_time_domain(result.rows, c)
     md += [f"![{p.stem}]({p.name})" for p in figs]
     atomic_write(out / "time_domain.md", "\n".join(md) + "\n")

@@ -365,7 +365,7 @@ def plot_closed_loop_envelope(run: "ClosedLoopRun", path: str | Path | None = No
     ax.set_ylim(-1.15 * cap, 1.15 * cap)
     ax.set_xlabel("airspeed (m/s)")
     ax.set_ylabel("certified morphing rate (m/s; + extension, - retraction)")
-    ax.set_title("\n".join(textwrap.wrap(f"closed-loop envelope: {run.config.words()}; open markers: lower bounds "
+    ax.set_title("\n".join(textwrap.wrap(f"closed-loop envelope: {run.config.statement()}; open markers: lower bounds "
                                           f"(search limit {cap:g} m/s), crosses: nothing certified", 95)), fontsize=8)
     ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     ax.grid(alpha=0.3)

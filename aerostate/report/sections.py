@@ -272,7 +272,7 @@ def lpv_section(out: Path) -> list[str]:
     lines = ["## LPV model and certified rate limits", "",
              ("LMI certificates (structured interior-point solver, docs/sdp-solver.md) on the LPV model scheduled on "
               "span and rate (3 modes x (2 + 2 Roger lags) = 12 aeroelastic states on 5 grid spans; docs/lpv.md). "
-              f"Specification: {cfg.words()}; a maneuver reaching its rate r in {c['ramp_time']:g} s has |a| <= "
+              f"Specification: {cfg.statement()}; a maneuver reaching its rate r in {c['ramp_time']:g} s has |a| <= "
               f"(pi/2) r / {c['ramp_time']:g} s, and every certificate covers that acceleration. At each airspeed: "
               "the largest certified extension and retraction rate, the simulated one-way limit of the same LPV model "
               "(the smallest constant rate whose transit through the span range breaks the specification, worst "
@@ -313,7 +313,7 @@ def closed_loop_section(out: Path) -> list[str]:
     ea, gj = cfg.wing
     lines = ["## Closed-loop envelope (flutter suppression while morphing)", "",
              (f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ, LPV model of {cfg.modes} modes and {cfg.lags} Roger lags on "
-              f"{cfg.points} grid spans; specification: {cfg.words()} (the LPV section's). Beside the open loop, two "
+              f"{cfg.points} grid spans; specification: {cfg.statement()} (the LPV section's). Beside the open loop, two "
               "controllers on the spring-joint torque, full state feedback u = -K(L) z: one *designed at each "
               "airspeed* by `aerostate.synthesize` for rates within +-"
               f"{cfg.design_rate:g} m/s (with the ramp's acceleration at that rate), and *one fixed controller* "

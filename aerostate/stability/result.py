@@ -8,6 +8,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 
 __all__ = ["DEFAULT_MAX_SPEED", "FlutterResult", "PKOptions", "UnstableRange"]
@@ -91,6 +92,11 @@ class UnstableRange(NamedTuple):
         return self.end_reason == "restabilised"
 
     def describe(self, label: str = "") -> str:
+        """Deprecated name of :meth:`statement`."""
+        warn_deprecated("UnstableRange.describe()", "UnstableRange.statement()")
+        return self.statement(label)
+
+    def statement(self, label: str = "") -> str:
         """One line for people: ``mode 1 (1st torsion) unstable from 137 to at least 144 m/s (the end of the sweep)``."""
         who = f"mode {self.mode}" + (f" ({label})" if label else "")
         if self.end_known:

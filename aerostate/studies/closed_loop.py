@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..lmi.envelope import frozen_limits, pk_flutter_table, sdp_pool
 from ..lmi.limits import rate_limits
@@ -128,6 +129,11 @@ class ClosedLoopConfig:
         return {"spans": self.spans, "modes": self.modes, "lags": self.lags, "points": self.points}
 
     def words(self) -> str:
+        """Deprecated name of :meth:`statement`."""
+        warn_deprecated("ClosedLoopConfig.words()", "ClosedLoopConfig.statement()")
+        return self.statement()
+
+    def statement(self) -> str:
         """The specification in words."""
         return spec_words(self.spans, self.decay, 0.0, self.amplification ** 2, 1.0, 0.0, self.ramp_time)
 

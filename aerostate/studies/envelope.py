@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..lmi.envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table, sdp_pool
 from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
@@ -129,6 +130,11 @@ class EnvelopeConfig:
                 "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver}
 
     def words(self) -> str:
+        """Deprecated name of :meth:`statement`."""
+        warn_deprecated("EnvelopeConfig.words()", "EnvelopeConfig.statement()")
+        return self.statement()
+
+    def statement(self) -> str:
         """The specification in words (the envelope's title)."""
         return spec_words(self.spans, self.decay, self.decay_fraction,
                           None if self.amplification is None else self.amplification ** 2, self.gamma_factor,
@@ -196,7 +202,7 @@ def run_envelopes(out: str | Path, config: EnvelopeConfig | None = None, executo
         rows = tuple(done[t.key]["rows"][0] for t in wing_tasks)
         tab = tables.get((ea, gj))
         envelopes.append(Envelope(np.array([r["speed"] for r in rows]), rows, cfg.spans, cfg.search_limit, label,
-                                  cfg.words(), (), None if tab is None else np.asarray(tab["rates"]),
+                                  cfg.statement(), (), None if tab is None else np.asarray(tab["rates"]),
                                   None if tab is None else np.array(tab["rows"], dtype=float)))
         speeds_vf.append(vf)
     atomic_write(out / "envelope.json", json.dumps({"config": _config_json(cfg), "flutter_speeds": speeds_vf,

@@ -20,7 +20,7 @@ from .feedback import Loop, closed_loop
 from .monodromy import FloquetResult, averaged_system, averaged_systems, floquet
 from .integrators import MagnusSolution, Transition, magnus4, transition_matrix
 from .invacuo import MatrixFamily, StructuralSimulation, matrix_family, simulate_structure
-from .maneuver import Simulation, simulate, simulate_family
+from .maneuver import Simulation, SimulationOptions, simulate, simulate_family
 from .measures import (LocalGrowth, ManeuverBoundary, ManeuverResult, TrackedGrowth, action_slope, flutter_reference, frozen_growth,
                        frozen_mode, least_damped_mode, local_growth, local_growth_rate, local_window,
                        maneuver_amplification, time_domain_boundary, tracked_growth)
@@ -30,7 +30,7 @@ __all__ = ["AERO_TERMS", "NORMS", "AdiabaticPoint", "AdiabaticProfile", "Adiabat
            "NormBoundaries", "NormGrowth", "adiabatic_point", "adiabatic_profile", "adiabatic_slopes", "averaged_system", "averaged_systems", "floquet",
            "frozen_track", "norm_boundaries", "norm_growth", "norm_series", "trend_slope", "window_schedule",
            "AeroFamily", "Boundary", "EnergyBalance", "LocalGrowth", "Loop", "MagnusSolution", "ManeuverBoundary", "ManeuverResult",
-           "MatrixFamily", "Simulation", "StructuralSimulation", "SystemSplines", "TrackedGrowth", "Transition", "action_slope",
+           "MatrixFamily", "Simulation", "SimulationOptions", "StructuralSimulation", "SystemSplines", "TrackedGrowth", "Transition", "action_slope",
            "aero_family", "closed_loop", "energy_balance", "flutter_reference", "frozen_growth", "frozen_mode", "least_damped_mode",
            "local_boundary", "local_growth", "local_growth_rate", "local_window", "magnus4", "maneuver_amplification",
            "maneuver_boundary", "maneuver_step", "matrix_family", "simulate", "simulate_family", "simulate_structure",

@@ -33,16 +33,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
+from ..compat import renamed_parameter
 from ..errors import InvalidParameterError
 from ..schedule import Schedule
 from ..stability.ss import match_roots
-from ..wing import SEA_LEVEL_DENSITY
+from ..wing import SEA_LEVEL_DENSITY, Wing
 from .family import AeroFamily, SystemSplines
 
 __all__ = ["NORMS", "AdiabaticPoint", "AdiabaticProfile", "AdiabaticSlopes", "adiabatic_point", "adiabatic_profile",
@@ -403,14 +405,16 @@ class AdiabaticSlopes:
     sigma_speed: float | None
 
 
-def adiabatic_slopes(family, span: float, reference: NDArray | None = None, around: float | None = None,
+@renamed_parameter("family", "fam")
+def adiabatic_slopes(fam: AeroFamily | Callable[[float], Wing], span: float, reference: NDArray | None = None, around: float | None = None,
                      norms: tuple[str, ...] = NORMS, density: float = SEA_LEVEL_DENSITY, modes: int | None = None,
                      points: int = 9) -> AdiabaticSlopes:
     """The first-order (adiabatic) slope of the local boundary against the morphing rate, in every norm, at ``span``.
 
     No simulation: one frozen eigen-decomposition per airspeed tried and the span derivative of the
-    family's splines (formula (*) of this module). ``family`` is ``span -> Wing`` (its family is built
-    over ``span`` +- 3 % on ``points`` grid spans) or an :class:`AeroFamily`. The flutter mode is found as
+    family's splines (formula (*) of this module). ``fam`` is an :class:`AeroFamily`, or a wing family
+    ``span -> Wing`` (its AeroFamily is built over ``span`` +- 3 % on ``points`` grid spans; the old
+    keyword ``family=`` works for one release, with a DeprecationWarning). The flutter mode is found as
     the least-damped oscillatory structural root at ``around`` (default: the rate-0 p-k flutter speed at
     ``span``), unless ``reference`` (its structural shape ``q``) is given.
 
@@ -429,10 +433,8 @@ def adiabatic_slopes(family, span: float, reference: NDArray | None = None, arou
 
     norms = check_norms(norms, "adiabatic_slopes")
     modes = DEFAULT_MODES if modes is None else int(modes)
-    if isinstance(family, AeroFamily):
-        fam = family
-    else:
-        fam = aero_family(family, (0.97 * span, 1.03 * span), modes=modes, points=points)
+    if not isinstance(fam, AeroFamily):
+        fam = aero_family(fam, (0.97 * span, 1.03 * span), modes=modes, points=points)
     if around is None:
         around = pk_flutter(build_model(fam.family(span), modes=modes), density).flutter_speed
         if around is None:

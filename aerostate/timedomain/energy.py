@@ -143,7 +143,7 @@ class EnergyBalance:
     status : str
         ``"ok"`` (``relative_residual <= tolerance``), ``"residual_above_tolerance"``,
         ``"under_resolved"`` (``quadrature_error > tolerance``: use a denser ``t_eval``)
-        or ``"simulation_failed"``.
+        or ``"simulation_failed"``; :attr:`success` is ``status == "ok"``.
     tolerance : float
     """
 
@@ -358,6 +358,30 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
         Non-positive speed or density, a lag count that does not match the simulation's
         states, or fewer than 3 samples.
     """
+    _check_balance(sim, speed, density, tolerance)
+    tf = fit_theodorsen(lags, k_max)
+    _lag_layout(fam, sim, tf)
+    S, P, Pt, E, D, Pax = _powers(fam, sim, tf, speed, density, gust, torque)
+    t = sim.t
+    IS, _ = _cumulative(t, S)
+    IP, _ = _cumulative(t, P)
+    IT, _ = _cumulative(t, Pt)
+    ID, _ = _cumulative(t, D)
+    simpson, trap = _cumulative(t, S + P + Pt)
+    scale = float(_cumulative(t, np.abs(S) + np.abs(P) + np.abs(Pt))[0][-1])
+    scale = scale if scale > 0 else 1.0
+    residual = E - E[0] - (IS + IP + IT)
+    integ = residual - ID
+    rel = float(np.abs(residual).max() / scale)
+    quad = float(np.abs(simpson - trap).max() / scale)
+    phys = physical_sleeve_flux(fam, sim) if physical else None
+    return EnergyBalance(t, E, S, P, Pt, Pax, phys, IS, IP, IT, residual, ID, integ, scale, rel,
+                         float(np.abs(ID).max() / scale), float(np.abs(integ).max() / scale), quad,
+                         _balance_status(sim, rel, quad, tolerance), float(tolerance))
+
+
+def _check_balance(sim: Simulation, speed: float, density: float, tolerance: float) -> None:
+    """The inputs of :func:`energy_balance` (one message naming the field)."""
     if not (np.isfinite(speed) and speed > 0):
         raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "energy_balance")
     if not (np.isfinite(density) and density > 0):
@@ -368,8 +392,12 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
     if sim.t.size < 3:
         raise InvalidParameterError("sim", sim.t.size, "the simulation needs at least 3 samples (use a dense "
                                     "t_eval)", "energy_balance")
-    tf = fit_theodorsen(lags, k_max)
-    n, _, _ = _lag_layout(fam, sim, tf)
+
+
+def _powers(fam: AeroFamily, sim: Simulation, tf: TheodorsenFit, speed: float, density: float,
+            gust: Callable[[float], float] | None, torque: Callable[[float], float] | None) -> tuple[NDArray, ...]:
+    """At every sample: sleeve flux, aerodynamic, torque power, energy, the defect power, the axial power."""
+    n = fam.size
     poly = fam.system(speed, density, theodorsen_fit=tf)   # the simulation's own A(L): for the defect only
     nt = sim.t.size
     S, P, Pt, E, D, Pax = (np.empty(nt) for _ in range(6))
@@ -386,27 +414,15 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
         ydot = poly.A(L, r, a) @ y + poly.B(L) @ np.array([w, u])
         D[i] = (mats.mass @ (ydot[n:2 * n] - qdd)) @ v
         E[i] = mechanical_energy(mats, y[:n], y[n:2 * n], r)
-    t = sim.t
-    IS, _ = _cumulative(t, S)
-    IP, _ = _cumulative(t, P)
-    IT, _ = _cumulative(t, Pt)
-    ID, _ = _cumulative(t, D)
-    simpson, trap = _cumulative(t, S + P + Pt)
-    scale = float(_cumulative(t, np.abs(S) + np.abs(P) + np.abs(Pt))[0][-1])
-    scale = scale if scale > 0 else 1.0
-    residual = E - E[0] - (IS + IP + IT)
-    integ = residual - ID
-    rel = float(np.abs(residual).max() / scale)
-    quad = float(np.abs(simpson - trap).max() / scale)
+    return S, P, Pt, E, D, Pax
+
+
+def _balance_status(sim: Simulation, relative_residual: float, quadrature_error: float, tolerance: float) -> str:
+    """The status word of :class:`EnergyBalance`."""
     if not sim.success:
-        status = "simulation_failed"
-    elif rel <= tolerance:
-        status = "ok"
-    elif quad > tolerance:
-        status = "under_resolved"
-    else:
-        status = "residual_above_tolerance"
-    phys = physical_sleeve_flux(fam, sim) if physical else None
-    return EnergyBalance(t, E, S, P, Pt, Pax, phys, IS, IP, IT, residual, ID, integ, scale, rel,
-                         float(np.abs(ID).max() / scale), float(np.abs(integ).max() / scale), quad, status,
-                         float(tolerance))
+        return "simulation_failed"
+    if relative_residual <= tolerance:
+        return "ok"
+    if quadrature_error > tolerance:
+        return "under_resolved"
+    return "residual_above_tolerance"

@@ -24,6 +24,7 @@ from scipy.interpolate import CubicSpline, PPoly
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
 from ..aero.theodorsen import AeroMatrices
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.signals import load_vectors
@@ -218,7 +219,8 @@ class SystemSplines:
     """First-order matrices of an :class:`AeroFamily` at one airspeed, as splines over span.
 
     ``A(span, rate, acceleration)`` and ``B(span)`` in the coordinates of
-    :func:`aerostate.lti.system_matrices` on the family's basis (states ``states``).
+    :func:`aerostate.lti.system_matrices` on the family's basis (states ``states``); ``source`` is the
+    :class:`AeroFamily` they come from.
     """
 
     coefficients: PPoly = field(repr=False)
@@ -226,8 +228,14 @@ class SystemSplines:
     states: tuple[str, ...]
     speed: float
     density: float
-    family: AeroFamily = field(repr=False)
+    source: AeroFamily = field(repr=False)
     _fixed: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def family(self) -> AeroFamily:
+        """Deprecated name of :attr:`source` (``family`` is a callable ``span -> Wing`` everywhere else)."""
+        warn_deprecated("SystemSplines.family", "SystemSplines.source")
+        return self.source
 
     @property
     def size(self) -> int:
@@ -291,7 +299,7 @@ class SystemSplines:
         c = self.coefficients.c[(Ellipsis, *ix)]
         A = PPoly.construct_fast(np.ascontiguousarray(c), self.coefficients.x)
         B = PPoly.construct_fast(np.ascontiguousarray(self.inputs.c[..., keep, :]), self.inputs.x)
-        return SystemSplines(A, B, tuple(self.states[i] for i in keep), self.speed, self.density, self.family), keep
+        return SystemSplines(A, B, tuple(self.states[i] for i in keep), self.speed, self.density, self.source), keep
 
     def span_derivative(self, span: float) -> NDArray[np.float64]:
         """``d/dL (A0, A1, A2, Aa)`` at ``span`` (4, N, N): the derivative of the splines."""

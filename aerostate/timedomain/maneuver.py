@@ -13,8 +13,8 @@ generalised velocities of fixed shapes), and the gust lag states.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Callable
+from dataclasses import dataclass, fields, replace
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,18 +22,18 @@ from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
 from ..checks import choice, integer, real
-from ..compat import Status
+from ..compat import Status, renamed_parameter
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
 from ..structure.morphing import StructuralCoefficients, mechanical_energy
 from ..threads import blas_threads
 from ..wing import Wing
-from .family import AeroFamily, aero_family
+from .family import AeroFamily, SystemSplines, aero_family
 from .feedback import closed_loop
 from .integrators import integration_status, magnus4
 
-__all__ = ["METHODS", "Simulation", "simulate", "simulate_family"]
+__all__ = ["METHODS", "SIMULATION_OPTIONS", "Simulation", "SimulationOptions", "simulate", "simulate_family"]
 
 #: Integrators of :func:`simulate`: ``solve_ivp`` methods and the fixed-step Magnus method.
 METHODS = ("magnus4", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
@@ -81,33 +81,37 @@ class Simulation:
         return self.status == "ok"
 
 
-def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float = 1.225,
-             initial: NDArray | None = None, t_end: float | None = None,
-             gust: Callable[[float], float] | None = None, torque: Callable[[float], float] | None = None,
-             tracked_mode: int = 1, lags: int = DEFAULT_LAGS, k_max: float = DEFAULT_K_MAX,
-             rtol: float = 1e-8, atol: float = 1e-12, method: str = "DOP853", max_step: float = np.inf,
-             t_eval: NDArray | None = None, step: float | None = None, controller=None,
-             controlled_input: str = "torque", measurements: tuple[str, ...] | None = None) -> Simulation:
-    """Simulate the time-varying aeroelastic equations along a span schedule.
+@dataclass(frozen=True)
+class SimulationOptions:
+    """The options of :func:`simulate`, checked on construction (one message naming the field).
 
-    Parameters
+    ``simulate(fam, speed, schedule, method="magnus4", step=5e-4)`` builds one from its keywords;
+    ``simulate(fam, speed, schedule, options=SimulationOptions(...))`` passes one made beforehand
+    (e.g. to reuse the same options for many runs).
+
+    Attributes
     ----------
-    fam : AeroFamily
-    speed : float
-        Airspeed (m/s).
-    schedule : Schedule
-        Span history (:func:`aerostate.schedule.ramp`, or any ``from_callable``).
-    density : float
     initial : ndarray, optional
         Initial state (default: velocity 1e-3 of basis vector ``tracked_mode``, 0-based: the
-        default 1 is the second vector).
+        default 1 is the second vector). With a controller, a state of the wing alone starts the
+        controller at rest.
+    t_end : float, optional
+        End time (s), default the schedule's duration.
     gust, torque : callable, optional
         Inputs as functions of time (m/s, N m).
     tracked_mode : int
         Basis vector (0-based) whose in-vacuo frequency scales the action.
+    lags : int
+        Roger lag terms of the aerodynamics.
+    k_max : float
+        Upper reduced frequency of the Roger fit.
     method : str
-        ``solve_ivp`` method, or ``"magnus4"`` (fixed ``step``; exact for frozen matrices,
-        so not limited by stiff basis vectors; free responses, closed loops included).
+        ``solve_ivp`` method (:data:`METHODS`), or ``"magnus4"`` (fixed ``step``; exact for frozen
+        matrices, so not limited by stiff basis vectors; free responses, closed loops included).
+    step : float, optional
+        The fixed step of ``magnus4`` (s); required for it, not allowed for the others.
+    rtol, atol, max_step, t_eval
+        Passed to ``solve_ivp``.
     controller : array, callable or control.StateSpace, optional
         A controller in the loop (:mod:`aerostate.timedomain.feedback`): state feedback
         ``u = -K(L) x`` in the simulation's coordinates, or a dynamic controller from
@@ -118,34 +122,160 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     measurements : tuple of str, optional
         Outputs a ``StateSpace`` controller reads.
     """
-    speed, density, t_end, step, rtol, atol, lags, tracked_mode = _checked(
-        fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque)
-    tf = fit_theodorsen(lags, k_max)
-    T = schedule.duration if t_end is None else float(t_end)
-    n = fam.size
+
+    initial: NDArray | None = None
+    t_end: float | None = None
+    gust: Callable[[float], float] | None = None
+    torque: Callable[[float], float] | None = None
+    tracked_mode: int = 1
+    lags: int = DEFAULT_LAGS
+    k_max: float = DEFAULT_K_MAX
+    method: str = "DOP853"
+    step: float | None = None
+    rtol: float = 1e-8
+    atol: float = 1e-12
+    max_step: float = np.inf
+    t_eval: NDArray | None = None
+    controller: Any = None
+    controlled_input: str = "torque"
+    measurements: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        where = "simulate"
+        checked = {}
+        if self.t_end is not None:
+            checked["t_end"] = real(self.t_end, "t_end", where, low=0.0, low_open=True, unit="s")
+        choice(self.method, "method", METHODS, where)
+        if self.method == "magnus4":
+            checked["step"] = real(self.step, "step", where, low=0.0, low_open=True, unit="s",
+                                   allowed="magnus4 needs a fixed step > 0 (s)")
+            if self.gust is not None or self.torque is not None:
+                raise InvalidParameterError("method", self.method, "magnus4 integrates free responses; use DOP853 "
+                                            "with gust or torque inputs", where)
+        elif self.step is not None:
+            raise InvalidParameterError("step", self.step, f"a fixed step applies to method='magnus4' only; "
+                                        f"{self.method} chooses its own steps (use rtol, atol, max_step)", where)
+        checked["rtol"] = real(self.rtol, "rtol", where, low=0.0, high=1.0, low_open=True, high_open=True)
+        checked["atol"] = real(self.atol, "atol", where, low=0.0, low_open=True)
+        checked["lags"] = integer(self.lags, "lags", where, low=1, high=64)
+        checked["tracked_mode"] = integer(self.tracked_mode, "tracked_mode", where, low=0)
+        for name in ("gust", "torque"):
+            f = getattr(self, name)
+            if f is not None and not callable(f):
+                raise InvalidParameterError(name, f, "give a function of time t (s) -> value", where)
+        for k, v in checked.items():
+            object.__setattr__(self, k, v)
+
+
+#: The keywords of :func:`simulate` (the fields of :class:`SimulationOptions`).
+SIMULATION_OPTIONS = tuple(f.name for f in fields(SimulationOptions))
+
+
+def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float = 1.225,
+             options: SimulationOptions | None = None, **keywords: Any) -> Simulation:
+    """Simulate the time-varying aeroelastic equations along a span schedule.
+
+    Parameters
+    ----------
+    fam : AeroFamily
+    speed : float
+        Airspeed (m/s).
+    schedule : Schedule
+        Span history (:func:`aerostate.schedule.ramp`, or any ``from_callable``).
+    density : float
+        Air density (kg/m^3).
+    options : SimulationOptions, optional
+        The integration, inputs and controller options, or give them as keywords.
+    **keywords
+        The fields of :class:`SimulationOptions` (``initial``, ``t_end``, ``gust``, ``torque``,
+        ``tracked_mode``, ``lags``, ``k_max``, ``method``, ``step``, ``rtol``, ``atol``, ``max_step``,
+        ``t_eval``, ``controller``, ``controlled_input``, ``measurements``); with ``options``, they
+        replace its fields.
+    """
+    opt = _options(options, keywords)
+    speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
+    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
+    _check_against(fam, schedule, opt)
+    tf = fit_theodorsen(opt.lags, opt.k_max)
     poly = fam.system(speed, density, theodorsen_fit=tf)
-    N = poly.size
-    loop = None if controller is None else closed_loop(fam, controller, N, controlled_input, measurements)
+    loop = (None if opt.controller is None
+            else closed_loop(fam, opt.controller, poly.size, opt.controlled_input, opt.measurements))
+    y0 = _initial_state(fam, poly.size, loop, opt)
+    sol, calls = _run(poly, loop, schedule, y0, opt)
+    t = sol.t
+    span = np.asarray(schedule.span(t), dtype=float)
+    rate = np.asarray(schedule.rate(t), dtype=float)
+    acc = np.asarray(schedule.acceleration(t), dtype=float)
+    outs, energy, action = _observe(fam, sol.y, span, rate, min(opt.tracked_mode, fam.size - 1))
+    states = poly.states
+    if loop is not None:
+        u = np.array([loop.command(sol.y[:, i], span[i]) for i in range(t.size)]).T
+        outs.update({f"u_{name}": u[k] for k, name in enumerate(loop.names)})
+        states = states + tuple(f"xc{i + 1}" for i in range(loop.order))
+    stats = {"nfev": int(sol.nfev), "rhs_calls": calls, "method": opt.method, "rtol": opt.rtol, "atol": opt.atol,
+             "states": poly.size, "step": opt.step, "max_commutator": getattr(sol, "max_commutator", None),
+             "speed": float(speed), "density": float(density), "lags": int(opt.lags), "k_max": float(opt.k_max),
+             "inputs": tuple(k for k in ("gust", "torque") if getattr(opt, k) is not None),
+             "controller": None if loop is None else {"input": loop.names, "states": loop.order}}
+    return Simulation(integration_status(sol), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
+                      action, stats)
+
+
+def _options(options: SimulationOptions | None, keywords: dict) -> SimulationOptions:
+    """The options of one run: ``options`` with ``keywords`` replacing its fields (unknown keywords refused)."""
+    unknown = [k for k in keywords if k not in SIMULATION_OPTIONS]
+    if unknown:
+        raise InvalidParameterError("keyword", unknown[0], f"simulate takes {', '.join(SIMULATION_OPTIONS)}",
+                                    "simulate")
+    if options is not None and not isinstance(options, SimulationOptions):
+        raise InvalidParameterError("options", options, "pass an aerostate.timedomain.SimulationOptions",
+                                    "simulate")
+    return SimulationOptions(**keywords) if options is None else replace(options, **keywords)
+
+
+def _check_against(fam: AeroFamily, schedule: Schedule, opt: SimulationOptions) -> None:
+    """The checks that need the family and the schedule (one message naming the field)."""
+    if not isinstance(schedule, Schedule):
+        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
+                                    "simulate")
+    integer(opt.tracked_mode, "tracked_mode", "simulate", low=0, high=fam.size - 1)
+    lo, hi = schedule.bounds
+    if lo < fam.spans[0] - 1e-9 or hi > fam.spans[-1] + 1e-9:
+        raise InvalidParameterError("schedule", schedule.bounds, f"the spans must lie in the family's range "
+                                    f"[{fam.spans[0]}, {fam.spans[-1]}] m", "simulate")
+
+
+def _initial_state(fam: AeroFamily, N: int, loop: Any, opt: SimulationOptions) -> NDArray:
+    """The initial state of wing and controller (default: the tracked basis vector's velocity 1e-3)."""
     Nt = N + (loop.order if loop is not None else 0)
-    y0 = np.zeros(Nt)
-    if initial is None:
-        y0[n + tracked_mode] = 1e-3
-    else:
-        y0 = np.asarray(initial, dtype=float)
-        if y0.shape == (N,) and Nt > N:
-            y0 = np.concatenate([y0, np.zeros(Nt - N)])        # the controller starts at rest
-        if y0.shape != (Nt,):
-            raise InvalidParameterError("initial", y0.shape, f"the initial state must have shape ({N},)", "simulate")
+    if opt.initial is None:
+        y0 = np.zeros(Nt)
+        y0[fam.size + opt.tracked_mode] = 1e-3
+        return y0
+    y0 = np.asarray(opt.initial, dtype=float)
+    if y0.shape == (N,) and Nt > N:
+        y0 = np.concatenate([y0, np.zeros(Nt - N)])        # the controller starts at rest
+    if y0.shape != (Nt,):
+        raise InvalidParameterError("initial", y0.shape, f"the initial state must have shape ({N},)", "simulate")
+    return y0
+
+
+def _run(poly: SystemSplines, loop: Any, schedule: Schedule, y0: NDArray, opt: SimulationOptions
+         ) -> tuple[Any, int]:
+    """Integrate along the schedule; returns the solution (all states) and the count of matrix evaluations."""
+    gust, torque = opt.gust, opt.torque
+    T = schedule.duration if opt.t_end is None else float(opt.t_end)
     calls = [0]
 
     def system(t: float) -> tuple[NDArray, NDArray]:
+        calls[0] += 1
         L, v, a = schedule(t)
         A, B = poly.A(L, v, a), poly.B(L)
         return (A, B) if loop is None else (loop.A(A, B, L), loop.B(B))
 
     # free response with zero gust states: integrate without them (they stay zero; docs/time-varying.md 2)
     free, keep = poly.free()
-    reduce = (loop is None and method == "magnus4" and gust is None and torque is None
+    reduce = (loop is None and opt.method == "magnus4" and gust is None and torque is None
               and not np.any(np.delete(y0, keep)))
 
     def many(ts: NDArray) -> NDArray:
@@ -157,7 +287,6 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         return np.stack([loop.A(A, poly.B(L), L) for A, L in zip(As, spans)])   # the controller in the loop
 
     def rhs(t: float, y: NDArray) -> NDArray:
-        calls[0] += 1
         A, B = system(t)
         out = A @ y
         if gust is not None or torque is not None:
@@ -165,59 +294,17 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
         return out
 
     with blas_threads(1):  # small matrices: threaded BLAS only adds overhead (aerostate.threads)
-        sol = _integrate(system, many, rhs, calls, y0[keep] if reduce else y0, T, method, step, rtol, atol,
-                         max_step, t_eval, gust, torque)
+        if opt.method == "magnus4":
+            sol = magnus4(lambda t: system(t)[0], y0[keep] if reduce else y0, T, opt.step, many=many)
+        else:
+            extra = {"jac": lambda t, y: system(t)[0]} if opt.method in ("Radau", "BDF", "LSODA") else {}
+            sol = solve_ivp(rhs, (0.0, T), y0, method=opt.method, rtol=opt.rtol, atol=opt.atol,
+                            max_step=opt.max_step, t_eval=opt.t_eval, **extra)
     if reduce:
-        full = np.zeros((N, sol.t.size))
+        full = np.zeros((poly.size, sol.t.size))
         full[keep] = sol.y
         sol.y = full
-    t = sol.t
-    span = np.asarray(schedule.span(t), dtype=float)
-    rate = np.asarray(schedule.rate(t), dtype=float)
-    acc = np.asarray(schedule.acceleration(t), dtype=float)
-    outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
-    states = poly.states
-    if loop is not None:
-        u = np.array([loop.command(sol.y[:, i], span[i]) for i in range(t.size)]).T
-        outs.update({f"u_{name}": u[k] for k, name in enumerate(loop.names)})
-        states = states + tuple(f"xc{i + 1}" for i in range(loop.order))
-    stats = {"nfev": int(sol.nfev), "rhs_calls": calls[0], "method": method, "rtol": rtol, "atol": atol,
-             "states": N, "step": step, "max_commutator": getattr(sol, "max_commutator", None),
-             "speed": float(speed), "density": float(density), "lags": int(lags), "k_max": float(k_max),
-             "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
-    stats["controller"] = None if loop is None else {"input": loop.names, "states": loop.order}
-    return Simulation(integration_status(sol), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
-                      action, stats)
-
-
-def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque):
-    """The inputs of :func:`simulate`, checked (one message naming the field)."""
-    speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
-    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
-    if not isinstance(schedule, Schedule):
-        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
-                                    "simulate")
-    if t_end is not None:
-        t_end = real(t_end, "t_end", "simulate", low=0.0, low_open=True, unit="s")
-    choice(method, "method", METHODS, "simulate")
-    if method == "magnus4":
-        step = real(step, "step", "simulate", low=0.0, low_open=True, unit="s",
-                    allowed="magnus4 needs a fixed step > 0 (s)")
-    elif step is not None:
-        raise InvalidParameterError("step", step, f"a fixed step applies to method='magnus4' only; {method} "
-                                    "chooses its own steps (use rtol, atol, max_step)", "simulate")
-    rtol = real(rtol, "rtol", "simulate", low=0.0, high=1.0, low_open=True, high_open=True)
-    atol = real(atol, "atol", "simulate", low=0.0, low_open=True)
-    lags = integer(lags, "lags", "simulate", low=1, high=64)
-    tracked_mode = integer(tracked_mode, "tracked_mode", "simulate", low=0, high=fam.size - 1)
-    for name, f in (("gust", gust), ("torque", torque)):
-        if f is not None and not callable(f):
-            raise InvalidParameterError(name, f, "give a function of time t (s) -> value", "simulate")
-    lo, hi = schedule.bounds
-    if lo < fam.spans[0] - 1e-9 or hi > fam.spans[-1] + 1e-9:
-        raise InvalidParameterError("schedule", schedule.bounds, f"the spans must lie in the family's range "
-                                    f"[{fam.spans[0]}, {fam.spans[-1]}] m", "simulate")
-    return speed, density, t_end, step, rtol, atol, lags, tracked_mode
+    return sol, calls[0]
 
 
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
@@ -236,38 +323,22 @@ def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) 
     return outs, energy, action
 
 
-def _integrate(system, many, rhs, calls, y0, T, method, step, rtol, atol, max_step, t_eval, gust, torque):
-    """Run the Magnus integrator or ``solve_ivp`` on the assembled right-hand side."""
-    if method == "magnus4":
-        if gust is not None or torque is not None:
-            raise InvalidParameterError("method", method, "magnus4 integrates free responses; use DOP853 with "
-                                        "gust or torque inputs", "simulate")
-        def A_only(t: float) -> NDArray:
-            calls[0] += 1
-            return system(t)[0]
-
-        sol = magnus4(A_only, y0, T, step, many=many)
-    else:
-        extra = {"jac": lambda t, y: system(t)[0]} if method in ("Radau", "BDF", "LSODA") else {}
-        sol = solve_ivp(rhs, (0.0, T), y0, method=method, rtol=rtol, atol=atol, max_step=max_step, t_eval=t_eval,
-                        **extra)
-    return sol
-
-
 _FAMILY_CACHE: dict = {}
 
 
-def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule: Schedule,
+@renamed_parameter("family", "fam")
+def simulate_family(fam: AeroFamily | Callable[[float], Wing], speed: float, schedule: Schedule,
                     modes: int = DEFAULT_MODES, points: int = 13, outputs: tuple[str, ...] | None = None,
                     **kwargs) -> Simulation:
     """Simulate a maneuver of a wing family (exported as ``aerostate.simulate``).
 
     Parameters
     ----------
-    family : callable or AeroFamily
-        ``span -> Wing`` (e.g. ``functools.partial(aerostate.asapp, outboard_ea=0.13)``);
-        its :class:`AeroFamily` over the schedule's span range is built and cached. An
-        :class:`AeroFamily` is used as given.
+    fam : callable or AeroFamily
+        A wing family ``span -> Wing`` (e.g. ``functools.partial(aerostate.asapp, outboard_ea=0.13)``,
+        as :func:`aerostate.lpv` takes): its :class:`AeroFamily` over the schedule's span range is
+        built and cached. An :class:`AeroFamily` is used as given. The old keyword ``family=`` works
+        for one release, with a DeprecationWarning.
     speed : float
         Airspeed (m/s).
     schedule : Schedule
@@ -291,14 +362,12 @@ def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, 
     >>> res.success
     True
     """
-    if isinstance(family, AeroFamily):
-        fam = family
-    else:
+    if not isinstance(fam, AeroFamily):
         lo, hi = schedule.bounds
         if hi - lo < 1e-6:
             lo, hi = lo - 0.05, hi + 0.05
-        key = (id(family), round(lo, 9), round(hi, 9), modes, points)
-        fam = _FAMILY_CACHE.get(key)
+        key = (id(fam), round(lo, 9), round(hi, 9), modes, points)
+        family, fam = fam, _FAMILY_CACHE.get(key)
         if fam is None:
             fam = aero_family(family, (lo, hi), modes=modes, points=points)
             if len(_FAMILY_CACHE) > 16:

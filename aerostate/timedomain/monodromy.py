@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..compat import renamed_parameter
 from ..errors import InvalidParameterError
 from ..aero.rfa import DEFAULT_LAGS
 from ..model import DEFAULT_MODES
@@ -91,28 +92,31 @@ def floquet_step(schedule: Schedule, step: float = 5e-4, max_step: float = 2e-3)
     return float(min(max_step, step * 10.0 / max(peak, 1e-9)))
 
 
-def _family(family, schedule: Schedule, modes: int, points: int) -> AeroFamily:
-    if isinstance(family, AeroFamily):
-        return family
-    if not callable(family):
-        raise InvalidParameterError("family", type(family).__name__, "give a callable span -> Wing or an "
-                                    "AeroFamily", "floquet")
+def _family(fam, schedule: Schedule, modes: int, points: int) -> AeroFamily:
+    if isinstance(fam, AeroFamily):
+        return fam
+    if not callable(fam):
+        raise InvalidParameterError("fam", type(fam).__name__, "give an AeroFamily or a callable span -> Wing",
+                                    "floquet")
     lo, hi = schedule.bounds
     if hi - lo < 1e-6:
         lo, hi = lo - 0.05, hi + 0.05
-    return aero_family(family, (lo, hi), modes=modes, points=points)
+    return aero_family(fam, (lo, hi), modes=modes, points=points)
 
 
-def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule: Schedule,
+@renamed_parameter("family", "fam")
+def floquet(fam: AeroFamily | Callable[[float], Wing], speed: float, schedule: Schedule,
             density: float = SEA_LEVEL_DENSITY, step: float | None = None, reference: NDArray | None = None,
             modes: int = DEFAULT_MODES, points: int = 13, lags: int = DEFAULT_LAGS) -> FloquetResult:
     """Floquet multipliers of ``schedule`` (one period) at ``speed``: eigenvalues of the monodromy matrix.
 
     Parameters
     ----------
-    family : callable or AeroFamily
-        ``span -> Wing`` (e.g. ``functools.partial(aerostate.asapp, outboard_ea=0.33)``; its family over
-        the schedule's span range is built with ``modes`` and ``points``), or an AeroFamily used as given.
+    fam : AeroFamily or callable
+        The :class:`AeroFamily` (used as given), or a wing family ``span -> Wing`` (e.g.
+        ``functools.partial(aerostate.asapp, outboard_ea=0.33)``; its AeroFamily over the schedule's
+        span range is built with ``modes`` and ``points``). The old keyword ``family=`` works for
+        one release, with a DeprecationWarning.
     speed : float
         Airspeed (m/s).
     schedule : Schedule
@@ -146,7 +150,7 @@ def floquet(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule
     if abs(LT - L0) > 1e-9 * max(1.0, L0) or abs(float(schedule.rate(T)) - float(schedule.rate(0.0))) > 1e-9:
         raise InvalidParameterError("schedule", (L0, LT), "one period must end at the span and rate it starts "
                                     "with (round_trip, sine)", "floquet")
-    fam = _family(family, schedule, modes, points)
+    fam = _family(fam, schedule, modes, points)
     poly, _ = fam.system(speed, density, lags=lags).free()   # the gust lags decouple (multipliers exp(-beta V T/b))
     h = floquet_step(schedule) if step is None else float(step)
 

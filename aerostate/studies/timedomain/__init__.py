@@ -21,10 +21,10 @@ from typing import Any
 from ..runner import Task, run_cached
 from .cases import case_identity, case_key, predict_case, run_case, timed_case
 from .config import TD_COLUMNS, TD_MEASURES, TD_VERSION, TimeDomainConfig
-from .summary import describe, rate_effect, rate_effect_lines, round_trip_fit, summarize_time_domain
+from .summary import describe, rate_effect, rate_effect_lines, round_trip_fit, statement, summarize_time_domain
 
 __all__ = ["TD_COLUMNS", "TD_MEASURES", "TD_VERSION", "TimeDomainConfig", "TimeDomainResult", "describe", "rate_effect",
-           "predict", "predict_case", "rate_effect_lines", "read_time_domain_csv", "round_trip_fit", "run_case", "run_time_domain",
+           "predict", "predict_case", "rate_effect_lines", "read_time_domain_csv", "round_trip_fit", "run_case", "run_time_domain", "statement",
            "summarize_time_domain"]
 
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ...compat import warn_deprecated
 from .config import TimeDomainConfig
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -256,6 +257,12 @@ def rate_effect_lines(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def describe(result: "TimeDomainResult") -> str:
+    """Deprecated name of :func:`statement`."""
+    warn_deprecated("aerostate.studies.timedomain.describe()", "aerostate.studies.timedomain.statement()")
+    return statement(result)
+
+
+def statement(result: "TimeDomainResult") -> str:
     """One paragraph: what the study computed (cases, rates, windows, model) and how long it took."""
     c = result.config
     return (f"{len(result.rows)} rows: spans {list(c.spans)} m, outboard EA {list(c.outboard_ea)}, spring GJ "
