@@ -29,18 +29,21 @@ ROOT = Path(aerostate.__file__).parent
 
 #: Stage of every top-level module or subpackage, in the order of the data flow.
 STAGES = {
-    "errors": 0, "references": 0, "threads": 0, "checks": 0, "workers": 0, "compat": 0,
-    "wing": 1, "schedule": 1,
+    "errors": 0, "references": 0, "threads": 0, "checks": 0, "workers": 0, "compat": 0, "interpolation": 0,
+    "sdp": 0,
+    "wing": 1, "schedule": 1, "specification": 1,
     "structure": 2,
     "aero": 3,
     "model": 4,
     "lti": 5,
     "stability": 6,
     "timedomain": 7,
-    "lmi": 8,
-    "studies": 9,
-    "report": 10,
-    "cli": 11, "__main__": 11, "__init__": 11,
+    "lpvmodel": 8,
+    "lmi": 9,
+    "envelope": 10,
+    "studies": 11,
+    "report": 12,
+    "cli": 13, "__main__": 13, "__init__": 13,
 }
 
 SUBPACKAGES = sorted(p.parent.name for p in ROOT.glob("*/__init__.py"))
@@ -216,15 +219,7 @@ FUNCTION_CODE_LINES = 80
 
 #: Offenders under aerostate/lmi/ that wait for its split (issue 19): ``"rule:where"``. Every entry must still
 #: be an offence (test_lmi_pending_entries_are_still_offences), so the list only shrinks.
-LMI_PENDING = {
-    "size:aerostate.lmi.sdp",
-    "size:aerostate.lmi.ipm",
-    "cycle:aerostate.lmi.lpvmodel -> aerostate.lmi.feedback -> aerostate.lmi.lpvmodel",
-    "private:aerostate.lmi.ipm",
-    "private:aerostate.lmi.sdp_reference",
-    "private:aerostate.lmi.profiles",
-    "private:aerostate.lmi.synthesis",
-}
+LMI_PENDING: set[str] = set()   # emptied by the split of lmi/ (issue 19): every limit holds package-wide
 
 
 @pytest.mark.parametrize("module, path", _modules(), ids=[m for m, _ in _modules()])

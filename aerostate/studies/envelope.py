@@ -3,13 +3,13 @@
 What enters: an :class:`EnvelopeConfig` (wings as outboard elastic axis and spring stiffness,
 airspeeds or fractions of the lowest frozen flutter speed over the span range, the
 specification, the simulated truth wanted, the LPV model size). What leaves: one
-:class:`~aerostate.lmi.Envelope` per wing (:func:`run_envelopes`), each airspeed's record
+:class:`~aerostate.envelope.Envelope` per wing (:func:`run_envelopes`), each airspeed's record
 cached as ``DIR/cases/<key>.json`` by :func:`aerostate.studies.runner.run_cached`, so an
 interrupted run resumes and a rerun reuses every finished airspeed; the p-k tables behind the
 frozen-time p-k limits (and the lowest frozen flutter speed) are cached the same way.
 
 The airspeeds run on any ``concurrent.futures`` executor (a dask.distributed cluster's, say);
-by default on spawned worker processes (:func:`aerostate.lmi.envelope.sdp_pool`: a *forked*
+by default on spawned worker processes (:func:`aerostate.workers.sdp_pool`: a *forked*
 pool after an SDP solve in the parent can hang).
 """
 
@@ -28,9 +28,10 @@ import numpy as np
 from ..checks import choice, integer, interval, real, reals
 from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
-from ..lmi.envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table, sdp_pool
-from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
-from ..lmi.spec import spec_words
+from ..envelope import TRUTHS, Envelope, envelope_row, pk_flutter_table
+from ..workers import sdp_pool
+from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
+from ..specification import spec_words
 from ..wing import asapp
 from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 
@@ -39,7 +40,7 @@ __all__ = ["ENVELOPE_VERSION", "EnvelopeConfig", "EnvelopeRun", "lowest_flutter_
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-ENVELOPE_VERSION = 1
+ENVELOPE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class EnvelopeConfig:
         Fixed acceleration bound (m/s^2), or the time in which a maneuver reaches its rate (s).
     search_limit, tolerance : float
     truth : tuple of str
-        Simulated limits beside the certificates (:data:`aerostate.lmi.envelope.TRUTHS`).
+        Simulated limits beside the certificates (:data:`aerostate.envelope.TRUTHS`).
     modes, lags, points : int
         LPV model size.
     pk, pk_spans, pk_rates
