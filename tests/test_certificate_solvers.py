@@ -103,8 +103,11 @@ def test_gamma_minimisation_reports_infeasible_instead_of_crashing():
     m = aerostate.lpv(FAM, 100.0, modes=2, lags=1, points=3)
     for solver in ("structured", "clarabel"):
         c = solve_grid(m, (0.0, 5.0), initial_grid(m, (6.096, 7.62)), 0.5, None, 2.0, 1e-6, solver=solver)
-        assert c.status in ("infeasible", "solver_failed"), c.message
+        assert c.status == "infeasible", c.message
         assert c.solver["gamma_min"] is None and np.isnan(c.gamma)
+        # the margin form (a bound of 1e8) agrees: its best grid margin is far above zero, for either solver
+        big = certify(m, (0.0, 5.0), decay=0.5, gamma=1e8, acceleration=2.0, solver=solver)
+        assert big.status == "infeasible" and big.solver["grid_margin"] > 0.5, big.message
     assert certify(m, (0.0, 5.0), decay=0.5, gamma=None, acceleration=2.0).status == "infeasible"
 
 

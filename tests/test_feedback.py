@@ -27,19 +27,18 @@ def _gain(m, scale=1.0):
 def test_closed_loop_A_is_A_minus_BK_at_grid_and_mid_spans(open_loop, kind):
     m = open_loop
     K0 = _gain(m, 20.0)
-    K = {"constant": K0, "grid": np.stack([K0 * (1 + 0.1 * j) for j in range(m.grid.size)]),
+    K = {"constant": K0, "grid": np.stack([K0 * (1 + 0.1 * j * j) for j in range(m.grid.size)]),
          "callable": lambda L: K0 * (1 + (L - 6.096))}[kind]
     cl = m.with_feedback(K, input="torque")
     mids = 0.5 * (m.grid[1:] + m.grid[:-1])
-    for L in np.concatenate([m.grid, mids, [6.3]]):
-        if kind == "constant":
-            KL = K0
-        elif kind == "callable":
-            KL = K(L)
-        else:
-            j = int(np.clip(np.searchsorted(m.grid, L) - 1, 0, m.grid.size - 2))
-            w = (L - m.grid[j]) / (m.grid[j + 1] - m.grid[j])
-            KL = (1 - w) * K[j] + w * K[j + 1]
+    # the expected gain, not by the code's interpolation: a grid gain is the given gain at a grid span
+    # and, piecewise linear, the mean of its two neighbours mid-way
+    spans = np.concatenate([m.grid, mids] + ([] if kind == "grid" else [[6.3]]))
+    if kind == "grid":
+        expected = list(K) + [0.5 * (K[j] + K[j + 1]) for j in range(m.grid.size - 1)]
+    else:
+        expected = [K0 if kind == "constant" else K(L) for L in spans]
+    for L, KL in zip(spans, expected, strict=True):
         Kfull = np.hstack([KL, np.zeros((1, m.size - m.free_states))])
         for r in (0.0, 4.0, -7.0):
             expect = m.A(L, r, 30.0) - m.B(L)[:, [1]] @ Kfull
@@ -119,9 +118,13 @@ def test_certify_takes_the_closed_loop(open_loop):
     cl = open_loop.with_feedback(np.zeros((1, open_loop.free_states)))
     c_open = aerostate.certify(open_loop, rates=(0.0, 1.0), gamma=1e3)
     c_cl = aerostate.certify(cl, rates=(0.0, 1.0), gamma=1e3)
-    assert c_open.status == c_cl.status
-    assert c_open.solver.get("grid_margin") == pytest.approx(c_cl.solver.get("grid_margin"), rel=1e-6, abs=1e-9) \
-        or c_open.feasible
+    # a zero gain changes nothing: the same certificate (feasible here), the same proven bound and P
+    assert c_open.status == c_cl.status == "feasible", (c_open.message, c_cl.message)
+    assert c_cl.gamma_proven == pytest.approx(c_open.gamma_proven, rel=1e-6)
+    assert c_cl.solver["grid_margin"] == pytest.approx(c_open.solver["grid_margin"], rel=1e-6, abs=1e-9)
+    P_open, _ = c_open.lyapunov(6.5)
+    P_cl, _ = c_cl.lyapunov(6.5)
+    assert np.allclose(P_cl, P_open, rtol=1e-6, atol=1e-9 * np.abs(P_open).max())
 
 
 def test_bad_controllers_are_refused(open_loop):

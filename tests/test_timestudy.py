@@ -114,7 +114,15 @@ def test_tiny_study_writes_csv_figure_summary_and_resumes(tmp_path):
     assert fl["norm"] == "spectral_radius" and fl["status"] == "boundary" and fl["cycles"] > 1
     # one set of norms at the same span: the round trip and the periodic wave need no norm, and agree
     assert fl["td_boundary"] == pytest.approx(rt["td_boundary"], abs=0.5)
-    assert all(r["status"] and (r["td_boundary"] is not None or r["message"]) for r in rows)
+    # every row: a status word; a boundary is an airspeed near the rate-0 flutter speed, otherwise a reason
+    known = {"boundary", "below_range", "above_range", "outside_evaluations", "failed", "no_boundary",
+             "tracking_failed", "window_too_long", "predicted"}
+    for r in rows:
+        assert r["status"] in known, r
+        if r["status"] == "boundary":
+            assert 0.7 < r["td_boundary"] / r["pk_rate0_flutter_speed"] < 1.3, r
+        else:
+            assert r["td_boundary"] is None and r["message"], r
     paths = write_time_domain_outputs(res, tmp_path)
     assert (tmp_path / "time_domain_span_6.111.png").exists() and all(p.exists() for p in paths)
     assert (tmp_path / "time_domain_maneuvers_span_6.111.png").exists()

@@ -149,10 +149,16 @@ def test_section_rejects_bad_values(field, value):
 
 
 def test_section_accepts_edge_fractions():
-    # [0, 1] is closed
-    section(elastic_axis=0.0, center_of_gravity=0.0)
-    section(elastic_axis=1.0, center_of_gravity=1.0)
-    section(elements=1)
+    # [0, 1] is closed: the edges are kept as given, with the derived data of docs/model.md section 1
+    c = GOLAND["chord"]
+    lead = section(elastic_axis=0.0, center_of_gravity=0.0)
+    assert (lead.elastic_axis, lead.center_of_gravity, lead.offset, lead.theodorsen_a) == (0.0, 0.0, 0.0, -1.0)
+    trail = section(elastic_axis=1.0, center_of_gravity=1.0)
+    assert trail.theodorsen_a == 1.0 and trail.static_moment == 0.0
+    across = section(elastic_axis=0.0, center_of_gravity=1.0, pitch_inertia=1.1 * GOLAND["mass"] * c**2)
+    assert across.offset == pytest.approx(c) and across.cg_inertia == pytest.approx(0.1 * GOLAND["mass"] * c**2)
+    one = section(elements=1)
+    assert one.elements == 1 and Wing(sections=(one,)).total_elements == 1
 
 
 def test_indefinite_section_mass_rejected():
