@@ -122,3 +122,44 @@ def goland_halves(goland_section) -> aerostate.Wing:
 def patil_hale_flutter():
     return aerostate.flutter(aerostate.patil_hale())
 
+
+
+# --------------------------------------------------------------------------------------
+# Independent dense check of an LMI certificate (written here, not from the library)
+# --------------------------------------------------------------------------------------
+
+def dense_lmi_check(model, grid, P, rates, acceleration=0.0, decay=0.0, per_interval=9, n_rates=9, scale=1.0):
+    """The rate-bounded Lyapunov condition checked densely, from the model's public ``A(L, r, a)``.
+
+    ``P`` are the Lyapunov matrices at the grid spans ``grid`` (``P(L)`` piecewise linear between
+    them, interpolated here). Returns the largest eigenvalue of
+    ``(A'P + PA + r dP/dL + 2 decay P) / scale`` over ``per_interval`` spans per grid interval (its
+    ends included), ``n_rates`` rates of the box ``rates`` and the accelerations ``0`` or
+    ``+-acceleration``, and the smallest and largest eigenvalue of ``P`` (at the grid spans: the
+    extremes of a piecewise-linear ``P``). A certificate is sound where the first is < 0.
+    """
+    f = model.free_states
+    P = np.asarray(P, dtype=float)
+    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
+    worst = -np.inf
+    for k in range(len(grid) - 1):
+        h = grid[k + 1] - grid[k]
+        dP = (P[k + 1] - P[k]) / h
+        for t in np.linspace(0.0, 1.0, per_interval):
+            L = grid[k] + t * h
+            Pk = (1 - t) * P[k] + t * P[k + 1]
+            Ms = []
+            for r in np.linspace(rates[0], rates[1], n_rates):
+                for a in accs:
+                    A = model.A(L, r, a)[:f, :f]
+                    X = A.T @ Pk + Pk @ A + r * dP + 2 * decay * Pk
+                    Ms.append(0.5 * (X + X.T) / scale)
+            worst = max(worst, float(np.linalg.eigvalsh(np.asarray(Ms))[:, -1].max()))
+    ev = np.linalg.eigvalsh(P)
+    return worst, float(ev[:, 0].min()), float(ev[:, -1].max())
+
+
+@pytest.fixture(scope="session")
+def dense_check():
+    """:func:`dense_lmi_check` (fixtures, since the suite cannot import conftest)."""
+    return dense_lmi_check

@@ -37,20 +37,9 @@ def default116():
     return aerostate.lpv(FAM, 116.0)
 
 
-def dense_margin(model, cert, per_interval=9, n_rates=9):
-    """Largest eigenvalue of A'P + PA + r dP/dL + 2 alpha P over spans and rates, computed here."""
-    f = model.free_states
-    worst = -np.inf
-    lo, hi = cert.spans
-    accs = (0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)
-    for L in np.linspace(lo, hi, per_interval * (cert.grid.size - 1) + 1):
-        P, dP = cert.lyapunov(L)
-        for r in np.linspace(*cert.rates, n_rates):
-            for a in accs:
-                A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dP + 2 * cert.decay * P
-                worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
-    return worst
+def dense_margin(check, model, cert):
+    """Largest eigenvalue of A'P + PA + r dP/dL + 2 decay P over spans and rates (tests/conftest.py)."""
+    return check(model, cert.grid, cert.P, cert.rates, cert.acceleration, cert.decay)[0]
 
 
 @pytest.mark.parametrize("rates, decay, gamma, acc", [
@@ -58,25 +47,25 @@ def dense_margin(model, cert, per_interval=9, n_rates=9):
     ((-3.0, 0.0), 0.5, 1e3, 5.0),     # feasible with decay and acceleration samples
     ((0.0, 3.0), 0.0, 1.5, 0.0),      # infeasible: the bound is far too small
 ])
-def test_structured_and_clarabel_certify_alike(small, rates, decay, gamma, acc):
+def test_structured_and_clarabel_certify_alike(small, rates, decay, gamma, acc, dense_check):
     s = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, early=False)
     c = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, solver="clarabel")
     assert s.status == c.status, (s.message, c.message)
     assert s.solver["solver"] == "structured" and c.solver["solver"] == "clarabel"
     if s.feasible:
-        assert dense_margin(small, s) < 0 and dense_margin(small, c) < 0
+        assert dense_margin(dense_check, small, s) < 0 and dense_margin(dense_check, small, c) < 0
         assert s.gamma_proven <= gamma * (1 + 1e-6)
     assert abs(s.solver["grid_margin"] - c.solver["grid_margin"]) <= TOL * max(1.0, abs(c.solver["grid_margin"]))
 
 
-def test_twelve_states_agree_and_early_termination_keeps_the_verdict(default116):
+def test_twelve_states_agree_and_early_termination_keeps_the_verdict(default116, dense_check):
     full = certify(default116, (0.0, 5.0), gamma=1e3, early=False)
     early = certify(default116, (0.0, 5.0), gamma=1e3)
     ref = certify(default116, (0.0, 5.0), gamma=1e3, solver="clarabel")
     assert full.status == early.status == ref.status == "feasible"
     assert abs(full.solver["grid_margin"] - ref.solver["grid_margin"]) <= TOL
     assert early.solver["early"] and early.solver["iterations"] < full.solver["iterations"]
-    assert dense_margin(default116, early) < 0 and early.gamma_proven <= 1e3 * (1 + 1e-9)
+    assert dense_margin(dense_check, default116, early) < 0 and early.gamma_proven <= 1e3 * (1 + 1e-9)
     assert "every extension in 6.096-7.62 m at up to 5 m/s" in early.statement()
 
 
@@ -115,7 +104,7 @@ def _failed(*args, **kwargs) -> SDPResult:
     return SDPResult("failed", None, np.nan, None, -np.inf, 3, 0.0, "forced failure", "structured")
 
 
-def test_a_failed_structured_solve_falls_back_to_clarabel_and_says_so(small, monkeypatch):
+def test_a_failed_structured_solve_falls_back_to_clarabel_and_says_so(small, monkeypatch, dense_check):
     import aerostate.lmi.solver as solver_module
 
     monkeypatch.setattr(solver_module, "solve_structured", _failed)
@@ -123,7 +112,7 @@ def test_a_failed_structured_solve_falls_back_to_clarabel_and_says_so(small, mon
     assert c.status == "feasible"
     assert c.solver["solver"] == "clarabel (fallback)" and "forced failure" in c.solver["fallback"]
     assert "solved by Clarabel instead" in c.message
-    assert dense_margin(small, c) < 0
+    assert dense_margin(dense_check, small, c) < 0
 
 
 def test_both_solvers_failing_is_a_solver_failure_not_an_infeasibility(small, monkeypatch):

@@ -32,22 +32,6 @@ def small():
     return lpv(FAM, 90.0, spans=(6.096, 6.858), **SMALL)
 
 
-def _independent_margin(model, cert, spans=9, rates=9):
-    """Largest eigenvalue of A'P + PA + r dP/dL + 2 alpha P over a dense set, computed here."""
-    f = model.free_states
-    worst, pmin = -np.inf, np.inf
-    lo, hi = cert.spans
-    for L in np.linspace(lo, hi, spans * (cert.grid.size - 1) + 1):
-        P, dP = cert.lyapunov(L)
-        pmin = min(pmin, np.linalg.eigvalsh(P)[0])
-        for r in np.linspace(*cert.rates, rates):
-            for a in ((0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)):
-                A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dP + 2 * cert.decay * P
-                worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
-    return worst, pmin
-
-
 def test_rate_polynomial_matches_the_frozen_state_space(small):
     """A0 + r A1 + r^2 A2 at a grid span equals the state-space matrix assembled at rate r."""
     L = float(small.grid[2])
@@ -98,10 +82,10 @@ def test_rate_vertices_contain_the_arc():
             assert np.all(w > -1e-12)
 
 
-def test_feasible_certificate_passes_an_independent_dense_check(small):
+def test_feasible_certificate_passes_an_independent_dense_check(small, dense_check):
     c = certify(small, rates=(0.0, 3.0), gamma=1e3)
     assert c.status == "feasible", c.message
-    worst, pmin = _independent_margin(small, c)
+    worst, pmin, _ = dense_check(small, c.grid, c.P, c.rates, c.acceleration, c.decay)
     assert worst < 0 and pmin > 0
     assert 1.0 <= c.gamma_proven <= 1e3 * (1 + 1e-6)
     P, dP = c.lyapunov(6.4)

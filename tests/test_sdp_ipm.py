@@ -45,33 +45,11 @@ def twelve():
     return {V: aerostate.lpv(FAM, V) for V in (116.0, 145.0)}
 
 
-def dense_check(model, grid, P, rates, acceleration, decay, per_interval=9, n_rates=9):
-    """Largest eigenvalue of (A'P + PA + r dP/dL + 2 alpha P) / omega_ref on a dense span/rate set,
-    and the extreme eigenvalues of P, computed here from the model's public A(L, r, a)."""
-    f, w = model.free_states, model.omega_ref
-    accs = (0.0,) if acceleration == 0 else (-acceleration, acceleration)
-    worst = -np.inf
-    for k in range(len(grid) - 1):
-        h = grid[k + 1] - grid[k]
-        dP = (P[k + 1] - P[k]) / h
-        for t in np.linspace(0.0, 1.0, per_interval):
-            L = grid[k] + t * h
-            Pk = (1 - t) * P[k] + t * P[k + 1]
-            Ms = []
-            for r in np.linspace(rates[0], rates[1], n_rates):
-                for a in accs:
-                    A = model.A(L, r, a)[:f, :f]
-                    X = A.T @ Pk + Pk @ A + r * dP + 2 * decay * Pk
-                    Ms.append(0.5 * (X + X.T) / w)
-            worst = max(worst, float(np.linalg.eigvalsh(np.asarray(Ms))[:, -1].max()))
-    ev = np.linalg.eigvalsh(P)
-    return worst, float(ev[:, 0].min()), float(ev[:, -1].max())
-
-
-def dense_ok(model, grid, rates, acceleration, decay, gamma):
-    """The caller's acceptance test: the dense check passes with margin and I <= P <= gamma I."""
+def dense_ok(check, model, grid, rates, acceleration, decay, gamma):
+    """The caller's acceptance test: the dense check (tests/conftest.py, in units of ``omega_ref``) passes with
+    margin and I <= P <= gamma I."""
     def ok(P):
-        worst, lo, hi = dense_check(model, grid, P, rates, acceleration, decay)
+        worst, lo, hi = check(model, grid, P, rates, acceleration, decay, scale=model.omega_ref)
         return worst < -MARGIN and lo >= 1 - 1e-9 and hi <= gamma * (1 + 1e-9)
     return ok
 
@@ -198,7 +176,7 @@ def test_structured_agrees_with_clarabel(small, V, rates, acc, decay, gamma):
     assert_agree(s, c)
 
 
-def test_twelve_states_below_flutter_certified_and_densely_checked(twelve):
+def test_twelve_states_below_flutter_certified_and_densely_checked(twelve, dense_check):
     """116 m/s, box (0, 5): same margin as Clarabel, and the returned P passes the dense check."""
     m = twelve[116.0]
     rates = (0.0, 5.0)
@@ -207,17 +185,17 @@ def test_twelve_states_below_flutter_certified_and_densely_checked(twelve):
     c = solve_clarabel(p)
     assert_agree(s, c)
     assert s.verdict == "certified"
-    worst, lo, hi = dense_check(m, m.grid, s.P, rates, 0.0, 0.0)
+    worst, lo, hi = dense_check(m, m.grid, s.P, rates, 0.0, 0.0, scale=m.omega_ref)
     assert worst < 0, worst
     assert lo >= 1 - 1e-6 and hi <= GAMMA * (1 + 1e-6), (lo, hi)
     # the grid samples themselves: no eigenvalue above the optimal margin
-    grid_worst, _, _ = dense_check(m, m.grid, s.P, rates, 0.0, 0.0, per_interval=2, n_rates=2)
+    grid_worst, _, _ = dense_check(m, m.grid, s.P, rates, 0.0, 0.0, per_interval=2, n_rates=2, scale=m.omega_ref)
     assert grid_worst <= s.value + 1e-6
     # early termination by the caller's dense check: the same verdict, fewer iterations
-    e = solve_structured(p, accept=dense_ok(m, m.grid, rates, 0.0, 0.0, GAMMA))
+    e = solve_structured(p, accept=dense_ok(dense_check, m, m.grid, rates, 0.0, 0.0, GAMMA))
     assert (e.status, e.verdict) == ("stopped", "certified")
     assert e.iterations < s.iterations
-    assert dense_ok(m, m.grid, rates, 0.0, 0.0, GAMMA)(e.P)
+    assert dense_ok(dense_check, m, m.grid, rates, 0.0, 0.0, GAMMA)(e.P)
 
 
 def test_twelve_states_above_flutter_not_certified(twelve):

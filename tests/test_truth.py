@@ -78,9 +78,36 @@ def test_worst_profile_is_at_least_the_transit_and_the_frozen_transient(small):
 
 
 def test_worst_profile_with_acceleration_ramps(small):
-    p0 = worst_profile(small, "retraction", 3.0, SPANS, 0.5, acceleration=0.0, nodes=3, starts=1, sweeps=1)
-    pa = worst_profile(small, "retraction", 3.0, SPANS, 0.5, acceleration=60.0, nodes=3, starts=1, sweeps=1)
-    assert np.isfinite(p0.growth) and np.isfinite(pa.growth) and pa.acceleration == 60.0
+    """One move, no dwell: the profile's growth is that of the flown rate history, integrated here by DOP853
+    phase by phase (accelerate at a to the rate, cruise, decelerate at a into the stop; at a = 0 the transit),
+    sampled where the search samples (every 0.5 ms of each phase: the first peak is sharper than that)."""
+    decay, r, a = 0.5, 3.0, 60.0
+    one = dict(nodes=1, dwells=(0.0,), starts=1, sweeps=1)
+    p0 = worst_profile(small, "retraction", r, SPANS, decay, acceleration=0.0, **one)
+    pa = worst_profile(small, "retraction", r, SPANS, decay, acceleration=a, **one)
+    assert pa.acceleration == a and p0.acceleration == 0.0
+    D, f = SPANS[1] - SPANS[0], small.free_states
+    t_a, cruise = r / a, (D - r * r / a) / r
+    # (duration, L(t), rate(t), acceleration(t)) of each phase, from the far end inwards (retraction)
+    L1, L2 = SPANS[1] - 0.5 * r * t_a, SPANS[1] - 0.5 * r * t_a - r * cruise
+    phases = [(t_a, lambda t: SPANS[1] - 0.5 * a * t * t, lambda t: -a * t, -a),
+              (cruise, lambda t: L1 - r * t, lambda t: -r, 0.0),
+              (t_a, lambda t: L2 - r * t + 0.5 * a * t * t, lambda t: -r + a * t, a)]
+    Phi, t0, peak = np.eye(f), 0.0, 1.0
+    for T, L, v, acc in phases:
+        def rhs(t, y, L=L, v=v, acc=acc):
+            return (small.A(min(max(L(t), SPANS[0]), SPANS[1]), v(t), acc)[:f, :f] @ y.reshape(f, f)).ravel()
+
+        ts = np.linspace(0.0, T, int(np.ceil(T / 5e-4 - 1e-9)) + 1)
+        sol = solve_ivp(rhs, (0.0, T), Phi.ravel(), method="DOP853", t_eval=ts, rtol=1e-10, atol=1e-12)
+        peak = max(peak, max(np.linalg.norm(sol.y[:, k].reshape(f, f), 2) * np.exp(decay * (t0 + ts[k]))
+                             for k in range(ts.size)))
+        Phi, t0 = sol.y[:, -1].reshape(f, f), t0 + T
+    assert pa.growth == pytest.approx(peak, rel=2e-3)
+    ts = np.linspace(0.0, D / r, int(np.ceil(D / r / 5e-4 - 1e-9)) + 1)
+    norms, _ = phi_dop853(small, SPANS[1], -r, D / r, ts)
+    assert p0.growth == pytest.approx(float(np.max(norms * np.exp(decay * ts))), rel=2e-3)
+    assert abs(pa.growth / p0.growth - 1) > 1e-3          # the ramps change the answer: a real test of them
 
 
 @pytest.fixture(scope="module")
@@ -116,23 +143,26 @@ def test_certificates_lie_below_every_simulated_limit(tight):
     fl = floquet_limit(m, SPANS, decay, search, tol)
     sym = [r for r in np.linspace(1.0, search, 8)
            if certify(m, (-r, r), SPANS, decay, amp ** 2).feasible]
-    if sym:
-        r = max(sym)
-        assert r <= fl.value + 1e-9
-        res = floquet_multipliers(m, r, SPANS)
-        mu, T = res.multipliers, res.period
-        assert np.max(np.abs(mu)) <= np.exp(-decay * T) * (1 + 1e-6)
+    assert sym, "no symmetric box certified: the Floquet comparison needs one (the specification is too tight)"
+    r = max(sym)
+    assert r <= fl.value + 1e-9
+    res = floquet_multipliers(m, r, SPANS)
+    mu, T = res.multipliers, res.period
+    assert np.max(np.abs(mu)) <= np.exp(-decay * T) * (1 + 1e-6)
 
 
 def test_transit_limit_brackets_the_first_breaking_rate(tight):
-    m, decay, amp = tight
+    m, decay, _ = tight
+    # a bound between the transit growths at 6 and 12 m/s: one of them breaks it, so the search must bracket
+    g6, g12 = (transit_growth(m, r, SPANS, decay).value for r in (6.0, 12.0))
+    assert abs(g12 - g6) > 1e-3 * g6
+    amp = 0.5 * (g6 + g12)
     lim = transit_limit(m, "extension", SPANS, decay, amp, search_limit=30.0, tolerance=1.0)
-    if lim.status == "limited":
-        assert lim.broken - lim.value <= 1.0 + 1e-9
-        assert transit_growth(m, lim.broken, SPANS, decay).value > amp
-        assert all(g <= amp for r, g in lim.evaluations if r <= lim.value + 1e-12)
-    else:
-        assert lim.value == 30.0 and all(g <= amp for _, g in lim.evaluations)
+    assert lim.status == "limited", lim
+    assert 0.0 < lim.broken - lim.value <= 1.0 + 1e-9
+    assert transit_growth(m, lim.broken, SPANS, decay).value > amp
+    assert transit_growth(m, lim.value, SPANS, decay).value <= amp      # recomputed, not read from the search
+    assert all(g <= amp for r, g in lim.evaluations if r <= lim.value + 1e-12)
 
 
 def test_a_ramp_flown_is_covered_by_the_acceleration_its_certificate_assumed(small):
@@ -160,6 +190,18 @@ def test_the_example_certifies_the_ramp_it_flies():
     model, lim, sched, cert = mod.certified_ramp(100.0, 0.05, quick=True)
     assert sched is not None and cert.feasible
     assert sched.peak_acceleration <= cert.acceleration * (1 + 1e-12) and sched.peak_rate <= cert.rates[1]
+    # the ramp flown obeys the proven bound |x(t)| <= sqrt(gamma) e^{-decay t} |x(0)|: DOP853 along the schedule
+    f, lo, hi = model.free_states, float(model.grid[0]), float(model.grid[-1])
+
+    def rhs(t, y):
+        L = min(max(float(sched.span(t)), lo), hi)
+        return (model.A(L, float(sched.rate(t)), float(sched.acceleration(t)))[:f, :f] @ y.reshape(f, f)).ravel()
+
+    ts = np.linspace(0.0, sched.duration, 1201)
+    sol = solve_ivp(rhs, (0.0, sched.duration), np.eye(f).ravel(), method="DOP853", t_eval=ts, rtol=1e-9,
+                    atol=1e-12)
+    growth = max(np.linalg.norm(sol.y[:, k].reshape(f, f), 2) * np.exp(cert.decay * ts[k]) for k in range(ts.size))
+    assert 1.0 <= growth <= np.sqrt(cert.gamma_proven) * (1 + 1e-3), (growth, cert.gamma_proven)
 
 
 def test_constant_rate_certificates_say_so(small):
