@@ -42,11 +42,17 @@ def test_the_per_airspeed_controller_is_certified_past_flutter_for_at_least_its_
 
 
 def test_simulated_transits_do_not_break_the_spec_below_the_certified_limits(run):
+    # past flutter the scheduled loop is certified (previous test) and simulated: every such pair is compared
+    compared = 0
     for r in run.records:
         for name in ("extension", "retraction"):
             cert, sim = r.get(f"scheduled_{name}_limit"), r.get(f"scheduled_simulated_{name}_limit")
+            if r["speed"] > run.flutter_speed:
+                assert cert is not None and sim is not None, (r["speed"], name, cert, sim)
             if cert is not None and sim is not None:
                 assert sim >= cert - CFG.tolerance
+                compared += 1
+    assert compared >= 2 * sum(r["speed"] > run.flutter_speed for r in run.records) > 0
 
 
 def test_the_fixed_controller_at_its_design_speed_is_the_per_airspeed_one(run):
@@ -60,8 +66,8 @@ def test_an_unstable_fixed_loop_also_grows_in_the_time_varying_wing(run, tmp_pat
     """Far above its design speed the fixed torque law no longer stabilises the LPV model; the wing
     family (its own splines and integrator) with the same law at constant span grows too."""
     [r] = [r for r in run.records if r["speed"] == max(x["speed"] for x in run.records)]
-    if r["fixed_frozen_max_real"] <= 0:
-        pytest.skip("the fixed controller still stabilises the frozen loop at the highest airspeed")
+    # at 1.6 x the flutter speed the law designed at 1.1 x no longer stabilises the frozen loop (no skip)
+    assert r["fixed_frozen_max_real"] > 0, r
     assert r["fixed_status"] == "no_stable_rate"
     family = partial(aerostate.asapp, outboard_ea=CFG.wing[0], spring_gj=CFG.wing[1])
     model = aerostate.lpv(family, r["speed"], spans=CFG.spans, modes=CFG.modes, lags=CFG.lags, points=CFG.points)
