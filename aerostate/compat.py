@@ -9,6 +9,7 @@ names the new spelling. Everything here is removed one release after it was adde
 from __future__ import annotations
 
 import functools
+import numbers
 import warnings
 from dataclasses import fields
 from typing import Any, Callable, Iterator, TypeVar
@@ -92,7 +93,7 @@ class Status(str):
         return str(self), self.code
 
     def __eq__(self, other: object) -> bool:
-        if isinstance(other, int) and not isinstance(other, bool):
+        if isinstance(other, numbers.Integral) and not isinstance(other, bool):   # numpy integers too
             warn_deprecated(f"comparing the status {str(self)!r} with the integer {other}",
                             f"the status word (e.g. status == {str(self)!r}) or .success")
             return self.code == other

@@ -39,7 +39,7 @@ def test_a_status_is_a_word_that_still_equals_its_old_integer_for_one_release():
     with pytest.warns(DeprecationWarning, match="status 'step_too_large' with the integer 1"):
         assert bad == 1
     with pytest.warns(DeprecationWarning):
-        assert not ok == 1 and ok != 1
+        assert not ok == 1 and ok != 1 and ok == np.int64(0)
     again = pickle.loads(pickle.dumps(bad))
     assert again == "step_too_large" and again.code == 1
 
