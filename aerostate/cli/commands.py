@@ -86,7 +86,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
-            print("  " + rng.describe(result.mode_labels[rng.mode]))
+            print("  " + rng.statement(result.mode_labels[rng.mode]))
     sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_vg
@@ -198,8 +198,8 @@ def cmd_statespace(args: argparse.Namespace) -> int:
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
             "rate": args.rate, "coordinates": args.coordinates}
-    if sys_.aerostate["T"] is not None:
-        data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
+    if sys_.aerostate.T is not None:
+        data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
     if out.suffix.lower() == ".npz":
         np.savez(out, **data)
@@ -235,7 +235,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status == 1 else EXIT_NO_ANSWER
+    return EXIT_ACCURACY if res.status == "step_too_large" else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:
