@@ -53,7 +53,7 @@ def _adiabatic(elements: int, start: float, end: float, step: float) -> dict:
     first = np.flatnonzero(res.t <= 4 * 2 * np.pi / w_start)
     last = np.flatnonzero(res.t >= res.t[-1] - 4 * 2 * np.pi / w_end)
     w0, w1 = (float(aerostate.modes(family_of(sec)(L), count=1).frequencies[0]) for L in (start, end))
-    return {"status": int(res.status), "exponent": exponent, "raw_exponent": raw_exp, "peaks": int(len(raw)),
+    return {"status": str(res.status), "exponent": exponent, "raw_exponent": raw_exp, "peaks": int(len(raw)),
             "action": mean_action(last) / mean_action(first) - 1,
             "energy_action": float((res.energy[-1] / w1) / (res.energy[0] / w0) - 1),
             "energy_L2": float((res.energy[-1] * end**2) / (res.energy[0] * start**2) - 1)}
@@ -67,7 +67,7 @@ def _adiabatic_all() -> dict:
     sec = uniform(4)
     fam = matrix_family(family_of(sec), (1.0, 1.5), points=41)
     q0 = 0.01 * aerostate.modes(family_of(sec)(1.0), count=1).shapes[:, 0]
-    out["guard_0.04"] = int(simulate_structure(fam, ramp(1.0, 1.5, 0.002), q0, method="magnus4", step=0.04).status)
+    out["guard_0.04"] = str(simulate_structure(fam, ramp(1.0, 1.5, 0.002), q0, method="magnus4", step=0.04).status)
     return out
 
 
@@ -85,7 +85,7 @@ number("morph.ad_energy_action", fmt="{:.3f}", abs=5e-4, slow=True)(
 number("morph.ad_energy_action_back", fmt="{:.4f}", abs=5e-5, slow=True)(
     lambda: 100 * adiabatic()["4/0.02/1.5"]["energy_action"])
 number("morph.ad_energy_L2", fmt="{:.3f}", abs=5e-4, slow=True)(lambda: 100 * adiabatic()["4/0.02/1.0"]["energy_L2"])
-number("morph.ad_guard", fmt="{:d}", slow=True)(lambda: adiabatic()["guard_0.04"])
+number("morph.ad_guard", fmt="{}", slow=True)(lambda: adiabatic()["guard_0.04"])
 for _k, (_n, _h) in enumerate(((4, 0.02), (4, 0.01), (8, 0.01))):
     number(f"morph.ad_conv_ext{_k}", fmt="{:.5f}", slow=True)(_ad(f"{_n}/{_h}/1.0", "exponent"))
     number(f"morph.ad_conv_ret{_k}", fmt="{:.5f}", slow=True)(_ad(f"{_n}/{_h}/1.5", "exponent"))
