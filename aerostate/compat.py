@@ -25,18 +25,21 @@ def warn_deprecated(old: str, new: str, stacklevel: int = 3) -> None:
                   DeprecationWarning, stacklevel=stacklevel)
 
 
-def renamed_parameter(old: str, new: str) -> Callable[[F], F]:
+def renamed_parameter(old: str, new: str, name: str | None = None) -> Callable[[F], F]:
     """Decorator: the keyword ``old`` of a function is now ``new``; ``old=`` still works, with a warning.
 
+    ``name``: how users call the function (e.g. ``"aerostate.simulate"``), default its own name.
     Passing both spellings is a ``TypeError``, like any argument given twice.
     """
     def decorate(func: F) -> F:
+        called = name or func.__name__
+
         @functools.wraps(func)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             if old in kwargs:
                 if new in kwargs:
-                    raise TypeError(f"{func.__name__}() got {new!r} and its old spelling {old!r}; pass {new!r} only")
-                warn_deprecated(f"{func.__name__}({old}=...)", f"{func.__name__}({new}=...)")
+                    raise TypeError(f"{called}() got {new!r} and its old spelling {old!r}; pass {new!r} only")
+                warn_deprecated(f"{called}({old}=...)", f"{called}({new}=...)")
                 kwargs[new] = kwargs.pop(old)
             return func(*args, **kwargs)
 

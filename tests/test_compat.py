@@ -112,6 +112,9 @@ def test_a_renamed_keyword_still_works_with_a_warning():
         f(fam=1, family=1, speed=2)
     for func in (aerostate.simulate, aerostate.floquet, aerostate.adiabatic_slopes):
         assert next(iter(inspect.signature(func).parameters)) == "fam", func
+    with pytest.warns(DeprecationWarning, match=r"aerostate\.simulate\(family=...\).*aerostate\.simulate\(fam=...\)"), \
+            pytest.raises(InvalidParameterError, match="schedule"):
+        aerostate.simulate(family=_family, speed=120.0, schedule="not a schedule")
 
 
 def test_a_tuple_result_unpacks_with_a_warning():

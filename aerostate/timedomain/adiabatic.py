@@ -405,7 +405,7 @@ class AdiabaticSlopes:
     sigma_speed: float | None
 
 
-@renamed_parameter("family", "fam")
+@renamed_parameter("family", "fam", name="aerostate.adiabatic_slopes")
 def adiabatic_slopes(fam: AeroFamily | Callable[[float], Wing], span: float, reference: NDArray | None = None, around: float | None = None,
                      norms: tuple[str, ...] = NORMS, density: float = SEA_LEVEL_DENSITY, modes: int | None = None,
                      points: int = 9) -> AdiabaticSlopes:

@@ -326,7 +326,7 @@ def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) 
 _FAMILY_CACHE: dict = {}
 
 
-@renamed_parameter("family", "fam")
+@renamed_parameter("family", "fam", name="aerostate.simulate")
 def simulate_family(fam: AeroFamily | Callable[[float], Wing], speed: float, schedule: Schedule,
                     modes: int = DEFAULT_MODES, points: int = 13, outputs: tuple[str, ...] | None = None,
                     **kwargs) -> Simulation:
@@ -362,6 +362,9 @@ def simulate_family(fam: AeroFamily | Callable[[float], Wing], speed: float, sch
     >>> res.success
     True
     """
+    if not isinstance(schedule, Schedule):   # before its span range is used to build the family
+        raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
+                                    "simulate")
     if not isinstance(fam, AeroFamily):
         lo, hi = schedule.bounds
         if hi - lo < 1e-6:

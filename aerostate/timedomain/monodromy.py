@@ -104,7 +104,7 @@ def _family(fam, schedule: Schedule, modes: int, points: int) -> AeroFamily:
     return aero_family(fam, (lo, hi), modes=modes, points=points)
 
 
-@renamed_parameter("family", "fam")
+@renamed_parameter("family", "fam", name="aerostate.floquet")
 def floquet(fam: AeroFamily | Callable[[float], Wing], speed: float, schedule: Schedule,
             density: float = SEA_LEVEL_DENSITY, step: float | None = None, reference: NDArray | None = None,
             modes: int = DEFAULT_MODES, points: int = 13, lags: int = DEFAULT_LAGS) -> FloquetResult:
