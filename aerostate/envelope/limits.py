@@ -53,10 +53,10 @@ class RateLimits:
     status : str
         ``"no_stable_rate"`` when a frozen eigenvalue (rate 0, dense spans) has
         ``Re >= -decay`` somewhere in the span range; ``"frozen_not_certified"`` when it does not
-        but no Lyapunov matrix within ``gamma`` proves the frozen wing; ``"certified to search
-        limit"`` when both directions are; ``"limited"`` when at least one limit was found;
+        but no Lyapunov matrix within ``gamma`` proves the frozen wing;
+        ``"certified_to_search_limit"`` when both directions are; ``"limited"`` when at least one limit was found;
         ``"solver_failed"`` when the frozen-wing solve failed. A failed solve during the search
-        counts as "not_certified" (the limit stays a proven lower bound): ``solver_failures``
+        counts as not certified (the limit stays a proven lower bound): ``solver_failures``
         counts them and ``message`` lists them.
     decay, gamma : float
         The specification used (1/s; ``I <= P <= gamma I``: amplification ``sqrt(gamma)``).
