@@ -43,7 +43,7 @@ def test_renamed_attributes_and_results_warn_and_agree(small):
     with pytest.warns(DeprecationWarning, match="Certificate.alpha is deprecated"):
         assert c.alpha == c.decay == 0.1
     res = aerostate.lmi.decay_rate(small, (0.0, 1.0), gamma=1e3, tolerance=0.2)
-    with pytest.warns(DeprecationWarning, match="unpacking decay_rate"):
+    with pytest.warns(DeprecationWarning, match="unpacking DecayRate as a tuple"):
         decay, cert = res
     assert res.status == "certified" and decay == res.decay and cert is res.certificate
 

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..checks import choice, integer, real, reals
+from ..compat import LegacyTuple
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear, piecewise_linear_slope
 from ..lpvmodel import LPVModel
@@ -421,7 +422,7 @@ def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, 
 
 
 @dataclass(frozen=True)
-class DecayRate:
+class DecayRate(LegacyTuple):
     """Result of :func:`decay_rate`.
 
     Attributes
@@ -443,11 +444,8 @@ class DecayRate:
         """``status == "certified"``."""
         return self.status == "certified"
 
-    def __iter__(self):
-        """Deprecated tuple unpacking ``decay, certificate = decay_rate(...)``."""
-        warnings.warn("unpacking decay_rate(...) is deprecated; use its .decay and .certificate", DeprecationWarning,
-                      stacklevel=2)
-        return iter((self.decay, self.certificate))
+    #: ``decay, certificate = decay_rate(...)`` still unpacks, with a DeprecationWarning, for one release.
+    _legacy_fields = ("decay", "certificate")
 
 
 def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
