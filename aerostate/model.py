@@ -17,6 +17,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from .aero.dlm import DLM, dlm_gaf
+from .aero.tabulated import TabulatedAero
 from .aero.theodorsen import AeroMatrices, aero_matrices
 from .checks import integer, real
 from .errors import InvalidParameterError
@@ -216,6 +218,11 @@ class AeroelasticModel:
         In-vacuo modes of the full-order model at rate 0 (labels, initial tracking data).
     rate_matrices : RateMatrices
         The rate polynomial in the model coordinates (for :meth:`at_rate`).
+    gaf : TabulatedAero or None
+        Tabulated generalised aerodynamic forces ``Q(k)`` in the model coordinates (the
+        doublet-lattice method or an imported table, docs/dlm.md), or None for strip
+        theory. When set they replace strip theory in flutter and divergence; the strip
+        theory Eulerian rate terms are kept as a correction (docs/dlm.md section 7).
     """
 
     wing: Wing
@@ -228,6 +235,7 @@ class AeroelasticModel:
     rate_matrices: RateMatrices
     rate: float = 0.0
     acceleration: float = 0.0
+    gaf: TabulatedAero | None = None
 
     @property
     def size(self) -> int:
@@ -238,6 +246,11 @@ class AeroelasticModel:
     def reference_semichord(self) -> float:
         """Largest semi-chord (m), used for reduced frequencies reported to users."""
         return float(np.max(self.aero.semichords))
+
+    @property
+    def aero_model(self) -> str:
+        """``"strip"`` or the source of the tabulated aerodynamics (``"dlm 8x24 Mach 0 ..."``)."""
+        return "strip" if self.gaf is None else self.gaf.source
 
     def initial_vectors(self, count: int) -> NDArray[np.float64]:
         """Generalised-coordinate vectors of the ``count`` lowest in-vacuo modes."""
@@ -276,7 +289,8 @@ def check_rate(wing: Wing, rate: float, acceleration: float) -> None:
 
 
 def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0,
-                acceleration: float = 0.0, slope_reference: float | None = None) -> AeroelasticModel:
+                acceleration: float = 0.0, slope_reference: float | None = None,
+                aero: str | DLM | TabulatedAero = "strip") -> AeroelasticModel:
     """Assemble the frozen-time aeroelastic model of a wing.
 
     Parameters
@@ -294,6 +308,11 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
         coordinates (see :func:`rate_matrices`). Frozen-time
         eigenvalues at a nonzero rate depend on this choice (docs/morphing.md); the
         default (nodal) is the reference paper's.
+    aero : {"strip", "dlm"} or DLM or TabulatedAero
+        Aerodynamics of flutter and divergence: Theodorsen strip theory (default), the
+        doublet-lattice method with default settings (``"dlm"``) or given ones
+        (:class:`aerostate.aero.dlm.DLM`), or a table computed elsewhere on this model's
+        modes (:func:`aerostate.aero.tabulated.tabulated`; its size must equal ``modes``).
 
     Examples
     --------
@@ -318,6 +337,35 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
     if modes is not None:
         basis = vacuum.shapes[:, :modes]
         rm = rm.project(basis)
+    gaf = _tabulated_aero(wing, aero, basis, rm.mesh, slope_reference)
     return AeroelasticModel(wing=wing, mass=rm.mass, damping=rm.damping(rate),
                             stiffness=rm.stiffness_at(rate, acceleration), aero=rm.aero, basis=basis,
-                            vacuum=vacuum, rate_matrices=rm, rate=float(rate), acceleration=float(acceleration))
+                            vacuum=vacuum, rate_matrices=rm, rate=float(rate), acceleration=float(acceleration),
+                            gaf=gaf)
+
+
+def _tabulated_aero(wing: Wing, aero: object, basis: NDArray | None, m: Mesh,
+                    slope_reference: float | None) -> TabulatedAero | None:
+    """The tabulated aerodynamics of :func:`build_model` in the model coordinates (None: strip theory)."""
+    n_dof = m.n_dof
+    if isinstance(aero, str):
+        if aero not in ("strip", "dlm"):
+            raise InvalidParameterError("aero", aero, "choose 'strip' or 'dlm' (or pass an aerostate.aero.dlm.DLM "
+                                        "or a TabulatedAero)", "build_model")
+        if aero == "strip":
+            return None
+        aero = DLM()
+    if isinstance(aero, TabulatedAero):
+        size = n_dof if basis is None else basis.shape[1]
+        if aero.size != size:
+            raise InvalidParameterError("aero table", f"Q of size {aero.size}x{aero.size}", f"a {size}x{size} Q "
+                                        f"per reduced frequency: the model has {size} generalised coordinates "
+                                        f"({'FE DOF' if basis is None else 'modes'})", aero.source)
+        return aero
+    if not isinstance(aero, DLM):
+        raise InvalidParameterError("aero", aero, "choose 'strip' or 'dlm' (or pass an aerostate.aero.dlm.DLM or a "
+                                    "TabulatedAero)", "build_model")
+    gaf = dlm_gaf(wing, aero)
+    if slope_reference is not None:
+        gaf = gaf.scaled(scaling_diagonals(m, slope_reference)[0])
+    return gaf if basis is None else gaf.project(basis)

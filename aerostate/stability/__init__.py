@@ -30,20 +30,23 @@ METHODS: dict[str, Callable[..., FlutterResult]] = {"pk": pk_flutter, "ss": ss_f
 
 
 def _model(wing_or_model: Wing | AeroelasticModel, modes: int | None, rate: float | None = None,
-           acceleration: float = 0.0) -> AeroelasticModel:
+           acceleration: float = 0.0, aero: object = "strip") -> AeroelasticModel:
     if isinstance(wing_or_model, AeroelasticModel):
+        if not (isinstance(aero, str) and aero == "strip"):
+            raise InvalidParameterError("aero", aero, "leave it out for an assembled model: its aerodynamics were "
+                                        "chosen by build_model(wing, aero=...)", "flutter")
         if rate is None or (rate == wing_or_model.rate and acceleration == wing_or_model.acceleration):
             return wing_or_model
         return wing_or_model.at_rate(rate, acceleration)
     if isinstance(wing_or_model, Wing):
-        return build_model(wing_or_model, modes=modes, rate=rate or 0.0, acceleration=acceleration)
+        return build_model(wing_or_model, modes=modes, rate=rate or 0.0, acceleration=acceleration, aero=aero)
     raise InvalidParameterError("wing", wing_or_model, "pass an aerostate.Wing (e.g. aerostate.goland()) or an "
                                 "AeroelasticModel (aerostate.build_model)", "flutter")
 
 
 def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate: float | None = None,
             acceleration: float = 0.0, method: str = "pk", modes: int | None = DEFAULT_MODES,
-            max_speed: float | None = None, **options) -> FlutterResult:
+            max_speed: float | None = None, aero: object = "strip", **options) -> FlutterResult:
     """Find the first flutter point of a wing.
 
     Parameters
@@ -65,6 +68,10 @@ def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate
         In-vacuo modes in the Ritz basis (None: full-order FE model).
     max_speed : float, optional
         Highest speed searched (m/s), default 340 m/s.
+    aero : {"strip", "dlm"} or DLM or TabulatedAero
+        Aerodynamics (default strip theory): see :func:`aerostate.model.build_model`
+        and docs/dlm.md. The doublet-lattice method with default settings is ``"dlm"``;
+        ``aerostate.aero.dlm.DLM(panels=(nc, ns), mach=M)`` chooses the mesh and Mach number.
     **options
         Passed to the solver (``continue_past``, ``tracked_modes``, ``options=PKOptions(...)``).
 
@@ -86,14 +93,18 @@ def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate
     acceleration = real(acceleration, "acceleration", "flutter", unit="m/s^2")
     if max_speed is not None:
         max_speed = real(max_speed, "max_speed", "flutter", low=0.0, low_open=True, unit="m/s")
-    model = _model(wing, modes, rate, acceleration)
+    model = _model(wing, modes, rate, acceleration, aero)
     rho = model.wing.density if density is None else real(density, "density", "flutter", low=0.0, low_open=True,
                                                            unit="kg/m^3")
     return METHODS[method](model, rho, max_speed=max_speed, **options)
 
 
-def divergence(wing: Wing | AeroelasticModel, density: float | None = None) -> DivergenceResult:
+def divergence(wing: Wing | AeroelasticModel, density: float | None = None,
+               aero: object = "strip") -> DivergenceResult:
     """Static divergence speed of a wing (full-order model).
+
+    ``aero="dlm"`` (or a DLM settings object) uses the steady vortex-lattice limit of the
+    doublet-lattice method (docs/dlm.md).
 
     Examples
     --------
@@ -102,7 +113,7 @@ def divergence(wing: Wing | AeroelasticModel, density: float | None = None) -> D
     >>> d.status, round(d.divergence_speed, 1)
     ('divergence', 252.3)
     """
-    model = _model(wing, None)
+    model = _model(wing, None, aero=aero)
     rho = model.wing.density if density is None else real(density, "density", "divergence", low=0.0,
                                                            low_open=True, unit="kg/m^3")
     return divergence_of_model(model, rho)

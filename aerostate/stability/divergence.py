@@ -53,7 +53,8 @@ class DivergenceResult:
 def divergence_of_model(model: AeroelasticModel, density: float) -> DivergenceResult:
     """Divergence of an assembled model (full order recommended: it is cheap)."""
     density = real(density, "density", "divergence", low=0.0, low_open=True, unit="kg/m^3")
-    A0 = model.aero.quasi_steady_stiffness
+    # strip theory's quasi-steady stiffness, or the steady (VLM) limit of a tabulated Q(k) (docs/dlm.md)
+    A0 = model.aero.quasi_steady_stiffness if model.gaf is None else model.gaf.steady
     # K q = q A0 q  <=>  A0 q = (1/q) K q ; K is positive definite
     mu, vec = scipy.linalg.eig(A0, model.stiffness)
     mu = np.asarray(mu)

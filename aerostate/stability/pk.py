@@ -156,6 +156,47 @@ class _PK:
         return p, vec, mac, conv
 
 
+class _TabulatedPK(_PK):
+    """p-k on tabulated ``Q(k)`` (doublet lattice or imported, docs/dlm.md section 5).
+
+    ``[M p^2 + (C - q_dyn Im Q(k) / omega) p + (K - q_dyn Re Q(k))] q = 0``, ``q_dyn = rho V^2/2``,
+    ``k = omega b_ref / V``: the table holds all of the aerodynamics (apparent mass included).
+    At a non-zero morphing rate strip theory's Eulerian rate terms are added as a stated
+    correction (docs/dlm.md section 7).
+    """
+
+    def __init__(self, model: AeroelasticModel, density: float, options: PKOptions) -> None:
+        super().__init__(model, density, options)
+        gaf = model.gaf
+        Mi = np.linalg.inv(model.mass)
+        self.Mi = Mi
+        self.MiK = Mi @ model.stiffness
+        self.MiC = Mi @ model.damping
+        self.gaf = gaf
+        self.bmax = float(gaf.reference_semichord)
+        aero = model.aero
+        self.MiDE = self.rate * np.einsum("ij,gjk->gik", Mi, aero.rate_circ)
+        self.MiBE = self.rate * (Mi @ aero.rate_noncirc)
+
+    def state_matrices(self, V: float, omega: NDArray) -> NDArray:
+        n, rho = self.n, self.rho
+        qd = 0.5 * rho * V * V
+        MiQ = self.Mi @ self.gaf.at(omega * self.bmax / V)          # (m, n, n)
+        w = omega[:, None, None]
+        stiff = self.MiK - qd * MiQ.real
+        damp = self.MiC - qd * MiQ.imag / w
+        if self.rate:   # strip theory's moving-mesh downwash, a correction (docs/dlm.md section 7)
+            C = theodorsen(omega[:, None] * self.semichords[None, :] / V)
+            KE = np.einsum("mg,gij->mij", C, self.MiDE)
+            stiff = stiff - rho * V * KE.real + rho * V * self.MiBE
+            damp = damp - rho * V * KE.imag / w
+        A = np.zeros((omega.size, 2 * n, 2 * n))
+        A[:, :n, n:] = self.eye
+        A[:, n:, :n] = -stiff
+        A[:, n:, n:] = -damp
+        return A
+
+
 def _rqi(A: NDArray, shift: NDArray, x: NDArray, steps: int = 2) -> tuple[NDArray, NDArray, NDArray]:
     """Batched Rayleigh-quotient iteration: refine eigenpairs of A (a, N, N) near (shift, x).
 
@@ -217,7 +258,8 @@ def pk_flutter(model: AeroelasticModel, density: float, max_speed: float | None 
     """
     opt = options or PKOptions()
     density = real(density, "density", "flutter", low=0.0, low_open=True, unit="kg/m^3")
-    solver = solver if solver is not None else _PK(model, density, opt)
+    if solver is None:
+        solver = _PK(model, density, opt) if model.gaf is None else _TabulatedPK(model, density, opt)
     return track_flutter(model, density, solver, max_speed=max_speed, tracked_modes=tracked_modes, options=opt,
                          continue_past=continue_past, start_speed=start_speed, flutter_mode=flutter_mode,
                          method=method)
