@@ -38,7 +38,7 @@ __all__ = ["DEFAULT_K_GRID", "DEFAULT_PANELS", "DLM", "cache_folder", "dlm_gaf",
 log = logging.getLogger(__name__)
 
 #: Default ``(chordwise, spanwise)`` boxes of the half wing (convergence study: docs/dlm.md section 6).
-DEFAULT_PANELS = (8, 24)
+DEFAULT_PANELS = (12, 36)
 #: Default reduced-frequency grid ``omega b_ref / V`` of the tables.
 DEFAULT_K_GRID = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.3, 1.6, 2.0)
 

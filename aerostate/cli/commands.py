@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..model import build_model
 from ..wing import asapp
-from .options import clean, json_default, wing_from_args
+from .options import aero_from_args, clean, json_default, wing_from_args
 
 __all__ = ["EXIT_ACCURACY", "EXIT_NO_ANSWER", "EXIT_OK", "cmd_flutter", "cmd_modes", "cmd_rate_limits", "cmd_report",
            "cmd_simulate", "cmd_statespace", "cmd_study"]
@@ -51,7 +51,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     from ..stability import PKOptions, divergence, flutter
 
     wing = wing_from_args(args)
-    model = build_model(wing, modes=args.modes)
+    aero = aero_from_args(args)
+    model = build_model(wing, modes=args.modes, aero=aero)
     flutter_mode = None
     if args.rate:
         # follow the mode that flutters at rate 0 (docs/model.md section 5)
@@ -59,18 +60,21 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
+        if aero != "strip":
+            raise InvalidParameterError("--method", "ss", "--aero dlm runs with --method pk (its state space: "
+                                        "aerostate statespace --aero dlm)")
         plot_opts.update(rfa=args.rfa, lags=args.lags)
     elif args.lags is not None:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
     result = flutter(model, wing.density, max_speed=args.max_speed, flutter_mode=flutter_mode, method=args.method,
                      **plot_opts)
-    full = build_model(wing, modes=None) if args.modes is not None else model
+    full = build_model(wing, modes=None, aero=aero) if args.modes is not None else model
     div = divergence(full, wing.density)
     if args.json:
         out = result.to_dict()
         out.update({
             "wing": wing.name, "span": wing.span, "elements": wing.total_elements, "modes": args.modes,
-            "rate": args.rate, "frozen_time": True,
+            "rate": args.rate, "frozen_time": True, "aero": model.aero_model,
             "divergence_speed": div.divergence_speed, "divergence_status": div.status,
             "divergence_note": "static divergence of the frozen span (rate independent: computed at rate 0)",
         })
@@ -82,7 +86,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(json.dumps({k: clean(v) for k, v in out.items()}, default=json_default))
     else:
         print(f"wing {wing.name}: span {wing.span:g} m, {wing.total_elements} elements, density {wing.density:g} kg/m^3"
-              + (f", frozen-time morphing rate {args.rate:g} m/s" if args.rate else ""))
+              + (f", frozen-time morphing rate {args.rate:g} m/s" if args.rate else "")
+              + ("" if aero == "strip" else f", aerodynamics {model.aero_model}"))
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:

@@ -21,7 +21,7 @@ from ..checks import is_number
 from ..errors import InvalidParameterError
 from ..wing import ASAPP_ELEMENTS, Wing, asapp, resolve_wing
 
-__all__ = ["choices", "clean", "count", "json_default", "number", "numbers", "numbers_or_none", "output_dir",
+__all__ = ["aero_choice", "aero_from_args", "choices", "clean", "mach", "panels", "count", "json_default", "number", "numbers", "numbers_or_none", "output_dir",
            "output_file", "rate_range", "scheduler", "span_pair", "speed_list", "wing_from_args"]
 
 
@@ -61,6 +61,68 @@ def number(flag: str, *, low: float | None = None, high: float | None = None, lo
         return x
 
     return convert
+
+
+def panels(flag: str) -> Callable[[str], tuple[int, int]]:
+    """A converter for ``NCxNS``: chordwise x spanwise doublet-lattice boxes of the half wing."""
+    allowed = "give NCxNS, two integers >= 1 (chordwise x spanwise boxes of the half wing), e.g. 8x24"
+
+    def convert(text: str) -> tuple[int, int]:
+        m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+        if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+            raise _bad(flag, text, allowed)
+        return int(m.group(1)), int(m.group(2))
+
+    return convert
+
+
+def mach(flag: str) -> Callable[[str], float]:
+    """A converter for a subsonic Mach number in [0, 1)."""
+    allowed = "it must be a Mach number >= 0 and < 1 (the doublet-lattice method is subsonic)"
+
+    def convert(text: str) -> float:
+        try:
+            x = _float(text)
+        except ValueError:
+            raise _bad(flag, text, allowed) from None
+        if not 0.0 <= x < 1.0:
+            raise _bad(flag, text, allowed)
+        return x
+
+    return convert
+
+
+def aero_choice(flag: str) -> Callable[[str], str]:
+    """A converter for ``strip``, ``dlm`` or an existing ``.npz`` / ``.mat`` table of ``k`` and ``Q``."""
+    allowed = "choose strip, dlm, or an existing FILE.npz / FILE.mat of arrays k and Q[k, i, j] (on the modes)"
+
+    def convert(text: str) -> str:
+        if text in ("strip", "dlm"):
+            return text
+        p = Path(text)
+        if p.suffix not in (".npz", ".mat") or not p.is_file():
+            raise _bad(flag, text, allowed)
+        return text
+
+    return convert
+
+
+def aero_from_args(args: argparse.Namespace):
+    """``"strip"``, the :class:`aerostate.aero.dlm.DLM` settings of ``--aero dlm --panels --mach``, or a table."""
+    from ..aero.dlm import DEFAULT_PANELS, DLM
+    from ..aero.tabulated import load_tabulated
+
+    if args.aero not in ("strip", "dlm"):
+        for flag, value in (("--panels", args.panels), ("--mach", args.mach)):
+            if value is not None:
+                raise InvalidParameterError(flag, value, "it applies to --aero dlm only")
+        return load_tabulated(args.aero)
+    if args.aero == "strip":
+        for flag, value in (("--panels", args.panels), ("--mach", args.mach)):
+            if value is not None:
+                raise InvalidParameterError(flag, value, "it applies to --aero dlm only")
+        return "strip"
+    return DLM(panels=args.panels or DEFAULT_PANELS, mach=0.0 if args.mach is None else args.mach)
 
 
 def count(flag: str, *, low: int = 1, high: int | None = None, what: str = "") -> Callable[[str], int]:

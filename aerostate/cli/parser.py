@@ -12,7 +12,7 @@ from ..wing import PRESETS
 from .commands import cmd_flutter, cmd_modes, cmd_rate_limits, cmd_report, cmd_simulate, cmd_statespace, cmd_study
 from ..timedomain.adiabatic import NORMS
 from ..timedomain.family import AERO_TERMS
-from .options import (choices, count, number, numbers, numbers_or_none, output_dir, output_file, rate_range,
+from .options import (aero_choice, choices, count, mach, number, numbers, numbers_or_none, output_dir, output_file, panels, rate_range,
                       scheduler, span_pair, speed_list)
 
 __all__ = ["Parser", "build_parser"]
@@ -76,6 +76,16 @@ def _family_args(sp: argparse.ArgumentParser) -> None:
                     help="ASAPP spring GJ fraction, default 1")
 
 
+def _aero_args(sp: argparse.ArgumentParser) -> None:
+    """--aero, --panels, --mach (docs/dlm.md)."""
+    sp.add_argument("--aero", type=aero_choice("--aero"), default="strip", metavar="{strip,dlm,FILE.npz}",
+                    help="aerodynamics: Theodorsen strip theory, the doublet-lattice method, or a table of k and "
+                    "Q[k, i, j] on the modes (.npz or .mat, computed elsewhere); default strip")
+    sp.add_argument("--panels", type=panels("--panels"), metavar="NCxNS",
+                    help="--aero dlm: chordwise x spanwise boxes of the half wing, default 8x24")
+    sp.add_argument("--mach", type=mach("--mach"), help="--aero dlm: Mach number in [0, 1), default 0")
+
+
 def _add_flutter(sub) -> None:
     """The ``flutter`` subcommand."""
     f = sub.add_parser("flutter", help="p-k flutter and divergence (frozen-time with --rate)")
@@ -95,6 +105,7 @@ def _add_flutter(sub) -> None:
     f.add_argument("--json", action="store_true", help="print one JSON object")
     f.add_argument("--plot", type=output_file("--plot", FIGURES), metavar="FILE.png",
                    help="write V-g / V-f diagrams (.png, .pdf or .svg)")
+    _aero_args(f)
     f.set_defaults(func=cmd_flutter)
 
 

@@ -1,0 +1,205 @@
+"""Doublet-lattice aerodynamics (docs/dlm.md): 2-D limit, mirror, Goland flutter, bad input.
+
+References: Theodorsen's closed form for a root strip of a wing of aspect ratio 50 (the
+2-D limit); PanelAero's own steady xz-symmetry (correct for the VLM) and a fixed mirror built
+here from PanelAero's half-wing grid; the issue's independent DLM measurement of the Goland
+wing (158.0 m/s, 69.3 rad/s extrapolated, docs/dlm.md section 6).
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import logging
+
+import numpy as np
+import pytest
+
+import aerostate
+from aerostate.aero.boxes import box_mesh, full_span_grid
+from aerostate.aero.dlm import DLM, dlm_gaf, symmetric_aic
+from aerostate.aero.tabulated import load_tabulated, tabulated
+from aerostate.aero.theodorsen import theodorsen
+from aerostate.cli import main
+from aerostate.errors import InvalidParameterError
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("AEROSTATE_CACHE", str(tmp_path / "cache"))
+
+
+def _plate(chord: float, half_span: float) -> aerostate.Wing:
+    s = aerostate.Section(length=half_span, elements=4, chord=chord, mass=10.0, pitch_inertia=1.0, elastic_axis=0.5,
+                          center_of_gravity=0.5, EI=1e6, GJ=1e6)
+    return aerostate.Wing(sections=(s,), name="plate")
+
+
+@functools.lru_cache(maxsize=None)
+def _ar50(k: float):
+    """Boxes and symmetric AIC of a rectangular wing of aspect ratio 50 (b = 0.5 m), 8x80 boxes."""
+    boxes = box_mesh(_plate(1.0, 25.0), (8, 80))
+    return boxes, symmetric_aic(boxes, 0.0, k / 0.5)
+
+
+def _half_grid(boxes):
+    """PanelAero-style half-wing grid (the first half of the explicit full-span grid)."""
+    g = full_span_grid(boxes)
+    n = boxes.count
+    half = {k: (v[:n].copy() if isinstance(v, np.ndarray) else n) for k, v in g.items()}
+    half["n"] = n
+    return half
+
+
+@pytest.mark.parametrize("k", [0.1, 0.5, pytest.param(1.0, marks=pytest.mark.slow)])
+def test_root_strip_of_aspect_ratio_50_matches_theodorsen_lift(k):
+    """Within 2.5 %: the root strip must be narrow (80 tip-clustered strips: half a chord wide)."""
+    b = 0.5
+    boxes, Q = _ar50(k)                              # aspect ratio (2 s)^2 / (2 s c) = 50
+    root = boxes.strip == 0
+    area, width = boxes.area[root], boxes.width[root][0]
+    C = theodorsen(k)
+    x34 = boxes.point(0.75)
+    # lift per span / (q 2b), Theodorsen (docs/model.md section 4.1) with a = 0:
+    # unit pitch about mid-chord, w = 1 + i (k/b)(x - b): 2 pi C (1 + i k/2) + i pi k;
+    # plunge h = b (down), w = i k: -pi k^2 + 2 pi i k C
+    for w, cl_ref in ((1 + 1j * (k / b) * (x34 - b), 2 * np.pi * C * (1 + 0.5j * k) + 1j * np.pi * k),
+                      (1j * k * np.ones_like(x34), -np.pi * k**2 + 2j * np.pi * k * C)):
+        cl = ((Q @ w)[root] * area).sum() / width / (2 * b)
+        assert abs(cl - cl_ref) / abs(cl_ref) < 0.025, (cl, cl_ref)
+
+
+def test_root_strip_moment_matches_theodorsen():
+    """Moment of the root strip about mid-chord against Theodorsen's M_ea (a = 0), k = 0.5.
+
+    Measured 6.1 % (plunge) and 6.5 % (pitch) of the moment's magnitude: the real part of the
+    pitch moment agrees to 0.2 %, its quadrature (pitch-damping) part is 18 % smaller than
+    Theodorsen's and stays there as the chordwise boxes are refined (4, 8, 16: docs/dlm.md
+    section 8). The lift agrees within 2.5 % (test above).
+    """
+    b, k = 0.5, 0.5
+    boxes, Q = _ar50(k)
+    root = boxes.strip == 0
+    width = boxes.width[root][0]
+    C = theodorsen(k)
+    om = k / b                                          # rho = V = 1, q = 1/2
+    arm = (b - boxes.point(0.25)[root]) * boxes.area[root] / width
+
+    def moment(w):
+        return 0.5 * ((Q @ w)[root] * arm).sum()
+
+    # unit pitch (docs/model.md section 4.1, a = 0, alpha = 1) and plunge h = 1 (down)
+    M_pitch = (np.pi * b**2 * (-b * 0.5 * 1j * om + b**2 / 8 * om**2)
+               + 2 * np.pi * b**2 * 0.5 * C * (1 + b * 0.5 * 1j * om))
+    M_plunge = 2 * np.pi * b**2 * 0.5 * C * 1j * om
+    mp = moment(1 + 1j * (k / b) * (boxes.point(0.75) - b))
+    mh = moment(1j * (k / b) * np.ones(boxes.count))
+    assert abs(mh - M_plunge) / abs(M_plunge) < 0.07, (mh, M_plunge)
+    assert abs(mp - M_pitch) / abs(M_pitch) < 0.07, (mp, M_pitch)
+    assert abs(mp.real - M_pitch.real) / abs(M_pitch) < 0.01, (mp, M_pitch)
+
+
+def test_explicit_mirror_equals_fixed_mirror_and_steady_symmetry():
+    from panelaero import DLM as PA_DLM, VLM as PA_VLM
+    boxes = box_mesh(aerostate.goland(), (4, 8))
+    half = _half_grid(boxes)
+    n = boxes.count
+    # a fixed mirror of the half grid: y -> -y, panels still defined left to right, upward normals,
+    # the sending points of the mirrored boxes mirrored too (PanelAero's mirror_aerogrid_xz gets these wrong)
+    mir = copy.deepcopy(half)
+    for key in ("offset_j", "offset_k", "offset_l", "offset_P1", "offset_P3"):
+        mir[key][:, 1] *= -1
+    mir["offset_P1"], mir["offset_P3"] = mir["offset_P3"].copy(), mir["offset_P1"].copy()
+    full = {key: np.vstack([half[key], mir[key]]) for key in ("offset_j", "offset_k", "offset_l", "offset_P1",
+                                                             "offset_P3", "N")}
+    full.update(A=np.concatenate([half["A"]] * 2), l=np.concatenate([half["l"]] * 2), n=2 * n)
+    for k in (0.0, 0.3):
+        A = PA_VLM.calc_Ajj(copy.deepcopy(full), 0.3)[0]
+        if k:
+            A = A + PA_DLM.calc_Ajj(copy.deepcopy(full), 0.3, k)
+        Qf = -np.linalg.inv(A)
+        ref = Qf[:n, :n] + Qf[:n, n:]
+        ours = symmetric_aic(boxes, 0.3, k)
+        assert np.abs(ours - ref).max() <= 1e-12 * np.abs(ref).max()
+    # steady: PanelAero's own xz-symmetry is right for the VLM (its two sign flips cancel) ...
+    Qs = PA_VLM.calc_Qjj(copy.deepcopy(half), 0.3, xz_symmetry=True)[0]
+    assert np.abs(symmetric_aic(boxes, 0.3, 0.0) - Qs).max() <= 1e-10 * np.abs(Qs).max()
+    # ... but not for the DLM (docs/dlm.md section 4): the unsteady cross-terms change
+    Qu = PA_DLM.calc_Qjjs(copy.deepcopy(half), [0.3], [0.3], xz_symmetry=True)[0, 0]
+    ours = symmetric_aic(boxes, 0.3, 0.3)
+    assert np.abs(ours - Qu).max() > 1e-3 * np.abs(ours).max()
+
+
+def test_steady_lift_slope_of_a_large_aspect_ratio_wing():
+    """Whole-wing lift slope against lifting-line theory, CL_alpha = 2 pi AR / (AR + 2) (elliptic), AR 12."""
+    wing = _plate(1.0, 6.0)
+    boxes = box_mesh(wing, (6, 30))
+    cp = symmetric_aic(boxes, 0.0, 0.0) @ np.ones(boxes.count)
+    cl = (cp * boxes.area).sum() / boxes.area.sum()
+    AR = 12.0
+    assert abs(cl / (2 * np.pi * AR / (AR + 2)) - 1) < 0.03
+
+
+def test_tip_loss_raises_goland_flutter_and_divergence():
+    """3-D aerodynamics lift less than strip theory: flutter and divergence speeds both rise (coarse mesh)."""
+    w = aerostate.goland()
+    strip, dlm = aerostate.flutter(w), aerostate.flutter(w, aero=DLM(panels=(4, 12)))
+    assert dlm.status == "flutter" and dlm.flutter_speed > 1.08 * strip.flutter_speed
+    assert aerostate.divergence(w, aero=DLM(panels=(4, 12))).divergence_speed > 1.1 * \
+        aerostate.divergence(w).divergence_speed
+
+
+@pytest.mark.slow
+def test_goland_dlm_flutter_default_mesh_within_one_percent():
+    r = aerostate.flutter(aerostate.goland(), aero="dlm")
+    assert abs(r.flutter_speed / 158.0 - 1) < 0.01
+    assert abs(r.flutter_frequency / 69.3 - 1) < 0.01
+
+
+def test_bad_input_panels_and_mach(capsys):
+    with pytest.raises(InvalidParameterError, match="panels"):
+        DLM(panels=(0, 24))
+    with pytest.raises(InvalidParameterError, match="mach.*subsonic"):
+        DLM(mach=1.0)
+    assert main(["flutter", "--wing", "goland", "--aero", "dlm", "--panels", "8x0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--panels" in err[0] and "8x0" in err[0]
+    assert main(["flutter", "--wing", "goland", "--aero", "dlm", "--mach", "1.2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--mach" in err[0] and "subsonic" in err[0]
+
+
+def test_cache_of_another_geometry_is_detected_and_recomputed(caplog, tmp_path):
+    s = DLM(panels=(2, 4), k=(0.0, 0.2, 0.5, 1.0))
+    a = dlm_gaf(aerostate.goland(), s)
+    from aerostate.aero import dlm as dlm_module
+    dlm_module._MEMORY.clear()
+    other = aerostate.Wing(sections=(aerostate.goland().sections[0].with_elastic_axis(0.3),), name="goland")
+    with caplog.at_level(logging.WARNING):
+        b = dlm_gaf(other, s)
+    assert any("another geometry" in r.getMessage() for r in caplog.records)
+    assert not np.allclose(a.Q, b.Q)
+    caplog.clear()
+    dlm_module._MEMORY.clear()
+    with caplog.at_level(logging.WARNING):
+        c = dlm_gaf(other, s)                           # now the file holds this geometry: read, not recomputed
+    assert not caplog.records and np.array_equal(b.Q, c.Q)
+
+
+def test_tabulated_forces_reproduce_dlm_flutter_and_size_mismatch_is_refused(tmp_path, capsys):
+    s = DLM(panels=(4, 12))
+    w = aerostate.goland()
+    model = aerostate.build_model(w, modes=4, aero=s)
+    path = tmp_path / "qhh.npz"
+    model.gaf.save(path)
+    imported = load_tabulated(path)
+    a = aerostate.flutter(model)
+    b = aerostate.flutter(w, modes=4, aero=imported)
+    assert b.flutter_speed == pytest.approx(a.flutter_speed, rel=1e-12)
+    with pytest.raises(InvalidParameterError, match="model has 6 generalised coordinates"):
+        aerostate.build_model(w, modes=6, aero=imported)
+    with pytest.raises(InvalidParameterError, match="Q"):
+        tabulated([0.0, 1.0], np.zeros((3, 4, 4)), 1.0)
+    assert main(["flutter", "--wing", "goland", "--modes", "6", "--aero", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "qhh.npz" in err[0] and "6" in err[0]
