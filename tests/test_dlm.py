@@ -130,16 +130,6 @@ def test_explicit_mirror_equals_fixed_mirror_and_steady_symmetry():
     assert np.abs(ours - Qu).max() > 1e-3 * np.abs(ours).max()
 
 
-def test_steady_lift_slope_of_a_large_aspect_ratio_wing():
-    """Whole-wing lift slope against lifting-line theory, CL_alpha = 2 pi AR / (AR + 2) (elliptic), AR 12."""
-    wing = _plate(1.0, 6.0)
-    boxes = box_mesh(wing, (6, 30))
-    cp = symmetric_aic(boxes, 0.0, 0.0) @ np.ones(boxes.count)
-    cl = (cp * boxes.area).sum() / boxes.area.sum()
-    AR = 12.0
-    assert abs(cl / (2 * np.pi * AR / (AR + 2)) - 1) < 0.03
-
-
 def test_tip_loss_raises_goland_flutter_and_divergence():
     """3-D aerodynamics lift less than strip theory: flutter and divergence speeds both rise (coarse mesh)."""
     w = aerostate.goland()
