@@ -29,7 +29,7 @@ from .structure.morphing import StructuralRates, kinematics, scaling_diagonals, 
 from .wing import Wing
 
 __all__ = ["AeroelasticModel", "DEFAULT_MODES", "RateMatrices", "build_model", "check_rate",
-           "eulerian_acceleration_rows", "rate_matrices"]
+           "eulerian_acceleration_rows", "rate_matrices", "tabulated_aero"]
 
 #: Default size of the modal basis of flutter analyses (converged: docs/validation.md).
 DEFAULT_MODES = 8
@@ -337,16 +337,21 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
     if modes is not None:
         basis = vacuum.shapes[:, :modes]
         rm = rm.project(basis)
-    gaf = _tabulated_aero(wing, aero, basis, rm.mesh, slope_reference)
+    gaf = tabulated_aero(wing, aero, basis, rm.mesh, slope_reference)
     return AeroelasticModel(wing=wing, mass=rm.mass, damping=rm.damping(rate),
                             stiffness=rm.stiffness_at(rate, acceleration), aero=rm.aero, basis=basis,
                             vacuum=vacuum, rate_matrices=rm, rate=float(rate), acceleration=float(acceleration),
                             gaf=gaf)
 
 
-def _tabulated_aero(wing: Wing, aero: object, basis: NDArray | None, m: Mesh,
+def tabulated_aero(wing: Wing, aero: object, basis: NDArray | None, m: Mesh,
                     slope_reference: float | None) -> TabulatedAero | None:
-    """The tabulated aerodynamics of :func:`build_model` in the model coordinates (None: strip theory)."""
+    """The tabulated aerodynamics of ``aero`` on the model coordinates ``q = basis q_r`` (None: strip theory).
+
+    ``aero`` is ``"strip"``, ``"dlm"``, a :class:`~aerostate.aero.dlm.DLM` or a
+    :class:`~aerostate.aero.tabulated.TabulatedAero` (already in the model coordinates:
+    its size is checked); ``slope_reference`` selects the shape coordinates of the mesh ``m``.
+    """
     n_dof = m.n_dof
     if isinstance(aero, str):
         if aero not in ("strip", "dlm"):

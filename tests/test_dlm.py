@@ -193,3 +193,24 @@ def test_tabulated_forces_reproduce_dlm_flutter_and_size_mismatch_is_refused(tmp
     assert main(["flutter", "--wing", "goland", "--modes", "6", "--aero", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "qhh.npz" in err[0] and "6" in err[0]
+
+
+def test_dlm_state_space_flutter_within_half_a_percent_of_dlm_pk():
+    """Roger fit of the DLM table (4 lags, weighted at the p-k flutter frequency) against p-k on the table."""
+    w = aerostate.goland()
+    model = aerostate.build_model(w, aero=DLM(panels=(4, 12)))
+    pk = aerostate.flutter(model)
+    ss = aerostate.flutter(model, method="ss")
+    assert abs(ss.flutter_speed / pk.flutter_speed - 1) < 0.005
+    assert abs(ss.flutter_frequency / pk.flutter_frequency - 1) < 0.005
+    # the control.StateSpace itself: stable just below the p-k flutter speed, unstable just above
+    kf = pk.flutter_frequency * model.gaf.reference_semichord / pk.flutter_speed
+    growth = []
+    for V in (0.99 * pk.flutter_speed, 1.01 * pk.flutter_speed):
+        sys = aerostate.statespace(w, V, aero=DLM(panels=(4, 12)), focus=kf)
+        lam = np.linalg.eigvals(sys.A)
+        near = lam[np.abs(np.abs(lam.imag) - pk.flutter_frequency) < 0.1 * pk.flutter_frequency]
+        growth.append(near.real.max())
+    assert growth[0] < 0 < growth[1]
+    assert sys.input_labels == ["gust", "torque"] and sys.aerostate["aero_states"] == 4 * 8 + 4
+    assert sys.aerostate["fit_error"] < 0.1 and sys.aerostate["gust_fit_error"] < 0.15

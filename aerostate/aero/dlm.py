@@ -112,7 +112,7 @@ def _key(boxes: BoxMesh, sp: Spline, settings: DLM, b_ref: float) -> str:
     for a in (boxes.y_edges, boxes.x_le, boxes.x_te, sp.pitch, sp.plunge_w, sp.plunge_f,
               np.asarray(settings.k), np.array([settings.mach, b_ref])):
         h.update(np.ascontiguousarray(np.round(a, 12)).tobytes())
-    h.update(version("panelaero").encode())
+    h.update(version("panelaero").encode() + b"|table v2: Q and gust")
     return h.hexdigest()[:32]
 
 
@@ -121,7 +121,7 @@ def _read(path: Path, key: str) -> TabulatedAero | None:
         return None
     try:
         with np.load(path) as f:
-            stored, k, Q, b = str(f["key"]), f["k"], f["Q"], float(f["reference_semichord"])
+            stored, k, Q, b, gust = str(f["key"]), f["k"], f["Q"], float(f["reference_semichord"]), f["gust"]
     except (OSError, ValueError, KeyError):
         log.warning("AIC cache %s is unreadable; recomputing it", path)
         return None
@@ -129,7 +129,7 @@ def _read(path: Path, key: str) -> TabulatedAero | None:
         log.warning("AIC cache %s was computed for another geometry, Mach number or k-grid (key %s, expected %s); "
                     "recomputing it", path, stored[:8], key[:8])
         return None
-    return TabulatedAero(k=k, Q=Q, reference_semichord=b, source="")
+    return TabulatedAero(k=k, Q=Q, reference_semichord=b, source="", gust=gust)
 
 
 def dlm_gaf(wing: Wing, settings: DLM | None = None) -> TabulatedAero:
@@ -162,19 +162,22 @@ def dlm_gaf(wing: Wing, settings: DLM | None = None) -> TabulatedAero:
     table = _read(path, key) if settings.cache else None
     if table is None:
         t0 = time.perf_counter()
-        Q = np.empty((len(settings.k), sp.pitch.shape[1], sp.pitch.shape[1]), dtype=complex)
+        n = sp.pitch.shape[1]
+        Q = np.empty((len(settings.k), n, n), dtype=complex)
+        gust = np.empty((len(settings.k), n), dtype=complex)
         for i, k in enumerate(settings.k):
             W = sp.pitch + 1j * (k / b_ref) * sp.plunge_w
-            cp = symmetric_aic(boxes, settings.mach, k / b_ref) @ W
-            Q[i] = -sp.plunge_f.T @ (boxes.area[:, None] * cp)
+            aic = symmetric_aic(boxes, settings.mach, k / b_ref)
+            Q[i] = -sp.plunge_f.T @ (boxes.area[:, None] * (aic @ W))
+            gust[i] = -sp.plunge_f.T @ (boxes.area * aic.sum(axis=1))   # uniform upwash w = w_g / V
         log.info("%s: %d reduced frequencies in %.1f s", source, len(settings.k), time.perf_counter() - t0)
-        table = TabulatedAero(k=np.asarray(settings.k), Q=Q, reference_semichord=b_ref, source=source)
+        table = TabulatedAero(k=np.asarray(settings.k), Q=Q, reference_semichord=b_ref, source=source, gust=gust)
         if settings.cache:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(".tmp.npz")
-            np.savez(tmp, key=key, k=table.k, Q=table.Q, reference_semichord=b_ref)
+            np.savez(tmp, key=key, k=table.k, Q=table.Q, reference_semichord=b_ref, gust=gust)
             os.replace(tmp, path)
-    table = TabulatedAero(k=table.k, Q=table.Q, reference_semichord=b_ref, source=source)
+    table = TabulatedAero(k=table.k, Q=table.Q, reference_semichord=b_ref, source=source, gust=table.gust)
     if settings.cache:
         _MEMORY[key] = table
     return table

@@ -39,15 +39,21 @@ class TabulatedAero:
     reference_semichord : float
         ``b_ref`` (m) of the reduced frequency.
     source : str
-        What computed the table (``"dlm 8x24 Mach 0"``, ``"imported model.npz"``).
+        What computed the table (``"dlm 12x36 Mach 0"``, ``"imported model.npz"``).
+    gust : ndarray (nk, n), complex, or None
+        Force per dynamic pressure per unit ``w_g / V`` of a vertical gust ``w_g`` (up), uniform
+        over span and chord (the doublet-lattice tables have it; the gust input of the
+        state space needs it).
     """
 
     k: NDArray[np.float64]
     Q: NDArray[np.complex128]
     reference_semichord: float
     source: str = "tabulated"
+    gust: NDArray[np.complex128] | None = None
     _spline: CubicSpline = field(init=False, repr=False, compare=False)
     _tail: tuple = field(init=False, repr=False, compare=False)
+    _gust_spline: CubicSpline | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_spline", CubicSpline(self.k, self.Q, axis=0) if self.k.size >= 2 else None)
@@ -61,6 +67,16 @@ class TabulatedAero:
         else:
             A1 = A2 = np.zeros(self.Q.shape[1:])
         object.__setattr__(self, "_tail", (A1, A2))
+        object.__setattr__(self, "_gust_spline", None if self.gust is None or self.k.size < 2
+                           else CubicSpline(self.k, self.gust, axis=0))
+
+    def gust_at(self, k: ArrayLike) -> NDArray[np.complex128]:
+        """The gust column at reduced frequencies ``k`` (1-D) inside the table (held constant above it)."""
+        if self.gust is None:
+            raise InvalidParameterError("gust", None, "a table with a gust column (the doublet-lattice tables have "
+                                        "one; an imported table needs an array 'gust' of shape (nk, n))", self.source)
+        k = np.minimum(np.asarray(k, dtype=float), self.k[-1])
+        return self._gust_spline(k) if self._gust_spline is not None else np.broadcast_to(self.gust[0], k.shape + (self.size,))
 
     @property
     def size(self) -> int:
@@ -98,18 +114,22 @@ class TabulatedAero:
 
     def project(self, basis: NDArray) -> "TabulatedAero":
         """Ritz projection ``basis' Q basis`` on every grid point."""
-        return replace(self, Q=np.einsum("ia,kij,jb->kab", basis, self.Q, basis))
+        gust = None if self.gust is None else self.gust @ basis
+        return replace(self, Q=np.einsum("ia,kij,jb->kab", basis, self.Q, basis), gust=gust)
 
     def scaled(self, d: NDArray) -> "TabulatedAero":
         """``diag(d) Q diag(d)`` (a change of coordinates ``q = D q_hat``)."""
-        return replace(self, Q=d[None, :, None] * self.Q * d[None, None, :])
+        gust = None if self.gust is None else self.gust * d[None, :]
+        return replace(self, Q=d[None, :, None] * self.Q * d[None, None, :], gust=gust)
 
     def save(self, path: str | Path) -> None:
         """Write ``k``, ``Q`` and ``reference_semichord`` to an ``.npz`` file."""
-        np.savez(path, k=self.k, Q=self.Q, reference_semichord=self.reference_semichord)
+        extra = {} if self.gust is None else {"gust": self.gust}
+        np.savez(path, k=self.k, Q=self.Q, reference_semichord=self.reference_semichord, **extra)
 
 
-def tabulated(k: ArrayLike, Q: ArrayLike, reference_semichord: float, source: str = "tabulated") -> TabulatedAero:
+def tabulated(k: ArrayLike, Q: ArrayLike, reference_semichord: float, source: str = "tabulated",
+              gust: ArrayLike | None = None) -> TabulatedAero:
     """Generalised aerodynamic forces computed elsewhere on the model's modes.
 
     Parameters
@@ -121,6 +141,9 @@ def tabulated(k: ArrayLike, Q: ArrayLike, reference_semichord: float, source: st
         mass-normalised in-vacuo modes, in the order of :func:`aerostate.modes`).
     reference_semichord : float
         ``b_ref`` (m).
+    gust : array (nk, n), optional
+        Gust force column per dynamic pressure per unit ``w_g / V`` (for the gust input of
+        the state space).
 
     Examples
     --------
@@ -140,7 +163,14 @@ def tabulated(k: ArrayLike, Q: ArrayLike, reference_semichord: float, source: st
                                     "(one square matrix per reduced frequency)", where)
     if not np.all(np.isfinite(QQ)):
         raise InvalidParameterError("Q", "non-finite entries", "finite complex numbers", where)
-    return TabulatedAero(k=kk, Q=QQ.astype(complex), reference_semichord=b, source=source)
+    g = None
+    if gust is not None:
+        g = np.asarray(gust)
+        if g.shape != QQ.shape[:2] or not np.all(np.isfinite(g)):
+            raise InvalidParameterError("gust", f"array of shape {g.shape}", f"finite values of shape {QQ.shape[:2]} "
+                                        "(one force vector per reduced frequency)", where)
+        g = g.astype(complex)
+    return TabulatedAero(k=kk, Q=QQ.astype(complex), reference_semichord=b, source=source, gust=g)
 
 
 def load_tabulated(path: str | Path, reference_semichord: float | None = None) -> TabulatedAero:
@@ -174,4 +204,7 @@ def load_tabulated(path: str | Path, reference_semichord: float | None = None) -
         if "reference_semichord" not in data:
             raise InvalidParameterError("reference_semichord", None, "give it (m), or store it in the file", where)
         b = float(np.ravel(data["reference_semichord"])[0])
-    return tabulated(k, Q, b, source=f"imported {p.name}")
+    gust = data.get("gust")
+    if gust is not None and np.ndim(gust) == 2 and gust.shape[0] != k.size and gust.shape[1] == k.size:
+        gust = gust.T
+    return tabulated(k, Q, b, source=f"imported {p.name}", gust=gust)

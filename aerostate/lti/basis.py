@@ -16,7 +16,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
-from ..model import DEFAULT_MODES, AeroelasticModel, check_rate, rate_matrices
+from ..model import DEFAULT_MODES, AeroelasticModel, check_rate, rate_matrices, tabulated_aero
 from ..structure.fe import StructuralMatrices
 from ..structure.modes import Modes, modal_analysis
 from ..structure.morphing import structural_rates
@@ -103,10 +103,11 @@ def modal_basis(wing: Wing, modes: int = DEFAULT_MODES, family=None, spans=None,
 
 
 def model_on_basis(wing: Wing, basis: ModalBasis, rate: float = 0.0, acceleration: float = 0.0,
-                   matrices=None) -> AeroelasticModel:
+                   matrices=None, aero: object = "strip") -> AeroelasticModel:
     """The frozen-time model of ``wing`` projected on a fixed basis (possibly from another span).
 
-    ``matrices`` may pass the wing's ``rate_matrices`` (in the basis' coordinates) if already assembled.
+    ``matrices`` may pass the wing's ``rate_matrices`` (in the basis' coordinates) if already assembled;
+    ``aero`` as in :func:`aerostate.model.build_model` (the doublet-lattice table of this span).
     """
     check_rate(wing, rate, acceleration)
     rm = matrices if matrices is not None else rate_matrices(
@@ -117,6 +118,8 @@ def model_on_basis(wing: Wing, basis: ModalBasis, rate: float = 0.0, acceleratio
     red = rm.project(basis.vectors)
     vac = Modes(frequencies=basis.frequencies, shapes=basis.vectors, labels=basis.labels,
                 bending_fraction=np.full(basis.size, np.nan), mesh=rm.mesh)
+    gaf = tabulated_aero(wing, aero, basis.vectors, rm.mesh, basis.slope_reference if wing.morphing else None)
     return AeroelasticModel(wing=wing, mass=red.mass, damping=red.damping(rate),
                             stiffness=red.stiffness_at(rate, acceleration), aero=red.aero, basis=basis.vectors,
-                            vacuum=vac, rate_matrices=red, rate=float(rate), acceleration=float(acceleration))
+                            vacuum=vac, rate_matrices=red, rate=float(rate), acceleration=float(acceleration),
+                            gaf=gaf)

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
+from ..aero.tabulated_rfa import TabulatedRoger, fit_tabulated
 from ..checks import choice, integer, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
@@ -39,6 +40,7 @@ from ..wing import Wing
 from .basis import ModalBasis, modal_basis, model_on_basis
 from .coordinates import energy_transform
 from .signals import load_vectors
+from .tabulated_system import tabulated_terms
 
 __all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
 
@@ -62,7 +64,8 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
                     lags: int | None = None, k_max: float = DEFAULT_K_MAX,
                     theodorsen_fit: TheodorsenFit | None = None, minimum_state=None,
                     loads: dict | None = None, convected_lags: bool = False,
-                    eulerian_apparent_mass: bool = False) -> SystemMatrices:
+                    eulerian_apparent_mass: bool = False, tabulated_fit: TabulatedRoger | None = None,
+                    focus: float | None = None) -> SystemMatrices:
     """First-order matrices of the frozen-time model at one airspeed (see module docstring).
 
     ``model`` needs ``mass, damping, stiffness, aero, rate, size`` (an AeroelasticModel or
@@ -77,6 +80,10 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
       filtered Eulerian downwash (Roger only);
     - ``eulerian_apparent_mass``: the apparent mass acts on the full Eulerian acceleration,
       adding ``-rho (2 r M_E1 qdot + (a M_E1 + r^2 M_E2) q)``.
+
+    A model with tabulated aerodynamics (``model.gaf``: doublet lattice or imported) uses
+    their Roger fit instead (``tabulated_fit``, else fitted here with ``lags`` roots, weighted
+    near the reduced frequency ``focus``; :mod:`aerostate.lti.tabulated_system`).
     """
     V = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
     rho = real(density, "density", "statespace", low=0.0, low_open=True, unit="kg/m^3")
@@ -90,6 +97,15 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
         lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
     n = model.size
     ae = model.aero
+    if getattr(model, "gaf", None) is not None:
+        if rfa != "roger" or convected_lags or eulerian_apparent_mass:
+            raise InvalidParameterError("rfa", rfa, "tabulated (doublet-lattice or imported) aerodynamics have the "
+                                        "Roger fit only (rfa='roger', without convected_lags or "
+                                        "eulerian_apparent_mass)", "statespace")
+        fit = tabulated_fit or fit_tabulated(model.gaf, lags, min(k_max, model.gaf.k_max), focus=focus)
+        aero, gust = tabulated_terms(model, fit, V, rho)
+        loads = loads if loads is not None else load_vectors(model)
+        return _assemble(model, loads, model.mass, model.damping, model.stiffness, aero, gust)
     tf = theodorsen_fit or fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
     loads = loads if loads is not None else load_vectors(model)
     # structural and non-circulatory terms: (M + rho M_nc) qdd + C_eff qd + K_eff q = circulatory + lag forces
@@ -106,6 +122,12 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     else:
         aero = _minimum_state(ae, minimum_state, lags, k_max, V, rho, model.rate)
     gust = _gust(ae, tf, loads, V, rho, n)
+    return _assemble(model, loads, Ma, Ceff, Keff, aero, gust)
+
+
+def _assemble(model, loads: dict, Ma, Ceff, Keff, aero: dict, gust: dict) -> SystemMatrices:
+    """First-order matrices from the second-order ones and the aerodynamic and gust lag terms."""
+    n = model.size
     Ma, Ceff, Keff = Ma + aero["M"], Ceff + aero["C"], Keff + aero["K"]
     n_aero, n_gust = aero["X_self"].shape[0], gust["E_self"].shape[0]
     Mi = np.linalg.inv(Ma)
@@ -229,7 +251,8 @@ def rate_polynomial(system_at) -> tuple[NDArray[np.float64], SystemMatrices]:
 
 def statespace(wing: Wing, speed: float, density: float | None = None, rate: float = 0.0, modes: int = DEFAULT_MODES,
                lags: int | None = None, rfa: str = "roger", basis: ModalBasis | None = None,
-               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX, coordinates: str = "modal"):
+               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX, coordinates: str = "modal",
+               aero: object = "strip", focus: float | None = None):
     """Frozen-time LTI model of a wing at one airspeed as a ``control.StateSpace``.
 
     Parameters
@@ -258,6 +281,14 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         (``z_q = R_K q``, ``z_qdot = R_M qdot``, lags scaled by their pole; states ``z_*``), the
         LPV model's coordinates, with entries of the size of the eigenvalues: use them for
         balancing, model reduction and LMI work.
+    aero : {"strip", "dlm"} or DLM or TabulatedAero
+        Aerodynamics (default strip theory; see :func:`aerostate.model.build_model`). Tabulated
+        ones (doublet lattice, imported) enter through a matrix Roger fit with ``lags`` roots
+        (default 4: ``4 n`` aerodynamic states, plus 4 gust states), docs/dlm.md section 5;
+        the fit errors are in ``sys.aerostate``.
+    focus : float, optional
+        Reduced frequency ``omega b_ref / V`` near which the tabulated fit is weighted
+        (e.g. the flutter point's); default uniform weights.
 
     Returns
     -------
@@ -298,10 +329,13 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         modes = integer(modes, "modes", "statespace", low=1)  # the wing's own modes: assemble once for basis and model
         rm = rate_matrices(wing, slope_reference=wing.sections[0].length if wing.morphing else None)
         basis = modal_basis(wing, modes, matrices=rm)
-        model = model_on_basis(wing, basis, rate, acceleration, matrices=rm)
+        model = model_on_basis(wing, basis, rate, acceleration, matrices=rm, aero=aero)
     else:
-        model = model_on_basis(wing, basis, rate, acceleration)
-    sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max)
+        model = model_on_basis(wing, basis, rate, acceleration, aero=aero)
+    fit = None
+    if model.gaf is not None:
+        fit = fit_tabulated(model.gaf, lags or DEFAULT_LAGS, min(k_max, model.gaf.k_max), focus=focus)
+    sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max, tabulated_fit=fit)
     A, B, C, states, T = sm.A, sm.B, sm.C, list(sm.states), None
     if coordinates == "energy":
         n_gust = sum(1 for x in sm.states if x.startswith("gust_lag"))
@@ -311,7 +345,12 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     sys = control.StateSpace(A, B, C, sm.D, inputs=list(sm.inputs), outputs=list(sm.outputs), states=states,
                              name=system_name(wing))
     sys.aerostate = {"wing": wing.name, "speed": speed, "density": rho, "rate": rate, "acceleration": acceleration,
-                     "rfa": rfa, "lags": lags, "modes": basis.size, "coordinates": coordinates, "T": T}
+                     "rfa": rfa, "lags": lags, "modes": basis.size, "coordinates": coordinates, "T": T,
+                     "aero": model.aero_model}
+    if fit is not None:
+        sys.aerostate.update({"aero_states": fit.aero_states + fit.lags.size, "fit_error": fit.error,
+                              "fit_entry_errors": fit.entry_errors, "gust_fit_error": fit.gust_error,
+                              "fit_focus": focus})
     return sys
 
 

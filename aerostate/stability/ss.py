@@ -10,12 +10,15 @@ that aerodynamic lag roots are not mistaken for structural modes.
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, fit_minimum_state_gaf, fit_theodorsen
+from ..aero.tabulated_rfa import fit_tabulated
+from ..errors import InvalidParameterError
 from ..checks import choice, integer
 from ..lti.system import system_matrices
 from ..model import AeroelasticModel
@@ -24,12 +27,14 @@ from .result import FlutterResult, PKOptions
 
 __all__ = ["ss_flutter", "match_roots"]
 
+log = logging.getLogger(__name__)
+
 
 class _SS:
     """Root solver for the tracker: eigenpairs of A(V), cached per speed."""
 
     def __init__(self, model: AeroelasticModel, density: float, opt: PKOptions, rfa: str, lags: int,
-                 k_max: float) -> None:
+                 k_max: float, focus: float | None = None) -> None:
         self.model, self.rho, self.opt, self.rfa = model, density, opt, rfa
         self.n = model.size
         self.bmax = float(np.max(model.aero.semichords))
@@ -38,6 +43,12 @@ class _SS:
             lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
         lags = integer(lags, "lags", "flutter", low=1, allowed="it must be an integer >= 1: Roger lag terms, or "
                        "aerodynamic states of the minimum-state fit")
+        self.tab = None
+        if model.gaf is not None:   # tabulated aerodynamics (doublet lattice, imported): their matrix Roger fit
+            if rfa != "roger":
+                raise InvalidParameterError("rfa", rfa, "tabulated aerodynamics have the Roger fit only", "flutter")
+            self.bmax = float(model.gaf.reference_semichord)
+            self.tab = fit_tabulated(model.gaf, lags, min(k_max, model.gaf.k_max), focus=focus)
         self.tf = fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
         self.ms = fit_minimum_state_gaf(model.aero, lags, k_max, self.bmax) if rfa == "minimum-state" else None
         self._system = system_matrices
@@ -52,7 +63,7 @@ class _SS:
     def _eig(self, V: float) -> tuple[NDArray, NDArray]:
         if V not in self._cache:
             sm = self._system(self.model, V, self.rho, rfa=self.rfa, lags=self.lags, k_max=self.k_max,
-                              theodorsen_fit=self.tf, minimum_state=self.ms)
+                              theodorsen_fit=self.tf, minimum_state=self.ms, tabulated_fit=self.tab)
             lam, vec = np.linalg.eig(sm.A)
             self.eig_calls += 1
             if len(self._cache) > 64:
@@ -88,12 +99,22 @@ def match_roots(lam: NDArray, vec: NDArray, ref: NDArray, n: int,
 
 def ss_flutter(model: AeroelasticModel, density: float, max_speed: float | None = None, rfa: str = "roger",
                lags: int | None = None, k_max: float = DEFAULT_K_MAX, options: PKOptions | None = None,
-               **kwargs) -> FlutterResult:
+               focus: float | None = None, **kwargs) -> FlutterResult:
     """Flutter of the frozen-time state-space model (method ``"ss"``); see the module docstring.
 
     Parameters are those of :func:`aerostate.stability.pk.pk_flutter` plus the rational
-    approximation (``rfa``, ``lags``, ``k_max``).
+    approximation (``rfa``, ``lags``, ``k_max``; ``focus``: the reduced frequency near which a
+    tabulated table's fit is weighted, by default the p-k flutter point of the same table).
     """
     opt = options or PKOptions()
-    solver = _SS(model, density, opt, rfa, lags, k_max)
+    if model.gaf is not None and focus is None:
+        # weight the tabulated fit near the p-k flutter frequency of the same table (cheap: no new AICs)
+        pk = pk_flutter(model, density, max_speed=max_speed, options=opt,
+                        flutter_mode=kwargs.get("flutter_mode"))
+        if pk.flutter_speed is not None:
+            focus = pk.flutter_frequency * model.gaf.reference_semichord / pk.flutter_speed
+            log.info("tabulated fit weighted at the p-k flutter reduced frequency %.4g", focus)
+        else:
+            log.info("no p-k flutter point: tabulated fit with uniform weights")
+    solver = _SS(model, density, opt, rfa, lags, k_max, focus)
     return pk_flutter(model, density, max_speed=max_speed, options=opt, solver=solver, method="ss", **kwargs)
