@@ -134,6 +134,14 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     kwargs: dict[str, Any] = {k: getattr(args, k) for k in ("spans", "rates", "outboard_ea", "spring_gj", "modes")
                               if getattr(args, k) is not None}
+    aero = aero_from_args(args)
+    if args.aero not in ("strip", "dlm"):
+        raise InvalidParameterError("--aero", args.aero, "strip or dlm (an imported table holds one span's modes, "
+                                    "a study needs every span's)")
+    if aero != "strip":
+        if args.time_domain:
+            raise InvalidParameterError("--time-domain", True, "it runs with strip theory only (not --aero dlm)")
+        kwargs.update(aero="dlm", panels=aero.panels, mach=aero.mach)
     cfg = StudyConfig(**kwargs)                                # validated before anything runs
     td_cfg = None
     if args.time_domain:
@@ -197,12 +205,17 @@ def cmd_statespace(args: argparse.Namespace) -> int:
     from ..lti.system import statespace
 
     wing = wing_from_args(args)
+    aero = aero_from_args(args)
+    if aero != "strip" and args.rfa != "roger":
+        raise InvalidParameterError("--rfa", args.rfa, "roger with --aero dlm or a table (their matrix Roger fit)")
     sys_ = statespace(wing, args.speed, density=wing.density, rate=args.rate, modes=args.modes, lags=args.lags,
-                      rfa=args.rfa, coordinates=args.coordinates)
+                      rfa=args.rfa, coordinates=args.coordinates, aero=aero, focus=args.focus)
     data = {"A": sys_.A, "B": sys_.B, "C": sys_.C, "D": sys_.D,
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
-            "rate": args.rate, "coordinates": args.coordinates}
+            "rate": args.rate, "coordinates": args.coordinates, "aero": sys_.aerostate["aero"]}
+    if "fit_error" in sys_.aerostate:
+        data.update(fit_error=sys_.aerostate["fit_error"], aero_states=sys_.aerostate["aero_states"])
     if sys_.aerostate["T"] is not None:
         data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
     out = Path(args.out)
@@ -214,6 +227,9 @@ def cmd_statespace(args: argparse.Namespace) -> int:
         scipy.io.savemat(out, data)
     print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
           f"outputs {sys_.output_labels}) written to {out}")
+    if "fit_error" in sys_.aerostate:
+        print(f"aerodynamics {sys_.aerostate['aero']}: matrix Roger fit, {sys_.aerostate['aero_states']} aerodynamic "
+              f"states, fit error {100 * sys_.aerostate['fit_error']:.2g} % (gust {100 * sys_.aerostate['gust_fit_error']:.2g} %)")
     return EXIT_OK
 
 

@@ -136,6 +136,10 @@ def _add_statespace(sub) -> None:
                     help="modal: q, qdot and raw lag states; energy: the LPV model's well-scaled z with x = T z (the "
                     "file then also holds T); default modal")
     ss.add_argument("--out", type=output_file("--out", (".npz", ".mat")), required=True, help="FILE.npz or FILE.mat")
+    _aero_args(ss)
+    ss.add_argument("--focus", type=number("--focus", low=0.0, low_open=True),
+                    help="--aero dlm or a table: reduced frequency (omega b / V) near which the fit is weighted, "
+                    "e.g. the flutter point's; default uniform weights")
     ss.set_defaults(func=cmd_statespace)
 
 
@@ -179,6 +183,7 @@ def _add_study(sub) -> None:
     st.add_argument("--scheduler", type=scheduler("--scheduler"), metavar="ADDRESS",
                     help="dask.distributed scheduler address [tcp://]HOST:PORT")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    _aero_args(st)
     st.add_argument("--time-domain", action="store_true",
                     help="also the time-domain boundaries (local windows and whole maneuvers, simulated) beside the "
                     "frozen-time curves: time_domain.csv, time_domain_span_*.png, time_domain.md; spans default "

@@ -100,6 +100,8 @@ class LPVModel:
     basis : ModalBasis
     feedback : object or None
         The feedback of a closed loop (:mod:`aerostate.lmi.feedback`); None for the open loop.
+    aero : str or object
+        The aerodynamics (``"strip"``, or those of :func:`aerostate.model.build_model`'s ``aero``).
     """
 
     spans: NDArray[np.float64]
@@ -122,6 +124,7 @@ class LPVModel:
     rfa: str = "roger"
     lags: int = DEFAULT_LPV_LAGS
     feedback: Any = field(default=None, repr=False)
+    aero: Any = field(default="strip", repr=False)
 
     @property
     def size(self) -> int:
@@ -233,15 +236,17 @@ def _lerp(x: NDArray, y: NDArray, xi: float) -> NDArray:
     return (1 - w) * y[k] + w * y[k + 1]
 
 
-def _exact(family, basis, L: float, speed: float, rho: float, tf) -> tuple[NDArray, NDArray, NDArray, tuple]:
+def _exact(family, basis, L: float, speed: float, rho: float, tf,
+           aero: Any = "strip") -> tuple[NDArray, NDArray, NDArray, tuple]:
     """Exact ``(A0, A1, A2, Aa)``, ``B``, ``C`` and the rate-0 system at span ``L`` (statespace coordinates)."""
     wing = family(float(L))
     rm = rate_matrices(wing, slope_reference=basis.slope_reference)  # assembled once for all rates
-    loads = load_vectors(model_on_basis(wing, basis, matrices=rm))
+    m0 = model_on_basis(wing, basis, matrices=rm, aero=aero)
+    loads = load_vectors(m0)
 
     def system_at(r: float, a: float):
-        return system_matrices(model_on_basis(wing, basis, r, a, matrices=rm), speed, rho, theodorsen_fit=tf,
-                               loads=loads)
+        m = replace(model_on_basis(wing, basis, r, a, matrices=rm), gaf=m0.gaf)   # the span's table, any rate
+        return system_matrices(m, speed, rho, theodorsen_fit=tf, loads=loads)
 
     co, s0 = rate_polynomial(system_at)
     return co, s0.B, s0.C, s0
@@ -255,7 +260,8 @@ def _to_lpv(co: NDArray, T: NDArray, Ti: NDArray) -> NDArray:
 def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float] = (6.096, 7.62),
         density: float | None = None, modes: int = DEFAULT_LPV_MODES, lags: int = DEFAULT_LPV_LAGS,
         points: int = 5, grid: NDArray | None = None, basis: ModalBasis | None = None,
-        interpolation: str = "cubic", k_max: float = DEFAULT_K_MAX, rate_scale: float = 10.0) -> LPVModel:
+        interpolation: str = "cubic", k_max: float = DEFAULT_K_MAX, rate_scale: float = 10.0,
+        aero: Any = "strip") -> LPVModel:
     """Build the rate-polynomial LPV model of a wing family at one airspeed.
 
     Parameters
@@ -280,6 +286,10 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     interpolation : {"cubic", "linear"}
     rate_scale : float
         Rate (m/s) at which the mid-point interpolation error is measured.
+    aero : {"strip", "dlm"} or DLM
+        Aerodynamics (default strip theory); the doublet-lattice tables are computed (and
+        cached on disk) at every grid span and fitted with the ``lags`` roots, whose fitted
+        matrices are then interpolated in span like strip theory's (docs/dlm.md section 7).
 
     Examples
     --------
@@ -313,12 +323,12 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
         basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
     tf = fit_theodorsen(int(lags), k_max)
     K_ref, M_ref = _structural(family, basis, ref_span)
-    T = _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K_ref, M_ref)
+    T = _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K_ref, M_ref, aero)
     Ti = np.linalg.inv(T)
     coz, Bz, Cz = [], [], []
     s0 = None
     for L in grid:
-        c, B, C, s0 = _exact(family, basis, L, speed, rho, tf)
+        c, B, C, s0 = _exact(family, basis, L, speed, rho, tf, aero)
         coz.append(_to_lpv(c, T, Ti))
         Bz.append(Ti @ B)
         Cz.append(C @ T)
@@ -328,7 +338,7 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     names = tuple(f"z_{s}" for s in s0.states)
     free = 2 * n + s0.aero_states
     model = LPVModel(grid, float(speed), rho, coz, Bz, Cz, s0.D, names, s0.inputs, s0.outputs, T, free,
-                     omega_ref, interpolation, {}, family, basis, "roger", int(lags))
+                     omega_ref, interpolation, {}, family, basis, "roger", int(lags), aero=aero)
     err = _interpolation_error(model, tf, rate_scale)
     log.info("LPV model: %d states on %d spans, mid-point error A %.2e, eig %.2e", model.size, grid.size,
              err["A"], err["eig"])
@@ -350,9 +360,10 @@ def _structural(family, basis, L: float) -> tuple[NDArray, NDArray]:
     return m.stiffness, m.mass
 
 
-def _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K: NDArray, M: NDArray) -> NDArray:
+def _aero_scaling_transform(family, basis, ref_span, speed, rho, tf, K: NDArray, M: NDArray,
+                            aero: Any = "strip") -> NDArray:
     """The energy coordinates of the reference span (:func:`aerostate.lti.coordinates.energy_transform`)."""
-    A = system_matrices(model_on_basis(family(ref_span), basis), speed, rho, theodorsen_fit=tf).A
+    A = system_matrices(model_on_basis(family(ref_span), basis, aero=aero), speed, rho, theodorsen_fit=tf).A
     return energy_transform(A, K, M, n_gust=tf.lags.size)
 
 
@@ -363,7 +374,7 @@ def _interpolation_error(model: LPVModel, tf, rate_scale: float) -> dict:
     Ti = np.linalg.inv(model.transform_matrix)
     worst_A, worst_eig = 0.0, 0.0
     for L in mids:
-        co, _, _, _ = _exact(model.family, model.basis, L, model.speed, model.density, tf)
+        co, _, _, _ = _exact(model.family, model.basis, L, model.speed, model.density, tf, model.aero)
         co = _to_lpv(co, model.transform_matrix, Ti)
         for r in (0.0, rate_scale, -rate_scale):
             Ae = co[0] + r * co[1] + r * r * co[2]

@@ -102,6 +102,8 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
             raise InvalidParameterError("rfa", rfa, "tabulated (doublet-lattice or imported) aerodynamics have the "
                                         "Roger fit only (rfa='roger', without convected_lags or "
                                         "eulerian_apparent_mass)", "statespace")
+        if theodorsen_fit is not None and tabulated_fit is None:   # the caller's lag count (e.g. the LPV model's)
+            lags = int(theodorsen_fit.lags.size)
         fit = tabulated_fit or fit_tabulated(model.gaf, lags, min(k_max, model.gaf.k_max), focus=focus)
         aero, gust = tabulated_terms(model, fit, V, rho)
         loads = loads if loads is not None else load_vectors(model)

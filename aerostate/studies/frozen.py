@@ -31,9 +31,10 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ..errors import InvalidParameterError
+from ..aero.dlm import DEFAULT_PANELS, DLM
 from ..model import DEFAULT_MODES, build_model
 from ..stability.pk import modal_assurance, pk_flutter
-from ..checks import integer, is_number, real, reals
+from ..checks import choice, integer, is_number, real, reals
 from ..wing import ASAPP_ELEMENTS, ASAPP_OUTBOARD, SEA_LEVEL_DENSITY, asapp
 from .runner import Task, identity_key, run_cached
 
@@ -87,6 +88,12 @@ class StudyConfig:
         Air density (kg/m^3).
     max_speed : float
         Highest speed searched (m/s).
+    aero : {"strip", "dlm"}
+        Aerodynamics (docs/dlm.md); the doublet lattice with ``panels`` and ``mach``. The
+        DLM's frozen-time rate terms are strip theory's Eulerian terms (a stated correction,
+        docs/dlm.md section 7).
+    panels : (int, int)
+    mach : float
     """
 
     spans: tuple[float, ...] = (6.111, 6.858, 7.605)
@@ -97,9 +104,16 @@ class StudyConfig:
     modes: int = DEFAULT_MODES
     density: float = SEA_LEVEL_DENSITY
     max_speed: float = 340.0
+    aero: str = "strip"
+    panels: tuple[int, int] = DEFAULT_PANELS
+    mach: float = 0.0
 
     def __post_init__(self) -> None:
         where = "StudyConfig"
+        choice(self.aero, "aero", ("strip", "dlm"), where)
+        settings = DLM(panels=self.panels, mach=self.mach)          # validated even for strip theory
+        object.__setattr__(self, "panels", settings.panels)
+        object.__setattr__(self, "mach", settings.mach)
         checks = {"spans": dict(low=ASAPP_OUTBOARD, low_open=True, unit="m"), "rates": dict(unit="m/s"),
                   "outboard_ea": dict(low=0.0, high=1.0), "spring_gj": dict(low=0.0, low_open=True)}
         for name, kw in checks.items():
@@ -131,8 +145,12 @@ class StudyConfig:
 
 def _group_identity(cfg: StudyConfig, span: float, ea: float, gj: float) -> dict:
     """What a cached group must carry: the format version, the group and every setting that changes its rows."""
-    return {"v": STUDY_VERSION, "span": span, "ea": ea, "gj": gj, "rates": list(cfg.rates),
-            "elements": list(cfg.elements), "modes": cfg.modes, "density": cfg.density, "max_speed": cfg.max_speed}
+    identity = {"v": STUDY_VERSION, "span": span, "ea": ea, "gj": gj, "rates": list(cfg.rates),
+                "elements": list(cfg.elements), "modes": cfg.modes, "density": cfg.density,
+                "max_speed": cfg.max_speed}
+    if cfg.aero != "strip":   # strip-theory keys stay those of earlier versions (their caches stay valid)
+        identity.update(aero=cfg.aero, panels=list(cfg.panels), mach=cfg.mach)
+    return identity
 
 
 def _group_key(cfg: StudyConfig, span: float, ea: float, gj: float) -> str:
@@ -141,13 +159,15 @@ def _group_key(cfg: StudyConfig, span: float, ea: float, gj: float) -> str:
 
 def run_group(span: float, outboard_ea: float, spring_gj: float, rates: Sequence[float],
               elements: tuple[int, int] = ASAPP_ELEMENTS, modes: int = DEFAULT_MODES,
-              density: float = SEA_LEVEL_DENSITY, max_speed: float = 340.0) -> list[dict[str, Any]]:
+              density: float = SEA_LEVEL_DENSITY, max_speed: float = 340.0, aero: str = "strip",
+              panels: tuple[int, int] = DEFAULT_PANELS, mach: float = 0.0) -> list[dict[str, Any]]:
     """Frozen-time flutter of one ASAPP configuration at every rate (one CSV row per rate).
 
     The rate-0 flutter mode is identified first; rates are then visited outward from
     zero so each case's flutter eigenvector is compared (MAC) with its neighbour's.
     """
-    model = build_model(asapp(span, outboard_ea, spring_gj, elements=elements, density=density), modes=modes)
+    model = build_model(asapp(span, outboard_ea, spring_gj, elements=elements, density=density), modes=modes,
+                        aero="strip" if aero == "strip" else DLM(panels=tuple(panels), mach=mach))
     base = pk_flutter(model, density, max_speed=max_speed)
     j0 = base.flutter_mode
     rates_sorted = sorted(set(float(r) for r in rates) | {0.0})
@@ -224,6 +244,8 @@ def run_study(out: str | Path, config: StudyConfig | None = None, executor: Exec
     t0 = time.perf_counter()
     kwargs = dict(rates=cfg.rates, elements=cfg.elements, modes=cfg.modes, density=cfg.density,
                   max_speed=cfg.max_speed)
+    if cfg.aero != "strip":
+        kwargs.update(aero=cfg.aero, panels=cfg.panels, mach=cfg.mach)
     tasks = [Task(_group_key(cfg, *g), (*g, kwargs, _config_json(cfg)), _group_identity(cfg, *g), len(cfg.rates))
              for g in cfg.groups()]
     done, computed, reused = run_cached(tasks, _group_task, out / "cases", executor, workers, progress, "study",
