@@ -214,3 +214,43 @@ def test_dlm_state_space_flutter_within_half_a_percent_of_dlm_pk():
     assert growth[0] < 0 < growth[1]
     assert sys.input_labels == ["gust", "torque"] and sys.aerostate["aero_states"] == 4 * 8 + 4
     assert sys.aerostate["fit_error"] < 0.1 and sys.aerostate["gust_fit_error"] < 0.15
+
+
+def test_lpv_model_with_dlm_matches_the_state_space_of_a_grid_span():
+    """The LPV model's frozen matrix at a grid span equals that span's DLM state space built directly."""
+    from functools import partial
+    fam = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    s = DLM(panels=(3, 8))
+    lpv = aerostate.lpv(fam, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=2, aero=s)
+    strip = aerostate.lpv(fam, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=2)
+    assert lpv.size == strip.size and not np.allclose(lpv.A(6.096), strip.A(6.096))
+    for r in (0.0, 3.0):
+        direct = aerostate.statespace(fam(6.096), 90.0, rate=r, basis=lpv.basis, lags=1, aero=s)
+        z = lpv.transform(6.096)
+        A = lpv.A(6.096, r)
+        assert np.allclose(np.linalg.solve(z, direct.A @ z), A, rtol=1e-8, atol=1e-8 * abs(A).max())
+
+
+@pytest.mark.slow
+def test_morphing_models_accept_dlm():
+    """Certificate, simulation and the frozen-time study with coarse DLM tables.
+
+    The study's rate-0 row equals p-k flutter of the same wing with the same DLM settings;
+    retraction lowers and extension raises the frozen-time flutter speed, as with strip theory.
+    """
+    from functools import partial
+    from aerostate.schedule import ramp
+    from aerostate.studies.frozen import StudyConfig, run_group
+    fam = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
+    s = DLM(panels=(4, 12))
+    lpv = aerostate.lpv(fam, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=2, aero=s)
+    assert aerostate.certify(lpv, rates=(0.0, 3.0), gamma=1e3).status == "feasible"
+    sim = aerostate.simulate(fam, 120.0, ramp(6.096, 6.3, 10.0), method="magnus4", step=5e-4, points=3, aero=s,
+                             outputs=("tip_twist",))
+    assert sim.status == 0
+    rows = run_group(6.111, 0.33, 1.0, (-10.0, 0.0, 10.0), aero="dlm", panels=(4, 12))
+    ref = aerostate.flutter(fam(6.111), aero=s)
+    assert rows[1]["flutter_speed"] == pytest.approx(ref.flutter_speed, rel=1e-9)
+    assert rows[0]["flutter_speed"] < rows[1]["flutter_speed"] < rows[2]["flutter_speed"]
+    with pytest.raises(InvalidParameterError, match="aero"):
+        StudyConfig(aero="vlm")

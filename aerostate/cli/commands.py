@@ -241,7 +241,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     fam, _, _ = _family(args)
     sched = ramp(args.start, args.end, args.rate, smoothing=args.smoothing)
-    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end)
+    aero = aero_from_args(args)
+    if args.aero not in ("strip", "dlm"):
+        raise InvalidParameterError("--aero", args.aero, "strip or dlm (an imported table holds one span's modes, "
+                                    "a maneuver needs every span's)")
+    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end, aero=aero)
     cols = ["t", "span", "rate", *res.outputs, "energy", "action"]
     with open(args.out, "w", newline="") as fh:
         w = csv.writer(fh)

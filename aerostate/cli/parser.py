@@ -162,6 +162,7 @@ def _add_simulate(sub) -> None:
                     help="Magnus step (s), default 5e-4")
     sm.add_argument("--out", type=output_file("--out", (".csv",)), required=True, help="time histories, FILE.csv")
     sm.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of span, tip twist and action")
+    _aero_args(sm)
     sm.set_defaults(func=cmd_simulate)
 
 

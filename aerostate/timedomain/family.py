@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline, PPoly
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
+from ..aero.tabulated import TabulatedAero
 from ..aero.theodorsen import AeroMatrices
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
@@ -67,6 +68,7 @@ class AeroFamily:
     _loads: tuple = field(repr=False)
     aero_terms: tuple[str, ...] = ()
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    _tables: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def size(self) -> int:
@@ -144,10 +146,14 @@ class AeroFamily:
         aero = AeroMatrices(a["noncirc_mass"], a["noncirc_damping"], self.semichords, a["circ_damping"],
                             a["circ_stiffness"], a["rate_noncirc"], a["rate_circ"], a["rate_mass"], a["rate2_mass"],
                             a["lag_convection"])
+        gaf = None
+        if self._tables is not None:   # tabulated aerodynamics: Q(k) splined in span (docs/dlm.md section 7)
+            k, b_ref, Q, gust, source = self._tables
+            gaf = TabulatedAero(k=k, Q=Q(span), reference_semichord=b_ref, source=source, gust=gust(span))
         return SimpleNamespace(mass=s["mass"], damping=rate * s["damping_rate"],
                                stiffness=s["stiffness"] + rate**2 * s["stiffness_rate2"]
                                + acceleration * s["stiffness_accel"], aero=aero, rate=rate,
-                               acceleration=acceleration, size=self.size)
+                               acceleration=acceleration, size=self.size, gaf=gaf)
 
     def structure_stack(self, spans: NDArray, derivative: int = 0) -> NDArray[np.float64]:
         """The structural matrices at many spans at once, ``(nt, 7, n, n)`` in the order of :meth:`structure`'s keys."""
@@ -180,13 +186,22 @@ def _check_terms(terms) -> tuple[str, ...]:
 
 def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], modes: int = DEFAULT_MODES,
                 points: int = 13, reference: float | None = None, basis: ModalBasis | None = None,
-                aero_terms: tuple[str, ...] = ()) -> AeroFamily:
+                aero_terms: tuple[str, ...] = (), aero: object = "strip") -> AeroFamily:
     """Precompute a family on ``points`` spans in ``[spans]`` on one fixed basis.
 
     The default basis is :func:`aerostate.lti.modal_basis` built from the lowest
     modes at the two ends and the middle of the range, reference wing at ``reference``
     (default the middle). ``aero_terms``: optional aerodynamic terms (:data:`AERO_TERMS`).
+    ``aero``: ``"strip"`` (default), ``"dlm"`` or a :class:`aerostate.aero.dlm.DLM`: the
+    doublet-lattice tables of every grid span (cached on disk), splined in span and fitted
+    (Roger) wherever the first-order matrix is assembled (docs/dlm.md section 7).
     """
+    if isinstance(aero, TabulatedAero):
+        raise InvalidParameterError("aero", aero.source, "'strip', 'dlm' or an aerostate.aero.dlm.DLM: a table "
+                                    "holds one span's forces, a family needs every span's", "aero_family")
+    if aero != "strip" and aero_terms:
+        raise InvalidParameterError("aero_terms", aero_terms, "none with tabulated (doublet-lattice) aerodynamics "
+                                    "(their Roger fit has no convected lags)", "aero_family")
     terms = _check_terms(aero_terms)
     lo, hi = float(min(spans)), float(max(spans))
     if not 0 < lo < hi:
@@ -195,10 +210,14 @@ def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], mod
     if basis is None:
         basis = modal_basis(family(ref), modes, family=family, spans=(lo, ref, hi))
     grid = np.linspace(lo, hi, points)
-    st, ae, gu, to, ro = [], [], [], [], []
+    st, ae, gu, to, ro, tq, tg = [], [], [], [], [], [], []
     names = None
+    m = None
     for L in grid:
-        m = model_on_basis(family(float(L)), basis)
+        m = model_on_basis(family(float(L)), basis, aero=aero)
+        if m.gaf is not None:
+            tq.append(m.gaf.Q)
+            tg.append(m.gaf.gust)
         rm = m.rate_matrices
         st.append(np.stack([getattr(rm, k) for k in _STRUCT]))
         ae.append([getattr(m.aero, k) for k in _AERO])
@@ -210,8 +229,12 @@ def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], mod
     aero_splines = tuple(CubicSpline(grid, np.asarray([a[i] for a in ae]), axis=0) for i in range(len(_AERO)))
     load_splines = tuple(CubicSpline(grid, np.asarray(x), axis=0) for x in (gu, to, ro))
     sc = model_on_basis(family(lo), basis).aero.semichords
+    tables = None
+    if tq:
+        tables = (m.gaf.k, m.gaf.reference_semichord, CubicSpline(grid, np.asarray(tq), axis=0),
+                  CubicSpline(grid, np.asarray(tg), axis=0), m.gaf.source.split(" (")[0] + " (splined in span)")
     return AeroFamily(grid, family, basis, sc, names, CubicSpline(grid, np.asarray(st), axis=0), aero_splines,
-                      load_splines, terms)
+                      load_splines, terms, _tables=tables)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ generalised velocities of fixed shapes), and the gust lag states.
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from dataclasses import dataclass, replace
 from typing import Callable
 
@@ -258,7 +259,7 @@ _FAMILY_CACHE: dict = {}
 
 def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, schedule: Schedule,
                     modes: int = DEFAULT_MODES, points: int = 13, outputs: tuple[str, ...] | None = None,
-                    **kwargs) -> Simulation:
+                    aero: object = "strip", **kwargs) -> Simulation:
     """Simulate a maneuver of a wing family (exported as ``aerostate.simulate``).
 
     Parameters
@@ -276,6 +277,8 @@ def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, 
     outputs : tuple of str, optional
         Keep only these named outputs (default all: tip_plunge, tip_twist, joint_twist,
         root_bending_moment, root_shear, root_torque); an unknown name is an error.
+    aero : {"strip", "dlm"} or DLM
+        Aerodynamics of the family when built here (docs/dlm.md section 7).
     **kwargs
         Passed to :func:`simulate` (``initial``, ``t_end``, ``gust``, ``torque``, ``method``,
         ``step``, ``rtol``, ...).
@@ -296,10 +299,10 @@ def simulate_family(family: Callable[[float], Wing] | AeroFamily, speed: float, 
         lo, hi = schedule.bounds
         if hi - lo < 1e-6:
             lo, hi = lo - 0.05, hi + 0.05
-        key = (id(family), round(lo, 9), round(hi, 9), modes, points)
+        key = (id(family), round(lo, 9), round(hi, 9), modes, points, aero if isinstance(aero, Hashable) else id(aero))
         fam = _FAMILY_CACHE.get(key)
         if fam is None:
-            fam = aero_family(family, (lo, hi), modes=modes, points=points)
+            fam = aero_family(family, (lo, hi), modes=modes, points=points, aero=aero)
             if len(_FAMILY_CACHE) > 16:
                 _FAMILY_CACHE.clear()
             _FAMILY_CACHE[key] = fam
