@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import functools
 import logging
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -160,20 +161,34 @@ def test_bad_input_panels_and_mach(capsys):
 
 
 def test_cache_of_another_geometry_is_detected_and_recomputed(caplog, tmp_path):
-    s = DLM(panels=(2, 4), k=(0.0, 0.2, 0.5, 1.0))
-    a = dlm_gaf(aerostate.goland(), s)
     from aerostate.aero import dlm as dlm_module
+    from aerostate.aero.dlm import cache_folder
+    s = DLM(panels=(2, 4), k=(0.0, 0.2, 0.5, 1.0))
+    goland = aerostate.goland()
+    a = dlm_gaf(goland, s)
+    [path] = list(cache_folder().glob("*.npz"))
+    # another planform (a longer chord) of the same span: its file copied over Goland's
+    other = aerostate.Wing(sections=(replace(goland.sections[0], chord=2.0),), name="goland")
     dlm_module._MEMORY.clear()
-    other = aerostate.Wing(sections=(aerostate.goland().sections[0].with_elastic_axis(0.3),), name="goland")
+    b = dlm_gaf(other, s)
+    [p2] = [p for p in cache_folder().glob("*.npz")]
+    assert p2 == path and not np.allclose(a.Q, b.Q)     # same span, panels and Mach: the same file name
+    dlm_module._MEMORY.clear()
     with caplog.at_level(logging.WARNING):
-        b = dlm_gaf(other, s)
+        c = dlm_gaf(goland, s)                         # the file holds the other planform: detected, recomputed
     assert any("another geometry" in r.getMessage() for r in caplog.records)
-    assert not np.allclose(a.Q, b.Q)
+    assert np.allclose(c.Q, a.Q, rtol=1e-12, atol=0)
+    # another structure on the same planform (the elastic axis moved): a second table in the same file
+    moved = aerostate.Wing(sections=(goland.sections[0].with_elastic_axis(0.3),), name="goland")
+    dlm_module._MEMORY.clear()
+    d = dlm_gaf(moved, s)
+    assert not np.allclose(d.Q, a.Q)
     caplog.clear()
     dlm_module._MEMORY.clear()
-    with caplog.at_level(logging.WARNING):
-        c = dlm_gaf(other, s)                           # now the file holds this geometry: read, not recomputed
-    assert not caplog.records and np.array_equal(b.Q, c.Q)
+    with caplog.at_level(logging.INFO):
+        e, f = dlm_gaf(goland, s), dlm_gaf(moved, s)   # both read from the file, nothing recomputed
+    assert not [r for r in caplog.records if "reduced frequencies" in r.getMessage()]
+    assert np.array_equal(e.Q, c.Q) and np.array_equal(f.Q, d.Q)
 
 
 def test_tabulated_forces_reproduce_dlm_flutter_and_size_mismatch_is_refused(tmp_path, capsys):

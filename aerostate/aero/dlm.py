@@ -9,10 +9,11 @@ chord; plunge positive down, so the lift ``q_dyn A Delta cp`` (up) does the virt
 ``-S_f' (...)``). ``k = 0`` is PanelAero's steady VLM.
 
 The tables are cached in memory and on disk (``AEROSTATE_CACHE`` or the user cache
-folder, ``aerostate/dlm``), one file per wing name, panels and Mach number; the file
-carries a key (a hash of the box geometry, the spline, the Mach number, the k-grid and
-the PanelAero version) and a file whose key differs (another geometry under the same
-name) is recomputed with a log line.
+folder, ``aerostate/dlm``), one file per span, panels and Mach number. The file carries
+the key of its planform (a hash of the box geometry, the Mach number, the k-grid and the
+PanelAero version): a file of another geometry (another chord, say) is detected by it and
+recomputed with a log line. Inside, one table per structure (spline key: elastic axes,
+element counts), so the wings of a study that share a planform share the file.
 """
 
 from __future__ import annotations
@@ -107,29 +108,52 @@ def cache_folder() -> Path:
     return Path(root) / "dlm"
 
 
-def _key(boxes: BoxMesh, sp: Spline, settings: DLM, b_ref: float) -> str:
+def _hash(arrays, extra: bytes = b"") -> str:
     h = hashlib.sha256()
-    for a in (boxes.y_edges, boxes.x_le, boxes.x_te, sp.pitch, sp.plunge_w, sp.plunge_f,
-              np.asarray(settings.k), np.array([settings.mach, b_ref])):
-        h.update(np.ascontiguousarray(np.round(a, 12)).tobytes())
-    h.update(version("panelaero").encode() + b"|table v2: Q and gust")
+    for a in arrays:
+        h.update(np.ascontiguousarray(np.round(np.asarray(a, dtype=float), 12)).tobytes())
+    h.update(version("panelaero").encode() + b"|table v2: Q and gust" + extra)
     return h.hexdigest()[:32]
 
 
-def _read(path: Path, key: str) -> TabulatedAero | None:
+def _keys(boxes: BoxMesh, sp: Spline, settings: DLM, b_ref: float) -> tuple[str, str]:
+    """``(planform, table)`` keys: the box geometry, Mach number and k-grid; and those with the spline."""
+    planform = _hash((boxes.y_edges, boxes.x_le, boxes.x_te, settings.k, [settings.mach, b_ref]))
+    return planform, _hash((sp.pitch, sp.plunge_w, sp.plunge_f), planform.encode())
+
+
+def _read(path: Path, planform: str, key: str) -> tuple[TabulatedAero | None, dict]:
+    """The cached table of ``key`` in the planform file ``path`` (None if absent), and the file's entries."""
     if not path.exists():
-        return None
+        return None, {}
     try:
         with np.load(path) as f:
-            stored, k, Q, b, gust = str(f["key"]), f["k"], f["Q"], float(f["reference_semichord"]), f["gust"]
+            entries = {name: f[name] for name in f.files}
+        stored = str(entries.pop("planform"))
     except (OSError, ValueError, KeyError):
         log.warning("AIC cache %s is unreadable; recomputing it", path)
-        return None
-    if stored != key:
+        return None, {}
+    if stored != planform:
         log.warning("AIC cache %s was computed for another geometry, Mach number or k-grid (key %s, expected %s); "
-                    "recomputing it", path, stored[:8], key[:8])
-        return None
-    return TabulatedAero(k=k, Q=Q, reference_semichord=b, source="", gust=gust)
+                    "recomputing it", path, stored[:8], planform[:8])
+        return None, {}
+    if f"Q_{key}" not in entries:
+        log.info("AIC cache %s holds no table for this structure (elastic axes, elements; key %s); computing it",
+                 path, key[:8])
+        return None, entries
+    return TabulatedAero(k=np.asarray(entries[f"k_{key}"]), Q=entries[f"Q_{key}"],
+                         reference_semichord=float(entries[f"b_{key}"]), source="", gust=entries[f"gust_{key}"]), entries
+
+
+def _write(path: Path, planform: str, key: str, table: TabulatedAero, entries: dict) -> None:
+    """Add ``table`` to the planform file (atomic replace; a concurrent writer's table may be lost: recomputed)."""
+    entries = dict(entries)
+    entries.update({f"Q_{key}": table.Q, f"k_{key}": table.k, f"b_{key}": table.reference_semichord,
+                    f"gust_{key}": table.gust})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.stem}.tmp{os.getpid()}.npz")
+    np.savez(tmp, planform=planform, **entries)
+    os.replace(tmp, path)
 
 
 def dlm_gaf(wing: Wing, settings: DLM | None = None) -> TabulatedAero:
@@ -153,13 +177,13 @@ def dlm_gaf(wing: Wing, settings: DLM | None = None) -> TabulatedAero:
     boxes = box_mesh(wing, settings.panels)
     sp = spline(wing, boxes)
     b_ref = max(s.semichord for s in wing.sections)
-    key = _key(boxes, sp, settings, b_ref)
+    planform, key = _keys(boxes, sp, settings, b_ref)
     source = f"{settings.describe()} ({boxes.count} boxes per half wing)"
     if settings.cache and key in _MEMORY:
         return _MEMORY[key]
-    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in wing.name)
-    path = cache_folder() / f"{safe}-{settings.panels[0]}x{settings.panels[1]}-M{settings.mach:.4f}.npz"
-    table = _read(path, key) if settings.cache else None
+    span = boxes.y_edges[-1]
+    path = cache_folder() / f"span{span:.4f}-{settings.panels[0]}x{settings.panels[1]}-M{settings.mach:.4f}.npz"
+    table, entries = _read(path, planform, key) if settings.cache else (None, {})
     if table is None:
         t0 = time.perf_counter()
         n = sp.pitch.shape[1]
@@ -173,10 +197,7 @@ def dlm_gaf(wing: Wing, settings: DLM | None = None) -> TabulatedAero:
         log.info("%s: %d reduced frequencies in %.1f s", source, len(settings.k), time.perf_counter() - t0)
         table = TabulatedAero(k=np.asarray(settings.k), Q=Q, reference_semichord=b_ref, source=source, gust=gust)
         if settings.cache:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp.npz")
-            np.savez(tmp, key=key, k=table.k, Q=table.Q, reference_semichord=b_ref, gust=gust)
-            os.replace(tmp, path)
+            _write(path, planform, key, table, entries)
     table = TabulatedAero(k=table.k, Q=table.Q, reference_semichord=b_ref, source=source, gust=table.gust)
     if settings.cache:
         _MEMORY[key] = table
