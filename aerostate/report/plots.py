@@ -384,3 +384,22 @@ def plot_simulation(sim: Any, path: str | Path | None = None) -> Any:
     axes[2].set_ylabel("action E/omega")
     axes[2].set_xlabel("time (s)")
     return _finish(fig, path, 110)
+
+
+def plot_aero_models(rows: list[dict], path: str | Path | None = None) -> Any:
+    """ASAPP frozen-time flutter speed against span for strip theory and the DLM (rows of the DLM validation)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    for aero, color in (("strip", "C0"), ("dlm", "C3")):
+        for rate, style in ((-10.0, ":"), (0.0, "-"), (10.0, "--")):
+            pts = sorted((r["span"], r["flutter_speed"]) for r in rows
+                         if r["aero"] == aero and r["rate"] == rate and r["flutter_speed"] is not None)
+            if pts:
+                x, y = zip(*pts)
+                ax.plot(x, y, style, color=color, marker="o", label=f"{aero}, rate {rate:+g} m/s")
+    ax.set_xlabel("span (m)")
+    ax.set_ylabel("frozen-time flutter speed (m/s)")
+    ax.set_title("ASAPP (EA 0.33 c, spring GJ 100 %): strip theory and DLM")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return _finish(fig, path, 120)

@@ -20,6 +20,7 @@ from ..stability import PKOptions, divergence, flutter
 from ..structure.modes import modes as compute_modes
 from ..wing import goland, patil_hale
 from . import plots
+from .dlm_section import dlm_section
 
 __all__ = ["write_report", "SECTIONS"]
 
@@ -349,7 +350,8 @@ def closed_loop_section(out: Path) -> list[str]:
 #: Report sections in order.
 SECTIONS: dict[str, Callable[[Path], list[str]]] = {"goland": goland_section, "hale": hale_section,
                                                    "morphing": morphing_section, "time-varying": time_varying_section,
-                                                   "lpv": lpv_section, "closed-loop": closed_loop_section}
+                                                   "lpv": lpv_section, "closed-loop": closed_loop_section,
+                                                   "dlm": dlm_section}
 
 
 def write_report(out: str | Path, sections: tuple[str, ...] | None = None,

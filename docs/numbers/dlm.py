@@ -1,0 +1,123 @@
+"""Numbers of docs/dlm.md (doublet-lattice aerodynamics): convergence, validation, morphing."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+import aerostate
+from aerostate.aero.boxes import box_mesh
+from aerostate.aero.dlm import DLM, symmetric_aic
+from aerostate.aero.theodorsen import theodorsen
+from aerostate.studies.dlm_validation import ASAPP_RATES, ASAPP_SPANS, GOLAND_MESHES, extrapolate
+
+from . import number
+from ._cache import disk_cached, pct
+
+
+def _goland() -> dict:
+    w = aerostate.goland()
+    out = {}
+    for p in GOLAND_MESHES:
+        r = aerostate.flutter(w, aero=DLM(panels=p))
+        out[f"{p[0]}x{p[1]}"] = [r.flutter_speed, r.flutter_frequency]
+    m = aerostate.build_model(w, aero="dlm")
+    pk, ss = aerostate.flutter(m), aerostate.flutter(m, method="ss")
+    out["ss"] = [pct(ss.flutter_speed, pk.flutter_speed), pct(ss.flutter_frequency, pk.flutter_frequency)]
+    out["divergence"] = aerostate.divergence(w, aero="dlm").divergence_speed
+    hale = aerostate.patil_hale()
+    out["hale"] = [aerostate.flutter(hale).flutter_speed, aerostate.flutter(hale, aero="dlm").flutter_speed]
+    return out
+
+
+@lru_cache(maxsize=1)
+def goland() -> dict:
+    return disk_cached("dlm-goland", _goland, __file__)
+
+
+for _p in GOLAND_MESHES:
+    _key = f"{_p[0]}x{_p[1]}"
+    number(f"dlm.g{_key}_v", fmt="{:.2f}", rel=1e-4, slow=True)(lambda k=_key: goland()[k][0])
+    number(f"dlm.g{_key}_w", fmt="{:.2f}", rel=1e-4, slow=True)(lambda k=_key: goland()[k][1])
+
+
+def _extrap() -> tuple[float, float, float]:
+    g = goland()
+    return extrapolate([1.0 / p[0] for p in GOLAND_MESHES], [g[f"{p[0]}x{p[1]}"] for p in GOLAND_MESHES])
+
+
+number("dlm.extrap_v", fmt="{:.1f}", rel=1e-3, slow=True)(lambda: _extrap()[0])
+number("dlm.extrap_w", fmt="{:.1f}", rel=1e-3, slow=True)(lambda: _extrap()[1])
+number("dlm.extrap_order", fmt="{:.2f}", abs=0.01, slow=True)(lambda: _extrap()[2])
+number("dlm.default_dv", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: pct(goland()["12x36"][0], 158.0))
+number("dlm.default_dw", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: pct(goland()["12x36"][1], 69.3))
+number("dlm.ss_dv", fmt="{:+.3f}", abs=5e-4, slow=True)(lambda: goland()["ss"][0])
+number("dlm.ss_dw", fmt="{:+.3f}", abs=5e-4, slow=True)(lambda: goland()["ss"][1])
+number("dlm.divergence", fmt="{:.1f}", rel=1e-4, slow=True)(lambda: goland()["divergence"])
+number("dlm.hale_strip", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][0])
+number("dlm.hale_dlm", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][1])
+number("dlm.hale_rise", fmt="{:.1f}", abs=0.05, slow=True)(lambda: pct(goland()["hale"][1], goland()["hale"][0]))
+number("dlm.goland_rise", fmt="{:.1f}", abs=0.05, slow=True)(
+    lambda: pct(goland()["12x36"][0], aerostate.flutter(aerostate.goland()).flutter_speed))
+
+
+def _asapp() -> dict:
+    out = {}
+    for span in ASAPP_SPANS:
+        wing = aerostate.asapp(span, 0.33, 1.0)
+        for aero in ("strip", "dlm"):
+            m = aerostate.build_model(wing, aero=aero)
+            base = aerostate.flutter(m)
+            out[f"{span}/{aero}/0"] = base.flutter_speed
+            for r in ASAPP_RATES:
+                if r:
+                    out[f"{span}/{aero}/{r:g}"] = aerostate.flutter(m.at_rate(r), flutter_mode=base.flutter_mode
+                                                                    ).flutter_speed
+    return out
+
+
+@lru_cache(maxsize=1)
+def asapp() -> dict:
+    return disk_cached("dlm-asapp", _asapp, __file__)
+
+
+for _i, _s in enumerate(ASAPP_SPANS):
+    for _a in ("strip", "dlm"):
+        for _r in ASAPP_RATES:
+            number(f"dlm.asapp{_i}_{_a}_{_r:+g}".replace("+", "p").replace("-", "m"), fmt="{:.2f}", rel=1e-4,
+                   slow=True)(lambda s=_s, a=_a, r=_r: asapp()[f"{s}/{a}/{r:g}"])
+    number(f"dlm.asapp{_i}_rise", fmt="{:.1f}", abs=0.05, slow=True)(
+        lambda s=_s: pct(asapp()[f"{s}/dlm/0"], asapp()[f"{s}/strip/0"]))
+
+
+def _ar50() -> dict:
+    b, k = 0.5, 0.5
+    s = aerostate.Section(length=25.0, elements=4, chord=1.0, mass=10.0, pitch_inertia=1.0, elastic_axis=0.5,
+                          center_of_gravity=0.5, EI=1e6, GJ=1e6)
+    boxes = box_mesh(aerostate.Wing(sections=(s,), name="plate"), (8, 80))
+    Q = symmetric_aic(boxes, 0.0, k / b)
+    root = boxes.strip == 0
+    area, width = boxes.area[root], boxes.width[root][0]
+    C = theodorsen(k)
+    x34 = boxes.point(0.75)
+    arm = (b - boxes.point(0.25)[root]) * area / width
+    w_pitch, w_plunge = 1 + 1j * (k / b) * (x34 - b), 1j * k * np.ones_like(x34)
+    cl = [((Q @ w)[root] * area).sum() / width / (2 * b) for w in (w_pitch, w_plunge)]
+    cl_ref = [2 * np.pi * C * (1 + 0.5j * k) + 1j * np.pi * k, -np.pi * k**2 + 2j * np.pi * k * C]
+    om = k / b
+    m_ref = (np.pi * b**2 * (-b * 0.5 * 1j * om + b**2 / 8 * om**2) + np.pi * b**2 * C * (1 + b * 0.5 * 1j * om))
+    m_pitch = 0.5 * ((Q @ w_pitch)[root] * arm).sum()
+    return {"lift_pitch": 100 * abs(cl[0] - cl_ref[0]) / abs(cl_ref[0]),
+            "lift_plunge": 100 * abs(cl[1] - cl_ref[1]) / abs(cl_ref[1]),
+            "moment_real": 100 * abs(m_pitch.real - m_ref.real) / abs(m_ref),
+            "moment_imag": 100 * (abs(m_pitch.imag) / abs(m_ref.imag) - 1)}
+
+
+@lru_cache(maxsize=1)
+def ar50() -> dict:
+    return disk_cached("dlm-ar50", _ar50, __file__)
+
+
+for _f in ("lift_pitch", "lift_plunge", "moment_real", "moment_imag"):
+    number(f"dlm.ar50_{_f}", fmt="{:.1f}", abs=0.05, slow=True)(lambda f=_f: ar50()[f])
