@@ -172,6 +172,9 @@ CLI_RESOLVED = {
         ("--spring-gj", lambda: (_asapp_default("spring_gj"),)),
         ("--inboard-elements", lambda: (float(_asapp_default("elements")[0]),)),
         ("--outboard-elements", lambda: (float(_asapp_default("elements")[1]),)))},
+    # cli/options.aero_from_args: DEFAULT_PANELS and Mach 0 when not given ("default 12x36": the first count)
+    **{(cmd, opt): val for cmd in ("flutter", "statespace", "simulate", "study") for opt, val in (
+        ("--panels", lambda: (float(_dlm().DEFAULT_PANELS[0]),)), ("--mach", lambda: (_dlm().DLM().mach,)))},
     ("flutter", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
     ("flutter", "--max-speed"): lambda: (DEFAULT_MAX_SPEED,),
     ("statespace", "--lags"): lambda: (rfa.DEFAULT_LAGS, rfa.DEFAULT_MS_STATES),
@@ -200,6 +203,12 @@ CLI_RESOLVED = {
     ("rate-limits", "--speeds"): lambda: (float(len(_envelope_fractions())),) if (
         min(_envelope_fractions()), max(_envelope_fractions())) == (0.6, 1.0) else (),
 }
+
+
+def _dlm():
+    from aerostate.aero import dlm
+
+    return dlm
 
 
 def _study_default(name):

@@ -82,7 +82,7 @@ def _aero_args(sp: argparse.ArgumentParser) -> None:
                     help="aerodynamics: Theodorsen strip theory, the doublet-lattice method, or a table of k and "
                     "Q[k, i, j] on the modes (.npz or .mat, computed elsewhere); default strip")
     sp.add_argument("--panels", type=panels("--panels"), metavar="NCxNS",
-                    help="--aero dlm: chordwise x spanwise boxes of the half wing, default 8x24")
+                    help="--aero dlm: chordwise x spanwise boxes of the half wing, default 12x36")
     sp.add_argument("--mach", type=mach("--mach"), help="--aero dlm: Mach number in [0, 1), default 0")
 
 

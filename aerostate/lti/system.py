@@ -286,7 +286,7 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     aero : {"strip", "dlm"} or DLM or TabulatedAero
         Aerodynamics (default strip theory; see :func:`aerostate.model.build_model`). Tabulated
         ones (doublet lattice, imported) enter through a matrix Roger fit with ``lags`` roots
-        (default 4: ``4 n`` aerodynamic states, plus 4 gust states), docs/dlm.md section 5;
+        (``n`` aerodynamic states per root, plus one gust state per root), docs/dlm.md section 5;
         the fit errors are in ``sys.aerostate``.
     focus : float, optional
         Reduced frequency ``omega b_ref / V`` near which the tabulated fit is weighted
