@@ -355,11 +355,53 @@ def bench_lpv(quick: bool) -> dict:
     }
 
 
+def bench_dlm(quick: bool) -> dict:
+    """Goland DLM flutter with a cold AIC cache and with the AICs cached, against strip-theory flutter.
+
+    Cold: a fresh cache folder and an empty memory cache (every AIC computed by PanelAero).
+    Cached: the same call again (tables from the memory cache; the disk cache serves a new
+    process equally). Target (issue 21): a cached DLM flutter at most 3 times a strip flutter.
+    """
+    import tempfile
+
+    from aerostate.aero import dlm
+
+    wing = aerostate.goland()
+    settings = dlm.DLM(panels=(6, 18)) if quick else dlm.DLM()
+    A = first_order_matrix(wing)
+    t_eig = best_time(lambda: np.linalg.eigvals(A), 20)
+    old = os.environ.get("AEROSTATE_CACHE")
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["AEROSTATE_CACHE"] = tmp
+        try:
+            dlm.clear_memory_cache()
+            t0 = time.perf_counter()
+            r = aerostate.flutter(wing, aero=settings)
+            t_cold = time.perf_counter() - t0
+            t_cached = best_time(lambda: aerostate.flutter(wing, aero=settings), 3 if quick else 7)
+            dlm.clear_memory_cache()
+            t_disk = best_time(lambda: (dlm.clear_memory_cache(), aerostate.flutter(wing, aero=settings)), 3)
+        finally:
+            if old is None:
+                os.environ.pop("AEROSTATE_CACHE", None)
+            else:
+                os.environ["AEROSTATE_CACHE"] = old
+    t_strip = best_time(lambda: aerostate.flutter(wing), 3 if quick else 7)
+    return {"dlm_panels": list(settings.panels), "dlm_baseline_eigvals_s": t_eig,
+            "dlm_goland_flutter_speed": r.flutter_speed,
+            "dlm_cold_s": t_cold, "dlm_cold_ratio": t_cold / t_eig,
+            "dlm_cached_s": t_cached, "dlm_cached_ratio": t_cached / t_eig,
+            "dlm_disk_cached_s": t_disk, "dlm_disk_cached_ratio": t_disk / t_eig,
+            "strip_flutter_s": t_strip, "strip_flutter_ratio": t_strip / t_eig,
+            "dlm_cached_over_strip": t_cached / t_strip, "dlm_cached_over_strip_target": 3.0,
+            "dlm_disk_cached_over_strip": t_disk / t_strip}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-study", action="store_true", help="skip the full default studies (frozen and time-domain)")
-    ap.add_argument("--only", choices=("foundation", "morphing", "statespace", "time_domain", "norms", "lpv"),
+    ap.add_argument("--only", choices=("foundation", "morphing", "statespace", "time_domain", "norms", "lpv", "dlm"),
                     help="run one group only")
     args = ap.parse_args()
     repeat = 3 if args.quick else 15
@@ -367,7 +409,8 @@ def main() -> None:
     groups = {"foundation": lambda: bench_foundation(repeat),
               "morphing": lambda: bench_morphing(repeat, study=not args.no_study),
               "statespace": lambda: bench_statespace(repeat), "time_domain": lambda: bench_time_domain(args.quick),
-              "norms": lambda: bench_norms(args.quick, study=not args.no_study), "lpv": lambda: bench_lpv(args.quick)}
+              "norms": lambda: bench_norms(args.quick, study=not args.no_study), "lpv": lambda: bench_lpv(args.quick),
+              "dlm": lambda: bench_dlm(args.quick)}
     for name, fn in groups.items():
         if args.only in (None, name):
             out[name] = fn()

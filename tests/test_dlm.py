@@ -169,22 +169,22 @@ def test_cache_of_another_geometry_is_detected_and_recomputed(caplog, tmp_path):
     [path] = list(cache_folder().glob("*.npz"))
     # another planform (a longer chord) of the same span: its file copied over Goland's
     other = aerostate.Wing(sections=(replace(goland.sections[0], chord=2.0),), name="goland")
-    dlm_module._MEMORY.clear()
+    dlm_module.clear_memory_cache()
     b = dlm_gaf(other, s)
     [p2] = [p for p in cache_folder().glob("*.npz")]
     assert p2 == path and not np.allclose(a.Q, b.Q)     # same span, panels and Mach: the same file name
-    dlm_module._MEMORY.clear()
+    dlm_module.clear_memory_cache()
     with caplog.at_level(logging.WARNING):
         c = dlm_gaf(goland, s)                         # the file holds the other planform: detected, recomputed
     assert any("another geometry" in r.getMessage() for r in caplog.records)
     assert np.allclose(c.Q, a.Q, rtol=1e-12, atol=0)
     # another structure on the same planform (the elastic axis moved): a second table in the same file
     moved = aerostate.Wing(sections=(goland.sections[0].with_elastic_axis(0.3),), name="goland")
-    dlm_module._MEMORY.clear()
+    dlm_module.clear_memory_cache()
     d = dlm_gaf(moved, s)
     assert not np.allclose(d.Q, a.Q)
     caplog.clear()
-    dlm_module._MEMORY.clear()
+    dlm_module.clear_memory_cache()
     with caplog.at_level(logging.INFO):
         e, f = dlm_gaf(goland, s), dlm_gaf(moved, s)   # both read from the file, nothing recomputed
     assert not [r for r in caplog.records if "reduced frequencies" in r.getMessage()]

@@ -196,7 +196,8 @@ def spline(wing: Wing, boxes: BoxMesh) -> Spline:
     """The spline of docs/dlm.md section 3 from the FE shape functions of ``wing``'s mesh."""
     m = mesh(wing)
     x_ref = wing.sections[0].elastic_axis * wing.sections[0].chord
-    e, rows_h, rows_a = _element_rows(m, boxes.y_mid)
+    y_strip = 0.5 * (boxes.y_edges[:-1] + boxes.y_edges[1:])
+    e, rows_h, rows_a = (a[boxes.strip] for a in _element_rows(m, y_strip))   # one evaluation per strip
     x_ea = x_ref + m.offset[e]
     dofs = m.element_dofs[e]
     out = {}

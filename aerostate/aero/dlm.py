@@ -34,7 +34,7 @@ from ..wing import Wing
 from .boxes import BoxMesh, Spline, box_mesh, check_panels, full_span_grid, spline
 from .tabulated import TabulatedAero
 
-__all__ = ["DEFAULT_K_GRID", "DEFAULT_PANELS", "DLM", "cache_folder", "dlm_gaf", "symmetric_aic"]
+__all__ = ["DEFAULT_K_GRID", "DEFAULT_PANELS", "DLM", "cache_folder", "clear_memory_cache", "dlm_gaf", "symmetric_aic"]
 
 log = logging.getLogger(__name__)
 
@@ -99,6 +99,11 @@ def symmetric_aic(boxes: BoxMesh, mach: float, k_per_m: float) -> np.ndarray:
     Q = -np.linalg.inv(A)
     n = boxes.count
     return Q[:n, :n] + Q[:n, n:]
+
+
+def clear_memory_cache() -> None:
+    """Forget the tables kept in memory (the disk cache stays)."""
+    _MEMORY.clear()
 
 
 def cache_folder() -> Path:
