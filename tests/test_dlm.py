@@ -269,3 +269,13 @@ def test_morphing_models_accept_dlm():
     assert rows[0]["flutter_speed"] < rows[1]["flutter_speed"] < rows[2]["flutter_speed"]
     with pytest.raises(InvalidParameterError, match="aero"):
         StudyConfig(aero="vlm")
+
+
+@pytest.mark.slow
+def test_goland_mach_045_moves_flutter_as_the_independent_measurement():
+    """Issue 21: Mach 0.45 moves the flutter speed by +0.2 m/s and the frequency by -3.2 rad/s (8x24 here)."""
+    w = aerostate.goland()
+    a = aerostate.flutter(w, aero=DLM(panels=(8, 24)))
+    b = aerostate.flutter(w, aero=DLM(panels=(8, 24), mach=0.45))
+    assert abs(b.flutter_speed - a.flutter_speed - 0.2) < 0.3
+    assert abs(b.flutter_frequency - a.flutter_frequency + 3.2) < 0.3
