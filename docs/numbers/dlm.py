@@ -26,6 +26,8 @@ def _goland() -> dict:
     pk, ss = aerostate.flutter(m), aerostate.flutter(m, method="ss")
     out["ss"] = [pct(ss.flutter_speed, pk.flutter_speed), pct(ss.flutter_frequency, pk.flutter_frequency)]
     out["divergence"] = aerostate.divergence(w, aero="dlm").divergence_speed
+    a, b = (aerostate.flutter(w, aero=DLM(panels=(8, 24), mach=M)) for M in (0.0, 0.45))
+    out["mach"] = [b.flutter_speed - a.flutter_speed, b.flutter_frequency - a.flutter_frequency]
     hale = aerostate.patil_hale()
     out["hale"] = [aerostate.flutter(hale).flutter_speed, aerostate.flutter(hale, aero="dlm").flutter_speed]
     return out
@@ -54,6 +56,8 @@ number("dlm.default_dv", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: pct(goland
 number("dlm.default_dw", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: pct(goland()["12x36"][1], 69.3))
 number("dlm.ss_dv", fmt="{:+.3f}", abs=5e-4, slow=True)(lambda: goland()["ss"][0])
 number("dlm.ss_dw", fmt="{:+.3f}", abs=5e-4, slow=True)(lambda: goland()["ss"][1])
+number("dlm.mach_dv", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: goland()["mach"][0])
+number("dlm.mach_dw", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: goland()["mach"][1])
 number("dlm.divergence", fmt="{:.1f}", rel=1e-4, slow=True)(lambda: goland()["divergence"])
 number("dlm.hale_strip", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][0])
 number("dlm.hale_dlm", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][1])
