@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .aero.dlm import DLM, dlm_gaf
-from .aero.tabulated import TabulatedAero
+from .aero.tables import TabulatedAero
 from .aero.theodorsen import AeroMatrices, aero_matrices
 from .checks import integer, real
 from .errors import InvalidParameterError
@@ -312,7 +312,7 @@ def build_model(wing: Wing, modes: int | None = DEFAULT_MODES, rate: float = 0.0
         Aerodynamics of flutter and divergence: Theodorsen strip theory (default), the
         doublet-lattice method with default settings (``"dlm"``) or given ones
         (:class:`aerostate.aero.dlm.DLM`), or a table computed elsewhere on this model's
-        modes (:func:`aerostate.aero.tabulated.tabulated`; its size must equal ``modes``).
+        modes (:func:`aerostate.aero.tabulated`; its size must equal ``modes``).
 
     Examples
     --------
@@ -349,7 +349,7 @@ def tabulated_aero(wing: Wing, aero: object, basis: NDArray | None, m: Mesh,
     """The tabulated aerodynamics of ``aero`` on the model coordinates ``q = basis q_r`` (None: strip theory).
 
     ``aero`` is ``"strip"``, ``"dlm"``, a :class:`~aerostate.aero.dlm.DLM` or a
-    :class:`~aerostate.aero.tabulated.TabulatedAero` (already in the model coordinates:
+    :class:`~aerostate.aero.TabulatedAero` (already in the model coordinates:
     its size is checked); ``slope_reference`` selects the shape coordinates of the mesh ``m``.
     """
     n_dof = m.n_dof

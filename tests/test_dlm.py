@@ -19,7 +19,7 @@ import pytest
 import aerostate
 from aerostate.aero.boxes import box_mesh, full_span_grid
 from aerostate.aero.dlm import DLM, dlm_gaf, symmetric_aic
-from aerostate.aero.tabulated import load_tabulated, tabulated
+from aerostate.aero.tables import load_tabulated, tabulated
 from aerostate.aero.theodorsen import theodorsen
 from aerostate.cli import main
 from aerostate.errors import InvalidParameterError

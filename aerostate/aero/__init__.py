@@ -5,9 +5,16 @@ Eulerian rate rows of the moving mesh (:mod:`aerostate.structure.morphing`). Wha
 density- and speed-free strip-theory matrices (:func:`aero_matrices`, with the moving-mesh
 downwash terms per unit rate), the exact ``C(k)`` (:func:`theodorsen`), and the Roger and
 minimum-state fits of the generalised aerodynamic forces with their errors (:mod:`.rfa`,
-:mod:`.minimum_state`).
+:mod:`.minimum_state`). The doublet-lattice method (:mod:`.boxes`, :mod:`.dlm`, through
+PanelAero) and imported tables leave as tabulated generalised forces ``Q(k)``
+(:class:`TabulatedAero`, :func:`tabulated`, :func:`load_tabulated`) with their matrix Roger
+fit (:func:`fit_tabulated`); docs/dlm.md.
 """
 
+from .dlm import DLM, dlm_gaf
+from .tables import TabulatedAero, load_tabulated, tabulated
+from .tabulated_rfa import TabulatedRoger, fit_tabulated
 from .theodorsen import AeroMatrices, aero_matrices, theodorsen
 
-__all__ = ["AeroMatrices", "aero_matrices", "theodorsen"]
+__all__ = ["AeroMatrices", "DLM", "TabulatedAero", "TabulatedRoger", "aero_matrices", "dlm_gaf", "fit_tabulated",
+           "load_tabulated", "tabulated", "theodorsen"]

@@ -32,7 +32,7 @@ from ..checks import real, reals
 from ..errors import InvalidParameterError
 from ..wing import Wing
 from .boxes import BoxMesh, Spline, box_mesh, check_panels, full_span_grid, spline
-from .tabulated import TabulatedAero
+from .tables import TabulatedAero
 
 __all__ = ["DEFAULT_K_GRID", "DEFAULT_PANELS", "DLM", "cache_folder", "clear_memory_cache", "dlm_gaf", "symmetric_aic"]
 

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from ..checks import integer, real
 from ..errors import InvalidParameterError
 from .rfa import fit_theodorsen
-from .tabulated import TabulatedAero
+from .tables import TabulatedAero
 
 __all__ = ["TabulatedRoger", "fit_tabulated"]
 

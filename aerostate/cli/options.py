@@ -110,7 +110,7 @@ def aero_choice(flag: str) -> Callable[[str], str]:
 def aero_from_args(args: argparse.Namespace):
     """``"strip"``, the :class:`aerostate.aero.dlm.DLM` settings of ``--aero dlm --panels --mach``, or a table."""
     from ..aero.dlm import DEFAULT_PANELS, DLM
-    from ..aero.tabulated import load_tabulated
+    from ..aero.tables import load_tabulated
 
     if args.aero not in ("strip", "dlm"):
         for flag, value in (("--panels", args.panels), ("--mach", args.mach)):
