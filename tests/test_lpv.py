@@ -18,8 +18,9 @@ from scipy.optimize import brentq
 import aerostate
 from aerostate.aero.rfa import fit_theodorsen
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi import certify, rate_limits, rate_vertices
-from aerostate.lmi import lpv
+from aerostate.envelope import rate_limits
+from aerostate.lmi import certify, rate_vertices
+from aerostate.lpvmodel import lpv
 from aerostate.lti import model_on_basis, system_matrices
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
@@ -42,14 +43,14 @@ def _independent_margin(model, cert, spans=9, rates=9):
         for r in np.linspace(*cert.rates, rates):
             for a in ((0.0,) if cert.acceleration == 0 else (-cert.acceleration, cert.acceleration)):
                 A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dP + 2 * cert.alpha * P
+                M = A.T @ P + P @ A + r * dP + 2 * cert.decay * P
                 worst = max(worst, np.linalg.eigvalsh(0.5 * (M + M.T))[-1])
     return worst, pmin
 
 
 def test_rate_polynomial_matches_the_frozen_state_space(small):
     """A0 + r A1 + r^2 A2 at a grid span equals the state-space matrix assembled at rate r."""
-    L = float(small.spans[2])
+    L = float(small.grid[2])
     T = small.transform(L)
     tf = fit_theodorsen(SMALL["lags"])
     for r in (-7.0, 3.0, 11.0):
@@ -61,7 +62,7 @@ def test_rate_polynomial_matches_the_frozen_state_space(small):
 
 def test_interpolation_error_is_measured_and_small(small):
     err = small.interpolation_error
-    assert len(err["spans"]) == small.spans.size - 1
+    assert len(err["spans"]) == small.grid.size - 1
     assert err["A"] < 2e-3
 
 
@@ -179,23 +180,23 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
         assert sim.success
         z = (Ti @ sim.states)[:f]
         norm = np.linalg.norm(z, axis=0)
-        bound = np.sqrt(c.gamma_proven) * np.exp(-c.alpha * sim.t) * norm[0]
+        bound = np.sqrt(c.gamma_proven) * np.exp(-c.decay * sim.t) * norm[0]
         assert np.all(norm <= bound * (1 + 1e-6))
 
 
 def test_rate_limits_statuses(small):
     [low] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1e3, search_limit=4.0, tolerance=0.5)
-    assert low.status == "certified to search limit" and low.extension_limit == 4.0
+    assert low.status == "certified_to_search_limit" and low.extension_limit == 4.0
     hot = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
     [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
-    assert high.status == "no stable rate" and high.extension_limit is None
+    assert high.status == "no_stable_rate" and high.extension_limit is None
     [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
-    assert tight.status == "frozen not certified" and "raise the amplification bound" in tight.message
+    assert tight.status == "frozen_not_certified" and "raise the amplification bound" in tight.message
     coarse = lpv(FAM, 116.0, modes=2, lags=1, points=3)   # stable at 33 spans, no common P on 3 spans
     [nop] = rate_limits(coarse, [116.0])
-    assert nop.status == "frozen not certified" and nop.frozen_growth < 0
+    assert nop.status == "frozen_not_certified" and nop.frozen_growth < 0
     [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5)
-    assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
+    assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen_not_certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
         rate_limits(small, [100.0])
     with pytest.raises(InvalidParameterError, match="grid="):

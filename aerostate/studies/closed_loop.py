@@ -35,11 +35,12 @@ import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
-from ..lmi.envelope import frozen_limits, pk_flutter_table, sdp_pool
-from ..lmi.limits import rate_limits
-from ..lmi.lpvmodel import lpv
-from ..lmi.spec import spec_words
-from ..lmi.synthesis import synthesize
+from ..envelope import frozen_limits, pk_flutter_table
+from ..workers import sdp_pool
+from ..envelope import rate_limits
+from ..lpvmodel import lpv
+from ..specification import spec_words
+from ..lmi import synthesize
 from ..wing import asapp
 from .runner import Task, atomic_write, identity_key, json_plain, owned_executor, run_cached
 
@@ -48,7 +49,7 @@ __all__ = ["CLOSED_LOOP_VERSION", "ClosedLoopConfig", "ClosedLoopRun", "run_clos
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-CLOSED_LOOP_VERSION = 1
+CLOSED_LOOP_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -199,7 +200,7 @@ def _design_task(wing, cfg: dict) -> dict:
     if s.closed_loop is not None:
         Ti = np.linalg.inv(model.transform_matrix)
         row["gains_x"] = [(K @ Ti).tolist() for K in s.gains]
-        row["alpha"] = s.certificate.alpha
+        row["alpha"] = s.certificate.decay
         row["gamma_proven"] = s.certificate.gamma_proven
     return {"rows": [row]}
 
@@ -234,7 +235,7 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
                     workers: int = 2, progress: bool | None = None) -> ClosedLoopRun:
     """Compute (or resume) the closed-loop envelope of ``config``, cached in ``out/cases``.
 
-    ``executor`` default: ``workers`` spawned processes (:func:`aerostate.lmi.envelope.sdp_pool`;
+    ``executor`` default: ``workers`` spawned processes (:func:`aerostate.workers.sdp_pool`;
     ``workers`` 1: in this process). Writes ``out/closed_loop.json`` (every record, the design
     and the configuration). Ctrl-C keeps what finished (:class:`~aerostate.errors.Interrupted`).
 
@@ -244,7 +245,7 @@ def run_closed_loop(out: str | Path, config: ClosedLoopConfig | None = None, exe
     >>> cfg = ClosedLoopConfig(fractions=(1.2,), modes=2, lags=1, points=3)
     >>> run = run_closed_loop("out/closed-loop", cfg, workers=1)       # doctest: +SKIP
     >>> r = run.records[0]; r["open_status"], r["scheduled_extension_status"]   # doctest: +SKIP
-    ('no stable rate', 'certified to search limit')
+    ('no_stable_rate', 'certified_to_search_limit')
     """
     cfg = config or ClosedLoopConfig()
     out = Path(out)

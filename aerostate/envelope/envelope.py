@@ -2,11 +2,11 @@
 
 For each airspeed :func:`morphing_envelope` gives
 
-- the LMI-certified extension and retraction limits (:func:`aerostate.lmi.rate_limits`) with
+- the LMI-certified extension and retraction limits (:func:`aerostate.envelope.rate_limits`) with
   the specification in words, and the simulated one-way transit limits of the same model;
 - optionally more truth (``truth=``): the Floquet limit of the triangle wave at ``+-r``
-  (:func:`aerostate.lmi.truth.floquet_limit`) and the worst searched rate profiles
-  (:func:`aerostate.lmi.profiles.profile_limit`);
+  (:func:`aerostate.lpvmodel.floquet_limit`) and the worst searched rate profiles
+  (:func:`aerostate.lpvmodel.profile_limit`);
 - the frozen-time limits of the same LPV model: the smallest constant rate at which a
   frozen eigenvalue of ``A(L, r)`` reaches ``Re = -decay`` somewhere in the span range
   (:func:`frozen_limits`);
@@ -16,7 +16,7 @@ For each airspeed :func:`morphing_envelope` gives
   wing flutters".
 
 A frozen-time or simulated limit that nothing reaches within its search is reported as the
-search limit with a status saying so (``"beyond search limit"``): a lower bound, drawn and
+search limit with a status saying so (``"beyond_search_limit"``): a lower bound, drawn and
 printed as such, never a property of the wing. The frozen-time limits say nothing about a
 maneuver (docs/time-varying.md); they are drawn beside the certificate for comparison.
 """
@@ -34,20 +34,19 @@ from numpy.typing import NDArray
 
 from ..checks import choice, integer, interval, real, reals
 from ..errors import InvalidParameterError
+from ..lpvmodel import lpv
+from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts, spec_words
 from ..stability import flutter
 from ..wing import Wing
-from ..workers import process_pool
-from .limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, RateLimits, rate_limits
-from .lpvmodel import lpv
-from .spec import spec_words
+from .limits import RateLimits, rate_limits
 
 __all__ = ["BEYOND", "TRUTHS", "Envelope", "envelope_row", "frozen_limits", "morphing_envelope", "pk_flutter_table",
-           "pk_limits", "sdp_pool"]
+           "pk_limits"]
 
 log = logging.getLogger(__name__)
 
 #: Status of a frozen-time limit that nothing reached within the search: its value is a lower bound.
-BEYOND = "beyond search limit"
+BEYOND = "beyond_search_limit"
 #: The simulated truth an envelope can carry beside the certificates.
 TRUTHS = ("transit", "floquet", "profiles")
 
@@ -59,11 +58,11 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
     Returns ``{"extension": r, "retraction": r, "extension_status": ..., "retraction_status":
     ..., "status": ...}``: the smallest rate magnitude (searched on ``rates`` points up to
     ``search_limit`` and refined linearly) at which ``max Re lambda(A(L, r)) >= -decay`` for
-    some span, status ``"limited"``; the search limit with status ``"beyond search limit"``
-    (a lower bound) when no searched rate reaches it; None and ``"no stable rate"`` when the
+    some span, status ``"limited"``; the search limit with status ``"beyond_search_limit"``
+    (a lower bound) when no searched rate reaches it; None and ``"no_stable_rate"`` when the
     frozen wing already fails at rate 0.
     """
-    lo, hi = (model.spans[0], model.spans[-1]) if spans is None else spans
+    lo, hi = (model.grid[0], model.grid[-1]) if spans is None else spans
     Ls = np.linspace(lo, hi, span_points)
 
     def worst(r: float) -> float:
@@ -71,8 +70,8 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
 
     w0 = worst(0.0)
     if w0 >= 0:
-        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
-                "retraction_status": "no stable rate", "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no_stable_rate",
+                "retraction_status": "no_stable_rate", "status": "no_stable_rate"}
     out = {"status": "limited"}
     for name, sign in (("extension", 1.0), ("retraction", -1.0)):
         prev_r, prev_w = 0.0, w0
@@ -105,15 +104,15 @@ def pk_limits(table: NDArray, rates: NDArray, speed: float) -> dict:
     The frozen wing flutters at rate ``r`` when ``min over spans V_f(L, r) <= speed``; the
     limit in each direction is the smallest ``|r|`` where that happens (linear interpolation
     between tabulated rates, status ``"limited"``); the largest tabulated ``|r|`` with status
-    ``"beyond search limit"`` (a lower bound) when never; None (status ``"no stable rate"``)
+    ``"beyond_search_limit"`` (a lower bound) when never; None (status ``"no_stable_rate"``)
     when it does already at rate 0.
     """
     rates = np.asarray(rates, dtype=float)
     vmin = np.nanmin(np.where(np.isnan(table), np.inf, table), axis=0)
     i0 = int(np.argmin(np.abs(rates)))
     if vmin[i0] <= speed:
-        return {"extension": None, "retraction": None, "extension_status": "no stable rate",
-                "retraction_status": "no stable rate", "status": "no stable rate"}
+        return {"extension": None, "retraction": None, "extension_status": "no_stable_rate",
+                "retraction_status": "no_stable_rate", "status": "no_stable_rate"}
     out = {"status": "limited"}
     for name, idx in (("extension", range(i0 + 1, rates.size)), ("retraction", range(i0 - 1, -1, -1))):
         prev = i0
@@ -158,18 +157,6 @@ class Envelope:
         return f"{self.label}: {self.spec_words}" if self.label else self.spec_words
 
 
-def sdp_pool(workers: int = 2) -> Executor:
-    """A process pool safe for SDP solves: workers are *spawned*, not forked.
-
-    Clarabel's linear algebra runs on a thread pool; a process forked after the parent
-    has solved an SDP inherits that pool's locks and can hang (seen here: a forked pool
-    created after a solve in the parent never started its tasks). Spawned workers import
-    aerostate afresh (about 2 s each) and are safe whatever the parent did. Like every pool of
-    aerostate (:func:`aerostate.workers.process_pool`) they ignore Ctrl-C and exit with their parent.
-    """
-    return process_pool(workers, context="spawn")
-
-
 def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), pk_table=None, pk_rates=None,
                  lpv_options: dict | None = None, models: bool = False, **limit_options) -> tuple[dict, RateLimits]:
     """Everything an envelope shows at one airspeed: ``(JSON record, RateLimits)``.
@@ -179,8 +166,7 @@ def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), 
     :func:`aerostate.rate_limits`; ``truth`` (:data:`TRUTHS`) chooses the simulated limits;
     ``pk_table`` and ``pk_rates`` (:func:`pk_flutter_table`) give the frozen-time p-k limits.
     """
-    from .profiles import profile_limit
-    from .truth import floquet_limit
+    from ..lpvmodel import floquet_limit, profile_limit
 
     model = source(float(speed)) if models else lpv(source, float(speed), spans=spans, **(lpv_options or {}))
     [res] = rate_limits(model, [float(speed)], spans=spans, simulate="transit" in truth, **limit_options)
@@ -195,8 +181,8 @@ def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), 
         fl = floquet_limit(model, spans, res.decay, res.search_limit, res.tolerance)
         rec.update(floquet_limit=fl.value, floquet_status=fl.status)
     if "profiles" in truth and met:
-        for name, sign in (("extension", 1), ("retraction", -1)):
-            pl = profile_limit(model, sign, spans, res.decay, res.spec.amplification, res.acceleration,
+        for name in ("extension", "retraction"):
+            pl = profile_limit(model, name, spans, res.decay, res.spec.amplification, res.acceleration,
                                res.ramp_time, res.search_limit, res.tolerance)
             rec.update({f"profile_{name}_limit": pl.value, f"profile_{name}_status": pl.status})
     rec["truth_time"] = time.perf_counter() - t0 + res.simulation_time
@@ -216,7 +202,7 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
                       pk_spans: int = 5, pk_rates: int = 17, executor: Executor | None = None, label: str = "",
                       *, amplification: float | None = None, ramp_time: float | None = None, models=None,
                       truth=("transit",), solver: str = "structured", early: bool = True,
-                      **lpv_options) -> Envelope:
+                      spec: Spec | None = None, **lpv_options) -> Envelope:
     """Certified, simulated and frozen-time rate limits of a wing family at each airspeed.
 
     ``family`` (``span -> Wing``) builds one LPV model per airspeed with ``lpv_options``;
@@ -225,12 +211,15 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     ``pk=False``). The specification arguments are those of :func:`aerostate.rate_limits`.
     ``truth`` chooses the simulated limits beside the certificates (:data:`TRUTHS`; the profile
     search costs tens of seconds per airspeed). ``executor`` (any
-    ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: spawned workers; a *forked* pool
+    ``concurrent.futures.Executor``, e.g. :func:`aerostate.workers.sdp_pool`: spawned workers; a *forked* pool
     created after this process solved an SDP can hang) runs the airspeeds in parallel.
     ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates`` flutter solutions over
-    ``[-search_limit, search_limit]``).
+    ``[-search_limit, search_limit]``). ``spec`` (a :class:`~aerostate.Spec`) states the
+    specification as one object instead of the shortcuts (not both).
     """
     where = "morphing_envelope"
+    spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time = search_shortcuts(
+        spec, where, spans, decay, decay_fraction, gamma, amplification, gamma_factor, acceleration, ramp_time)
     spans = interval(spans, "spans", where, low=0.0, low_open=True, unit="m",
                      grid_hint="for an LPV grid pass points= or grid= (lpv options)")
     speeds = np.asarray(reals(np.atleast_1d(speeds) if speeds is not None else speeds, "speeds", where, low=0.0,
