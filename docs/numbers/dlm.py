@@ -61,7 +61,7 @@ number("dlm.mach_dw", fmt="{:+.2f}", abs=0.005, slow=True)(lambda: goland()["mac
 number("dlm.divergence", fmt="{:.1f}", rel=1e-4, slow=True)(lambda: goland()["divergence"])
 number("dlm.hale_strip", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][0])
 number("dlm.hale_dlm", fmt="{:.2f}", rel=1e-4, slow=True)(lambda: goland()["hale"][1])
-number("dlm.hale_rise", fmt="{:.1f}", abs=0.05, slow=True)(lambda: pct(goland()["hale"][1], goland()["hale"][0]))
+number("dlm.hale_rise", fmt="{:+.1f}", abs=0.05, slow=True)(lambda: pct(goland()["hale"][1], goland()["hale"][0]))
 number("dlm.goland_rise", fmt="{:.1f}", abs=0.05, slow=True)(
     lambda: pct(goland()["12x36"][0], aerostate.flutter(aerostate.goland()).flutter_speed))
 
@@ -91,7 +91,7 @@ for _i, _s in enumerate(ASAPP_SPANS):
         for _r in ASAPP_RATES:
             number(f"dlm.asapp{_i}_{_a}_{_r:+g}".replace("+", "p").replace("-", "m"), fmt="{:.2f}", rel=1e-4,
                    slow=True)(lambda s=_s, a=_a, r=_r: asapp()[f"{s}/{a}/{r:g}"])
-    number(f"dlm.asapp{_i}_rise", fmt="{:.1f}", abs=0.05, slow=True)(
+    number(f"dlm.asapp{_i}_rise", fmt="{:+.1f}", abs=0.05, slow=True)(
         lambda s=_s: pct(asapp()[f"{s}/dlm/0"], asapp()[f"{s}/strip/0"]))
 
 
