@@ -89,8 +89,8 @@ def asapp() -> dict:
 for _i, _s in enumerate(ASAPP_SPANS):
     for _a in ("strip", "dlm"):
         for _r in ASAPP_RATES:
-            number(f"dlm.asapp{_i}_{_a}_{_r:+g}".replace("+", "p").replace("-", "m"), fmt="{:.2f}", rel=1e-4,
-                   slow=True)(lambda s=_s, a=_a, r=_r: asapp()[f"{s}/{a}/{r:g}"])
+            _tag = "0" if _r == 0 else f"{'p' if _r > 0 else 'm'}{abs(_r):g}"
+            number(f"dlm.asapp{_i}_{_a}_{_tag}", fmt="{:.2f}", rel=1e-4, slow=True)(lambda s=_s, a=_a, r=_r: asapp()[f"{s}/{a}/{r:g}"])
     number(f"dlm.asapp{_i}_rise", fmt="{:+.1f}", abs=0.05, slow=True)(
         lambda s=_s: pct(asapp()[f"{s}/dlm/0"], asapp()[f"{s}/strip/0"]))
 
