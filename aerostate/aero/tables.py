@@ -8,7 +8,9 @@ modes (:func:`tabulated`, :func:`load_tabulated`: the ASE workflow of NASTRAN an
 users). Between grid points the table is interpolated by cubic splines in ``k``; above the
 last point it is continued by ``Q(k) = Q(k_n) + i (k - k_n) A1 - (k^2 - k_n^2) A2`` with real
 ``A1``, ``A2`` fitted on the last four points (the apparent-mass growth; p-k needs it for
-the high reduced frequencies of the higher modes at low speed).
+the high reduced frequencies of the higher modes at low speed). Below the first point (a
+table that does not start at ``k = 0``) ``Q`` is held at its first value; divergence and the
+rational fits need ``k = 0`` and refuse such a table.
 """
 
 from __future__ import annotations
