@@ -260,6 +260,9 @@ def test_morphing_models_accept_dlm():
     s = DLM(panels=(4, 12))
     lpv = aerostate.lpv(fam, 90.0, spans=(6.096, 6.858), modes=2, lags=1, points=2, aero=s)
     assert aerostate.certify(lpv, rates=(0.0, 3.0), gamma=1e3).status == "feasible"
+    [lim] = aerostate.rate_limits(fam, [90.0], spans=(6.096, 6.858), search_limit=4.0, tolerance=0.5, aero=s,
+                                  modes=2, lags=1, points=2)
+    assert lim.status in ("limited", "certified to search limit") and lim.extension_limit is not None
     sim = aerostate.simulate(fam, 120.0, ramp(6.096, 6.3, 10.0), method="magnus4", step=5e-4, points=3, aero=s,
                              outputs=("tip_twist",))
     assert sim.status == 0
