@@ -60,9 +60,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
-        if aero != "strip":
-            raise InvalidParameterError("--method", "ss", "--aero dlm runs with --method pk (its state space: "
-                                        "aerostate statespace --aero dlm)")
+        if aero != "strip" and args.rfa != "roger":
+            raise InvalidParameterError("--rfa", args.rfa, "roger with --aero dlm or a table (their matrix Roger fit)")
         plot_opts.update(rfa=args.rfa, lags=args.lags)
     elif args.lags is not None:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
