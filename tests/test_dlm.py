@@ -282,3 +282,13 @@ def test_goland_mach_045_moves_flutter_as_the_independent_measurement():
     b = aerostate.flutter(w, aero=DLM(panels=(8, 24), mach=0.45))
     assert abs(b.flutter_speed - a.flutter_speed - 0.2) < 0.3
     assert abs(b.flutter_frequency - a.flutter_frequency + 3.2) < 0.3
+
+
+def test_cli_flutter_with_dlm_reports_its_aerodynamics(capsys):
+    import json
+    assert main(["flutter", "--wing", "goland", "--aero", "dlm", "--panels", "3x8", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ref = aerostate.flutter(aerostate.goland(), aero=DLM(panels=(3, 8)))
+    assert out["aero"].startswith("dlm 3x8 Mach 0") and out["flutter_speed"] == pytest.approx(ref.flutter_speed)
+    assert out["divergence_speed"] == pytest.approx(aerostate.divergence(aerostate.goland(),
+                                                                         aero=DLM(panels=(3, 8))).divergence_speed)
