@@ -229,6 +229,12 @@ def test_dlm_state_space_flutter_within_half_a_percent_of_dlm_pk():
     assert growth[0] < 0 < growth[1]
     assert sys.input_labels == ["gust", "torque"] and sys.aerostate["aero_states"] == 4 * 8 + 4
     assert sys.aerostate["fit_error"] < 0.1 and sys.aerostate["gust_fit_error"] < 0.15
+    # Karpel's minimum-state fit of the same table: 12 aerodynamic states for all 8 modes
+    ms = aerostate.flutter(model, method="ss", rfa="minimum-state")
+    assert abs(ms.flutter_speed / pk.flutter_speed - 1) < 0.005
+    assert abs(ms.flutter_frequency / pk.flutter_frequency - 1) < 0.005
+    msys = aerostate.statespace(w, pk.flutter_speed, aero=DLM(panels=(4, 12)), rfa="minimum-state", focus=kf)
+    assert msys.aerostate["aero_states"] == 12 + 4 and msys.nstates == 2 * 8 + 12 + 4
 
 
 def test_lpv_model_with_dlm_matches_the_state_space_of_a_grid_span():

@@ -25,10 +25,12 @@ from numpy.typing import NDArray
 
 from ..checks import integer, real
 from ..errors import InvalidParameterError
+from .minimum_state import MinimumStateFit, fit_minimum_state
+from .minimum_state import default_lags as ms_lags
 from .rfa import fit_theodorsen
 from .tables import TabulatedAero
 
-__all__ = ["TabulatedRoger", "fit_tabulated"]
+__all__ = ["TabulatedRoger", "fit_tabulated", "fit_tabulated_minimum_state"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,34 @@ class TabulatedRoger:
         return self.A0[None] + p[:, 0] * self.A1[None] + p[:, 0] ** 2 * self.A2[None] + lag
 
 
+def _samples(table: TabulatedAero, k_max: float | None, focus: float | None, focus_weight: float,
+             points: int) -> tuple[float, NDArray, NDArray]:
+    """Fitted range, sample points (denser at low k) and weights (1 plus a Gaussian at ``focus``)."""
+    if table.k[0] != 0.0:
+        raise InvalidParameterError("k", float(table.k[0]), "the table must start at k = 0 for a rational fit "
+                                    "(A0 is the steady matrix)", table.source)
+    kmax = min(table.k_max, 2.0) if k_max is None else real(k_max, "k_max", "fit_tabulated", low=0.0, low_open=True)
+    k = kmax * np.linspace(0.0, 1.0, points) ** 1.5
+    w = np.ones_like(k)
+    if focus is not None:
+        focus = real(focus, "focus", "fit_tabulated", low=0.0, low_open=True)
+        w = w + focus_weight * np.exp(-(((k - focus) / (0.3 * focus)) ** 2))
+    return kmax, k, w
+
+
+def fit_tabulated_minimum_state(table: TabulatedAero, states: int = 12, k_max: float | None = None,
+                                focus: float | None = None, focus_weight: float = 10.0,
+                                points: int = 60) -> MinimumStateFit:
+    """Minimum-state fit ``A0 + A1 p + A2 p^2 + D (p I - R)^-1 E p`` of ``table`` (``states`` aerodynamic states).
+
+    Same samples and weights as :func:`fit_tabulated`; ``A0 = Re Q(0)`` pinned; lag roots
+    :func:`aerostate.aero.minimum_state.default_lags`. The errors are in the result.
+    """
+    states = integer(states, "lags", "fit_tabulated_minimum_state", low=1, high=64)
+    kmax, k, w = _samples(table, k_max, focus, focus_weight, points)
+    return fit_minimum_state(k, [table.at(k)], ms_lags(states, kmax), A0=[np.real(table.Q[0])], weights=w)
+
+
 def _basis(k: NDArray, lags: NDArray, polynomial: bool) -> NDArray:
     """Real least-squares columns (2 nk, n_terms): Re rows then Im rows of each term at ``p = i k``."""
     p = 1j * k[:, None]
@@ -110,16 +140,8 @@ def fit_tabulated(table: TabulatedAero, lags: int = 4, k_max: float | None = Non
         Reduced frequency to weight (e.g. the flutter point's).
     """
     lags = integer(lags, "lags", "fit_tabulated", low=1, high=16)
-    if table.k[0] != 0.0:
-        raise InvalidParameterError("k", float(table.k[0]), "the table must start at k = 0 for a rational fit "
-                                    "(A0 is the steady matrix)", table.source)
-    kmax = min(table.k_max, 2.0) if k_max is None else real(k_max, "k_max", "fit_tabulated", low=0.0, low_open=True)
+    kmax, k, w = _samples(table, k_max, focus, focus_weight, points)
     beta = np.asarray(fit_theodorsen(lags, kmax).lags, dtype=float)
-    k = kmax * np.linspace(0.0, 1.0, points) ** 1.5                 # denser at low k
-    w = np.ones_like(k)
-    if focus is not None:
-        focus = real(focus, "focus", "fit_tabulated", low=0.0, low_open=True)
-        w = w + focus_weight * np.exp(-(((k - focus) / (0.3 * focus)) ** 2))
     Q = table.at(k)
     n = table.size
     A0 = np.real(table.Q[0])

@@ -60,8 +60,6 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
-        if aero != "strip" and args.rfa != "roger":
-            raise InvalidParameterError("--rfa", args.rfa, "roger with --aero dlm or a table (their matrix Roger fit)")
         plot_opts.update(rfa=args.rfa, lags=args.lags)
     elif args.lags is not None:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
@@ -205,8 +203,6 @@ def cmd_statespace(args: argparse.Namespace) -> int:
 
     wing = wing_from_args(args)
     aero = aero_from_args(args)
-    if aero != "strip" and args.rfa != "roger":
-        raise InvalidParameterError("--rfa", args.rfa, "roger with --aero dlm or a table (their matrix Roger fit)")
     sys_ = statespace(wing, args.speed, density=wing.density, rate=args.rate, modes=args.modes, lags=args.lags,
                       rfa=args.rfa, coordinates=args.coordinates, aero=aero, focus=args.focus)
     data = {"A": sys_.A, "B": sys_.B, "C": sys_.C, "D": sys_.D,

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
-from ..aero.tabulated_rfa import TabulatedRoger, fit_tabulated
+from ..aero.tabulated_rfa import TabulatedRoger, fit_tabulated, fit_tabulated_minimum_state
 from ..checks import choice, integer, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
@@ -40,7 +40,7 @@ from ..wing import Wing
 from .basis import ModalBasis, modal_basis, model_on_basis
 from .coordinates import energy_transform
 from .signals import load_vectors
-from .tabulated_system import tabulated_terms
+from .tabulated_system import tabulated_minimum_state_terms, tabulated_terms
 
 __all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
 
@@ -98,14 +98,19 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     n = model.size
     ae = model.aero
     if getattr(model, "gaf", None) is not None:
-        if rfa != "roger" or convected_lags or eulerian_apparent_mass:
-            raise InvalidParameterError("rfa", rfa, "tabulated (doublet-lattice or imported) aerodynamics have the "
-                                        "Roger fit only (rfa='roger', without convected_lags or "
-                                        "eulerian_apparent_mass)", "statespace")
-        if theodorsen_fit is not None and tabulated_fit is None:   # the caller's lag count (e.g. the LPV model's)
-            lags = int(theodorsen_fit.lags.size)
-        fit = tabulated_fit or fit_tabulated(model.gaf, lags, min(k_max, model.gaf.k_max), focus=focus)
-        aero, gust = tabulated_terms(model, fit, V, rho)
+        if convected_lags or eulerian_apparent_mass:
+            raise InvalidParameterError("convected_lags", True, "tabulated (doublet-lattice or imported) "
+                                        "aerodynamics have no convected lags or Eulerian apparent mass", "statespace")
+        kt = min(k_max, model.gaf.k_max)
+        if rfa == "minimum-state":
+            fit = tabulated_fit or fit_tabulated_minimum_state(model.gaf, lags, kt, focus=focus)
+            gfit = fit_tabulated(model.gaf, DEFAULT_LAGS, kt, focus=focus)
+            aero, gust = tabulated_minimum_state_terms(model, fit, gfit, V, rho)
+        else:
+            if theodorsen_fit is not None and tabulated_fit is None:   # the caller's lag count (e.g. the LPV model's)
+                lags = int(theodorsen_fit.lags.size)
+            fit = tabulated_fit or fit_tabulated(model.gaf, lags, kt, focus=focus)
+            aero, gust = tabulated_terms(model, fit, V, rho)
         loads = loads if loads is not None else load_vectors(model)
         return _assemble(model, loads, model.mass, model.damping, model.stiffness, aero, gust)
     tf = theodorsen_fit or fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
@@ -285,7 +290,8 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         balancing, model reduction and LMI work.
     aero : {"strip", "dlm"} or DLM or TabulatedAero
         Aerodynamics (default strip theory; see :func:`aerostate.model.build_model`). Tabulated
-        ones (doublet lattice, imported) enter through a matrix Roger fit with ``lags`` roots
+        ones (doublet lattice, imported) enter through a matrix Roger fit (or, with
+        ``rfa="minimum-state"``, Karpel's fit with ``lags`` states) with ``lags`` roots
         (``n`` aerodynamic states per root, plus one gust state per root), docs/dlm.md section 5;
         the fit errors are in ``sys.aerostate``.
     focus : float, optional
@@ -336,7 +342,9 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         model = model_on_basis(wing, basis, rate, acceleration, aero=aero)
     fit = None
     if model.gaf is not None:
-        fit = fit_tabulated(model.gaf, lags or DEFAULT_LAGS, min(k_max, model.gaf.k_max), focus=focus)
+        kt = min(k_max, model.gaf.k_max)
+        fit = (fit_tabulated(model.gaf, lags or DEFAULT_LAGS, kt, focus=focus) if rfa == "roger" else
+               fit_tabulated_minimum_state(model.gaf, lags or DEFAULT_MS_STATES, kt, focus=focus))
     sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max, tabulated_fit=fit)
     A, B, C, states, T = sm.A, sm.B, sm.C, list(sm.states), None
     if coordinates == "energy":
@@ -349,10 +357,15 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     sys.aerostate = {"wing": wing.name, "speed": speed, "density": rho, "rate": rate, "acceleration": acceleration,
                      "rfa": rfa, "lags": lags, "modes": basis.size, "coordinates": coordinates, "T": T,
                      "aero": model.aero_model}
-    if fit is not None:
+    if fit is not None and rfa == "roger":
         sys.aerostate.update({"aero_states": fit.aero_states + fit.lags.size, "fit_error": fit.error,
                               "fit_entry_errors": fit.entry_errors, "gust_fit_error": fit.gust_error,
                               "fit_focus": focus})
+    elif fit is not None:
+        gfit = fit_tabulated(model.gaf, DEFAULT_LAGS, min(k_max, model.gaf.k_max), focus=focus)
+        sys.aerostate.update({"aero_states": fit.n_states + gfit.lags.size, "fit_error": fit.max_errors[0],
+                              "fit_rms_error": fit.errors[0], "gust_fit_error": gfit.gust_error, "fit_focus": focus,
+                              "fit_status": fit.status})
     return sys
 
 

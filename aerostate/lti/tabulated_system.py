@@ -11,17 +11,23 @@ added as a stated correction (docs/dlm.md section 7), through the scalar Theodor
 the same roots (so they share the lag states; one chord only). The gust column
 ``g0 + sum_j g_j pbar/(pbar + beta_j)`` per unit ``w_g / V`` has its own ``lags`` states
 ``eta_j' = beta_j (V/b) (w_g - eta_j)``.
+
+The minimum-state fit ``A0 + A1 pbar + A2 pbar^2 + D (pbar I - R)^-1 E pbar`` gives the force
+``q_dyn (... + D x)``, ``x' = (V/b) R x + E qdot`` (:func:`tabulated_minimum_state_terms`); its
+gust input is the Roger gust column (as strip theory's minimum-state model takes the 4-lag
+Theodorsen fit for the gust), and it is implemented at rate 0 only.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..aero.minimum_state import MinimumStateFit
 from ..aero.rfa import fit_theodorsen
 from ..aero.tabulated_rfa import TabulatedRoger
 from ..errors import InvalidParameterError
 
-__all__ = ["tabulated_terms"]
+__all__ = ["tabulated_minimum_state_terms", "tabulated_terms"]
 
 
 def tabulated_terms(model, fit: TabulatedRoger, V: float, rho: float) -> tuple[dict, dict]:
@@ -66,3 +72,18 @@ def tabulated_terms(model, fit: TabulatedRoger, V: float, rho: float) -> tuple[d
     gust = {"F_w": (qd / V) * (fit.gust0 + fit.gust_lags.sum(axis=0)), "F_eta": F_eta,
             "E_self": np.diag(-beta * V / b), "E_in": beta * V / b, "names": [f"gust_lag{j + 1}" for j in range(nl)]}
     return aero, gust
+
+
+def tabulated_minimum_state_terms(model, fit: MinimumStateFit, gust_fit: TabulatedRoger, V: float,
+                                  rho: float) -> tuple[dict, dict]:
+    """As :func:`tabulated_terms` for a minimum-state fit of ``model.gaf`` (gust from ``gust_fit``)."""
+    if model.rate:
+        raise InvalidParameterError("rate", model.rate, "0 for the minimum-state fit of tabulated aerodynamics "
+                                    "(the strip-theory rate correction needs the Roger lag states: rfa='roger')",
+                                    "statespace")
+    qd = 0.5 * rho * V * V
+    b = gust_fit.reference_semichord
+    aero = {"M": -qd * (b / V) ** 2 * fit.A2[0], "C": -qd * (b / V) * fit.A1[0], "K": -qd * fit.A0[0],
+            "F_lag": qd * fit.D, "X_self": (V / b) * fit.R, "X_qdot": fit.E[0],
+            "names": [f"aero{j + 1}" for j in range(fit.n_states)]}
+    return aero, tabulated_terms(model, gust_fit, V, rho)[1]

@@ -17,8 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, fit_minimum_state_gaf, fit_theodorsen
-from ..aero.tabulated_rfa import fit_tabulated
-from ..errors import InvalidParameterError
+from ..aero.tabulated_rfa import fit_tabulated, fit_tabulated_minimum_state
 from ..checks import choice, integer
 from ..lti.system import system_matrices
 from ..model import AeroelasticModel
@@ -44,13 +43,14 @@ class _SS:
         lags = integer(lags, "lags", "flutter", low=1, allowed="it must be an integer >= 1: Roger lag terms, or "
                        "aerodynamic states of the minimum-state fit")
         self.tab = None
-        if model.gaf is not None:   # tabulated aerodynamics (doublet lattice, imported): their matrix Roger fit
-            if rfa != "roger":
-                raise InvalidParameterError("rfa", rfa, "tabulated aerodynamics have the Roger fit only", "flutter")
+        if model.gaf is not None:   # tabulated aerodynamics (doublet lattice, imported): their matrix fit
             self.bmax = float(model.gaf.reference_semichord)
-            self.tab = fit_tabulated(model.gaf, lags, min(k_max, model.gaf.k_max), focus=focus)
+            kt = min(k_max, model.gaf.k_max)
+            self.tab = (fit_tabulated(model.gaf, lags, kt, focus=focus) if rfa == "roger" else
+                        fit_tabulated_minimum_state(model.gaf, lags, kt, focus=focus))
         self.tf = fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
-        self.ms = fit_minimum_state_gaf(model.aero, lags, k_max, self.bmax) if rfa == "minimum-state" else None
+        self.ms = (fit_minimum_state_gaf(model.aero, lags, k_max, self.bmax)
+                   if rfa == "minimum-state" and model.gaf is None else None)
         self._system = system_matrices
         self.lags, self.k_max = lags, k_max
         self._cache: dict[float, tuple[NDArray, NDArray]] = {}
