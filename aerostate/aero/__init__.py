@@ -8,13 +8,13 @@ minimum-state fits of the generalised aerodynamic forces with their errors (:mod
 :mod:`.minimum_state`). The doublet-lattice method (:mod:`.boxes`, :mod:`.dlm`, through
 PanelAero) and imported tables leave as tabulated generalised forces ``Q(k)``
 (:class:`TabulatedAero`, :func:`tabulated`, :func:`load_tabulated`) with their matrix Roger
-fit (:func:`fit_tabulated`); docs/dlm.md.
+and minimum-state fits (:func:`fit_tabulated`, :func:`fit_tabulated_minimum_state`); docs/dlm.md.
 """
 
 from .dlm import DLM, dlm_gaf
 from .tables import TabulatedAero, load_tabulated, tabulated
-from .tabulated_rfa import TabulatedRoger, fit_tabulated
+from .tabulated_rfa import TabulatedRoger, fit_tabulated, fit_tabulated_minimum_state
 from .theodorsen import AeroMatrices, aero_matrices, theodorsen
 
 __all__ = ["AeroMatrices", "DLM", "TabulatedAero", "TabulatedRoger", "aero_matrices", "dlm_gaf", "fit_tabulated",
-           "load_tabulated", "tabulated", "theodorsen"]
+           "fit_tabulated_minimum_state", "load_tabulated", "tabulated", "theodorsen"]
