@@ -249,7 +249,7 @@ class AeroelasticModel:
 
     @property
     def aero_model(self) -> str:
-        """``"strip"`` or the source of the tabulated aerodynamics (``"dlm 8x24 Mach 0 ..."``)."""
+        """``"strip"`` or the source of the tabulated aerodynamics (``"dlm 12x36 Mach 0 ..."``)."""
         return "strip" if self.gaf is None else self.gaf.source
 
     def initial_vectors(self, count: int) -> NDArray[np.float64]:

@@ -82,7 +82,7 @@ class BoxMesh:
 
 def check_panels(panels: object, where: str = "dlm") -> tuple[int, int]:
     """Validate ``(chordwise, spanwise)`` box counts (each an integer >= 1)."""
-    allowed = "two integers >= 1, chordwise x spanwise boxes of the half wing (e.g. 8x24)"
+    allowed = "two integers >= 1, chordwise x spanwise boxes of the half wing (e.g. 12x36)"
     if isinstance(panels, str) or not hasattr(panels, "__len__") or len(panels) != 2:
         raise InvalidParameterError("panels", panels, allowed, where)
     try:

@@ -66,7 +66,7 @@ class DLM:
     >>> DLM(panels=(0, 10))
     Traceback (most recent call last):
     ...
-    aerostate.errors.InvalidParameterError: panels = (0, 10) is not allowed (dlm): two integers >= 1, chordwise x spanwise boxes of the half wing (e.g. 8x24)
+    aerostate.errors.InvalidParameterError: dlm: panels = (0, 10) is not allowed; two integers >= 1, chordwise x spanwise boxes of the half wing (e.g. 12x36)
     """
 
     panels: tuple[int, int] = DEFAULT_PANELS

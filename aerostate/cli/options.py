@@ -65,7 +65,7 @@ def number(flag: str, *, low: float | None = None, high: float | None = None, lo
 
 def panels(flag: str) -> Callable[[str], tuple[int, int]]:
     """A converter for ``NCxNS``: chordwise x spanwise doublet-lattice boxes of the half wing."""
-    allowed = "give NCxNS, two integers >= 1 (chordwise x spanwise boxes of the half wing), e.g. 8x24"
+    allowed = "give NCxNS, two integers >= 1 (chordwise x spanwise boxes of the half wing), e.g. 12x36"
 
     def convert(text: str) -> tuple[int, int]:
         m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)

@@ -40,9 +40,9 @@ def extrapolate(h: Sequence[float], values: Sequence[Sequence[float]]) -> tuple[
 
     Examples
     --------
-    >>> v, w, p = extrapolate([1.0, 0.5, 0.25], [(3.0, 1.0), (1.5, 0.5), (0.75, 0.25)])
+    >>> v, w, p = extrapolate([1.0, 0.5, 0.25], [(5.0, 3.0), (3.5, 2.5), (2.75, 2.25)])   # V = 2 + 3 h
     >>> round(v, 6), round(w, 6), round(p, 6)
-    (0.0, 0.0, 1.0)
+    (2.0, 2.0, 1.0)
     """
     h1, h2, h3 = (float(x) for x in h)
     (v1, w1), (v2, w2), (v3, w3) = ((float(a), float(b)) for a, b in values)
