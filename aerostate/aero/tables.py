@@ -53,24 +53,25 @@ class TabulatedAero:
     reference_semichord: float
     source: str = "tabulated"
     gust: NDArray[np.complex128] | None = None
-    _spline: CubicSpline = field(init=False, repr=False, compare=False)
-    _tail: tuple = field(init=False, repr=False, compare=False)
-    _gust_spline: CubicSpline | None = field(init=False, repr=False, compare=False)
+    _lazy: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_spline", CubicSpline(self.k, self.Q, axis=0) if self.k.size >= 2 else None)
-        top = slice(-4, None)
-        kk = self.k[top]
-        if kk.size >= 2:   # Re Q = A0 - k^2 A2, Im Q = k A1 on the last points (least squares)
-            G = np.column_stack([np.ones_like(kk), -kk**2])
-            coef = np.linalg.lstsq(G, self.Q[top].real.reshape(kk.size, -1), rcond=None)[0]
-            A2 = coef[1].reshape(self.Q.shape[1:])
-            A1 = (kk @ self.Q[top].imag.reshape(kk.size, -1) / (kk @ kk)).reshape(self.Q.shape[1:])
-        else:
-            A1 = A2 = np.zeros(self.Q.shape[1:])
-        object.__setattr__(self, "_tail", (A1, A2))
-        object.__setattr__(self, "_gust_spline", None if self.gust is None or self.k.size < 2
-                           else CubicSpline(self.k, self.gust, axis=0))
+    def _interpolants(self) -> dict:
+        """Splines in ``k`` and the high-``k`` continuation, built on first use (tables are often only projected)."""
+        lazy = self._lazy
+        if not lazy:
+            lazy["spline"] = CubicSpline(self.k, self.Q, axis=0) if self.k.size >= 2 else None
+            top = slice(-4, None)
+            kk = self.k[top]
+            if kk.size >= 2:   # Re Q = A0 - k^2 A2, Im Q = k A1 on the last points (least squares)
+                G = np.column_stack([np.ones_like(kk), -kk**2])
+                coef = np.linalg.lstsq(G, self.Q[top].real.reshape(kk.size, -1), rcond=None)[0]
+                A2 = coef[1].reshape(self.Q.shape[1:])
+                A1 = (kk @ self.Q[top].imag.reshape(kk.size, -1) / (kk @ kk)).reshape(self.Q.shape[1:])
+            else:
+                A1 = A2 = np.zeros(self.Q.shape[1:])
+            lazy["tail"] = (A1, A2)
+            lazy["gust"] = (None if self.gust is None or self.k.size < 2 else CubicSpline(self.k, self.gust, axis=0))
+        return lazy
 
     def gust_at(self, k: ArrayLike) -> NDArray[np.complex128]:
         """The gust column at reduced frequencies ``k`` (1-D) inside the table (held constant above it)."""
@@ -78,7 +79,8 @@ class TabulatedAero:
             raise InvalidParameterError("gust", None, "a table with a gust column (the doublet-lattice tables have "
                                         "one; an imported table needs an array 'gust' of shape (nk, n))", self.source)
         k = np.minimum(np.asarray(k, dtype=float), self.k[-1])
-        return self._gust_spline(k) if self._gust_spline is not None else np.broadcast_to(self.gust[0], k.shape + (self.size,))
+        spline = self._interpolants()["gust"]
+        return spline(k) if spline is not None else np.broadcast_to(self.gust[0], k.shape + (self.size,))
 
     @property
     def size(self) -> int:
@@ -95,12 +97,13 @@ class TabulatedAero:
         flat = k.ravel()
         out = np.empty((flat.size,) + self.Q.shape[1:], dtype=complex)
         inside = flat <= self.k[-1]
-        if self._spline is not None:
-            out[inside] = self._spline(np.maximum(flat[inside], self.k[0]))
+        lazy = self._interpolants()
+        if lazy["spline"] is not None:
+            out[inside] = lazy["spline"](np.maximum(flat[inside], self.k[0]))
         else:
             out[inside] = self.Q[0]
         if (~inside).any():
-            A1, A2 = self._tail
+            A1, A2 = lazy["tail"]
             kn = self.k[-1]
             ko = flat[~inside][:, None, None]
             out[~inside] = self.Q[-1][None] + 1j * (ko - kn) * A1[None] - (ko**2 - kn**2) * A2[None]
