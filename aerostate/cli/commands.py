@@ -88,7 +88,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
-            print("  " + rng.describe(result.mode_labels[rng.mode]))
+            print("  " + rng.statement(result.mode_labels[rng.mode]))
     sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_vg
@@ -208,11 +208,11 @@ def cmd_statespace(args: argparse.Namespace) -> int:
     data = {"A": sys_.A, "B": sys_.B, "C": sys_.C, "D": sys_.D,
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
-            "rate": args.rate, "coordinates": args.coordinates, "aero": sys_.aerostate["aero"]}
-    if "fit_error" in sys_.aerostate:
-        data.update(fit_error=sys_.aerostate["fit_error"], aero_states=sys_.aerostate["aero_states"])
-    if sys_.aerostate["T"] is not None:
-        data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
+            "rate": args.rate, "coordinates": args.coordinates, "aero": sys_.aerostate.aero}
+    if sys_.aerostate.fit_error is not None:
+        data.update(fit_error=sys_.aerostate.fit_error, aero_states=sys_.aerostate.aero_states)
+    if sys_.aerostate.T is not None:
+        data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
     if out.suffix.lower() == ".npz":
         np.savez(out, **data)
@@ -222,9 +222,10 @@ def cmd_statespace(args: argparse.Namespace) -> int:
         scipy.io.savemat(out, data)
     print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
           f"outputs {sys_.output_labels}) written to {out}")
-    if "fit_error" in sys_.aerostate:
-        print(f"aerodynamics {sys_.aerostate['aero']}: matrix Roger fit, {sys_.aerostate['aero_states']} aerodynamic "
-              f"states, fit error {100 * sys_.aerostate['fit_error']:.2g} % (gust {100 * sys_.aerostate['gust_fit_error']:.2g} %)")
+    if sys_.aerostate.fit_error is not None:
+        info = sys_.aerostate
+        print(f"aerodynamics {info.aero}: matrix {args.rfa} fit, {info.aero_states} aerodynamic states, fit error "
+              f"{100 * info.fit_error:.2g} % (gust {100 * info.gust_fit_error:.2g} %)")
     return EXIT_OK
 
 
@@ -255,7 +256,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status == 1 else EXIT_NO_ANSWER
+    return EXIT_ACCURACY if res.status == "step_too_large" else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:

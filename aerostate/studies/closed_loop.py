@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import choice, integer, interval, real, reals
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..envelope import frozen_limits, pk_flutter_table
 from ..workers import sdp_pool
@@ -129,6 +130,11 @@ class ClosedLoopConfig:
         return {"spans": self.spans, "modes": self.modes, "lags": self.lags, "points": self.points}
 
     def words(self) -> str:
+        """Deprecated name of :meth:`statement`."""
+        warn_deprecated("ClosedLoopConfig.words()", "ClosedLoopConfig.statement()")
+        return self.statement()
+
+    def statement(self) -> str:
         """The specification in words."""
         return spec_words(self.spans, self.decay, 0.0, self.amplification ** 2, 1.0, 0.0, self.ramp_time)
 
@@ -190,7 +196,7 @@ def _design_task(wing, cfg: dict) -> dict:
     tab = pk_flutter_table(family, np.linspace(c.spans[0], c.spans[1], 5), np.array([0.0]))
     vf = float(np.nanmin(tab)) if np.any(np.isfinite(tab)) else float("nan")
     if not np.isfinite(vf):
-        return {"rows": [{"flutter_speed": None, "design_speed": None, "status": "no flutter found",
+        return {"rows": [{"flutter_speed": None, "design_speed": None, "status": "no_flutter",
                           "gains_x": None}]}
     Vd = round(c.design_fraction * vf, 2)
     model = lpv(family, Vd, **c.lpv_options())

@@ -80,9 +80,9 @@ from numpy.typing import NDArray
 from scipy.integrate import cumulative_simpson, cumulative_trapezoid
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
-from ..structure.fe import mesh
-from ..structure.morphing import root_strain_rows, to_nodal
+from ..structure.morphing import StructuralCoefficients, mechanical_energy, sleeve_flux
 from .family import AeroFamily
 from .maneuver import Simulation
 
@@ -141,9 +141,9 @@ class EnergyBalance:
         relative to ``scale``: an estimate of how well the samples ``t`` resolve the
         power (the Simpson rule's own error is much smaller when this is small).
     status : str
-        ``"ok"`` (``relative_residual <= tolerance``), ``"residual above tolerance"``,
-        ``"under-resolved"`` (``quadrature_error > tolerance``: use a denser ``t_eval``)
-        or ``"simulation failed"``.
+        ``"ok"`` (``relative_residual <= tolerance``), ``"residual_above_tolerance"``,
+        ``"under_resolved"`` (``quadrature_error > tolerance``: use a denser ``t_eval``)
+        or ``"simulation_failed"``; :attr:`success` is ``status == "ok"``.
     tolerance : float
     """
 
@@ -169,23 +169,28 @@ class EnergyBalance:
     tolerance: float
 
     @property
-    def ok(self) -> bool:
+    def success(self) -> bool:
+        """Whether the balance holds to ``tolerance`` (status ``"ok"``)."""
         return self.status == "ok"
 
+    @property
+    def ok(self) -> bool:
+        """Deprecated spelling of :attr:`success`."""
+        warn_deprecated("EnergyBalance.ok", "EnergyBalance.success")
+        return self.success
 
-def structural_flux(mats: dict[str, NDArray], slopes: dict[str, NDArray], q: NDArray, qdot: NDArray,
+
+def structural_flux(mats: StructuralCoefficients, slopes: StructuralCoefficients, q: NDArray, qdot: NDArray,
                     rate: float, acceleration: float) -> tuple[float, NDArray, NDArray]:
     """Structural flux ``S``, structural force ``F_s`` and projected material velocity ``v`` at one instant.
 
     Parameters
     ----------
-    mats : dict
-        Structural matrices at the span (keys of :meth:`AeroFamily.structure`: mass,
-        damping_rate, stiffness, stiffness_rate2, stiffness_accel, coupling,
-        coupling_quadratic).
-    slopes : dict
-        Their derivatives with respect to the span (same keys; mass, stiffness, coupling
-        and coupling_quadratic are used).
+    mats : StructuralCoefficients
+        Structural matrices at the span (:meth:`AeroFamily.structure`).
+    slopes : StructuralCoefficients
+        Their derivatives with respect to the span (mass, stiffness, coupling and
+        coupling_quadratic are used).
     q, qdot : ndarray (n,)
     rate, acceleration : float
         ``dL/dt`` (m/s) and ``d2L/dt2`` (m/s^2).
@@ -201,9 +206,9 @@ def structural_flux(mats: dict[str, NDArray], slopes: dict[str, NDArray], q: NDA
         ``qd + r M^-1 H1 q``.
     """
     r, a = float(rate), float(acceleration)
-    M, H1, R2, Ks = mats["mass"], mats["coupling"], mats["coupling_quadratic"], mats["stiffness"]
-    dM, dH1, dR2, dKs = slopes["mass"], slopes["coupling"], slopes["coupling_quadratic"], slopes["stiffness"]
-    F_s = -r * mats["damping_rate"] @ qdot - (Ks + r * r * mats["stiffness_rate2"] + a * mats["stiffness_accel"]) @ q
+    M, H1, R2, Ks = mats.mass, mats.coupling, mats.coupling_quadratic, mats.stiffness
+    dM, dH1, dR2, dKs = slopes.mass, slopes.coupling, slopes.coupling_quadratic, slopes.stiffness
+    F_s = -r * mats.damping_rate @ qdot - mats.stiffness_at(r, a) @ q
     v = qdot + r * np.linalg.solve(M, H1 @ q)
     H1q = H1 @ q
     # dE/dt at fixed qdd (the qdd terms are (M qdd)' v), every term written for non-symmetric matrices
@@ -289,7 +294,7 @@ def aero_force(fam: AeroFamily, tf: TheodorsenFit, speed: float, density: float,
         eta = y[2 * n + n_aero + g * nl: 2 * n + n_aero + (g + 1) * nl]
         Q0 = Q0 + rho * V * gv * (asum * gust - a @ eta)
     Qt = torque * ld["torque"]
-    qdd = np.linalg.solve(mats["mass"] + rho * ae.noncirc_mass, F_s + Qt + Q0)
+    qdd = np.linalg.solve(mats.mass + rho * ae.noncirc_mass, F_s + Qt + Q0)
     return Q0 - rho * ae.noncirc_mass @ qdd, qdd, F_s, v, S
 
 
@@ -301,16 +306,8 @@ def physical_sleeve_flux(fam: AeroFamily, sim: Simulation) -> NDArray:
     reduced basis this is a truncation check of :func:`structural_flux`, not an identity.
     """
     n = fam.size
-    out = np.empty(sim.t.size)
-    for i in range(sim.t.size):
-        wing = fam.family(float(sim.span[i]))
-        msh = mesh(wing)
-        dof = to_nodal(msh, fam.basis.slope_reference) * (fam.basis.vectors @ sim.states[:n, i])
-        ch, ca = root_strain_rows(msh)
-        root = wing.sections[0]
-        r = sim.rate[i]
-        out[i] = -0.5 * r * (root.EI * (ch @ dof) ** 2 + (root.GJ - root.pitch_inertia * r * r) * (ca @ dof) ** 2)
-    return out
+    return np.array([sleeve_flux(fam.family(float(sim.span[i])), fam.basis.vectors @ sim.states[:n, i], sim.rate[i],
+                                 fam.basis.slope_reference) for i in range(sim.t.size)])
 
 
 def _cumulative(t: NDArray, f: NDArray) -> tuple[NDArray, NDArray]:
@@ -361,36 +358,10 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
         Non-positive speed or density, a lag count that does not match the simulation's
         states, or fewer than 3 samples.
     """
-    if not (np.isfinite(speed) and speed > 0):
-        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "energy_balance")
-    if not (np.isfinite(density) and density > 0):
-        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)",
-                                    "energy_balance")
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise InvalidParameterError("tolerance", tolerance, "it must be a finite number > 0", "energy_balance")
-    if sim.t.size < 3:
-        raise InvalidParameterError("sim", sim.t.size, "the simulation needs at least 3 samples (use a dense "
-                                    "t_eval)", "energy_balance")
+    _check_balance(sim, speed, density, tolerance)
     tf = fit_theodorsen(lags, k_max)
-    n, _, _ = _lag_layout(fam, sim, tf)
-    poly = fam.system(speed, density, theodorsen_fit=tf)   # the simulation's own A(L): for the defect only
-    nt = sim.t.size
-    S, P, Pt, E, D, Pax = (np.empty(nt) for _ in range(6))
-    for i in range(nt):
-        t, L, r, a = float(sim.t[i]), float(sim.span[i]), float(sim.rate[i]), float(sim.acceleration[i])
-        y = sim.states[:, i]
-        w = float(gust(t)) if gust is not None else 0.0
-        u = float(torque(t)) if torque is not None else 0.0
-        Q, qdd, _, v, S[i] = aero_force(fam, tf, speed, density, L, r, a, y, w, u)
-        mats = fam.structure(L)
-        P[i] = Q @ v
-        Pax[i] = -a * ((mats["stiffness_accel"] - mats["coupling"]) @ y[:n]) @ v   # Kg1 = Ka - H1
-        Pt[i] = u * (fam.loads(L)["torque"] @ v)
-        ydot = poly.A(L, r, a) @ y + poly.B(L) @ np.array([w, u])
-        D[i] = (mats["mass"] @ (ydot[n:2 * n] - qdd)) @ v
-        q, qd = y[:n], y[n:2 * n]
-        E[i] = (0.5 * qd @ mats["mass"] @ qd + r * qd @ mats["coupling"] @ q
-                + 0.5 * r * r * q @ mats["coupling_quadratic"] @ q + 0.5 * q @ mats["stiffness"] @ q)
+    _lag_layout(fam, sim, tf)
+    S, P, Pt, E, D, Pax = _powers(fam, sim, tf, speed, density, gust, torque)
     t = sim.t
     IS, _ = _cumulative(t, S)
     IP, _ = _cumulative(t, P)
@@ -403,15 +374,55 @@ def energy_balance(fam: AeroFamily, sim: Simulation, speed: float, density: floa
     integ = residual - ID
     rel = float(np.abs(residual).max() / scale)
     quad = float(np.abs(simpson - trap).max() / scale)
-    if not sim.success:
-        status = "simulation failed"
-    elif rel <= tolerance:
-        status = "ok"
-    elif quad > tolerance:
-        status = "under-resolved"
-    else:
-        status = "residual above tolerance"
     phys = physical_sleeve_flux(fam, sim) if physical else None
     return EnergyBalance(t, E, S, P, Pt, Pax, phys, IS, IP, IT, residual, ID, integ, scale, rel,
-                         float(np.abs(ID).max() / scale), float(np.abs(integ).max() / scale), quad, status,
-                         float(tolerance))
+                         float(np.abs(ID).max() / scale), float(np.abs(integ).max() / scale), quad,
+                         _balance_status(sim, rel, quad, tolerance), float(tolerance))
+
+
+def _check_balance(sim: Simulation, speed: float, density: float, tolerance: float) -> None:
+    """The inputs of :func:`energy_balance` (one message naming the field)."""
+    if not (np.isfinite(speed) and speed > 0):
+        raise InvalidParameterError("speed", speed, "it must be a finite airspeed > 0 (m/s)", "energy_balance")
+    if not (np.isfinite(density) and density > 0):
+        raise InvalidParameterError("density", density, "it must be a finite density > 0 (kg/m^3)",
+                                    "energy_balance")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise InvalidParameterError("tolerance", tolerance, "it must be a finite number > 0", "energy_balance")
+    if sim.t.size < 3:
+        raise InvalidParameterError("sim", sim.t.size, "the simulation needs at least 3 samples (use a dense "
+                                    "t_eval)", "energy_balance")
+
+
+def _powers(fam: AeroFamily, sim: Simulation, tf: TheodorsenFit, speed: float, density: float,
+            gust: Callable[[float], float] | None, torque: Callable[[float], float] | None) -> tuple[NDArray, ...]:
+    """At every sample: sleeve flux, aerodynamic, torque power, energy, the defect power, the axial power."""
+    n = fam.size
+    poly = fam.system(speed, density, theodorsen_fit=tf)   # the simulation's own A(L): for the defect only
+    nt = sim.t.size
+    S, P, Pt, E, D, Pax = (np.empty(nt) for _ in range(6))
+    for i in range(nt):
+        t, L, r, a = float(sim.t[i]), float(sim.span[i]), float(sim.rate[i]), float(sim.acceleration[i])
+        y = sim.states[:, i]
+        w = float(gust(t)) if gust is not None else 0.0
+        u = float(torque(t)) if torque is not None else 0.0
+        Q, qdd, _, v, S[i] = aero_force(fam, tf, speed, density, L, r, a, y, w, u)
+        mats = fam.structure(L)
+        P[i] = Q @ v
+        Pax[i] = -a * ((mats.stiffness_accel - mats.coupling) @ y[:n]) @ v   # Kg1 = Ka - H1
+        Pt[i] = u * (fam.loads(L)["torque"] @ v)
+        ydot = poly.A(L, r, a) @ y + poly.B(L) @ np.array([w, u])
+        D[i] = (mats.mass @ (ydot[n:2 * n] - qdd)) @ v
+        E[i] = mechanical_energy(mats, y[:n], y[n:2 * n], r)
+    return S, P, Pt, E, D, Pax
+
+
+def _balance_status(sim: Simulation, relative_residual: float, quadrature_error: float, tolerance: float) -> str:
+    """The status word of :class:`EnergyBalance`."""
+    if not sim.success:
+        return "simulation_failed"
+    if relative_residual <= tolerance:
+        return "ok"
+    if quadrature_error > tolerance:
+        return "under_resolved"
+    return "residual_above_tolerance"

@@ -25,16 +25,17 @@ from scipy.interpolate import CubicSpline, PPoly
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, TheodorsenFit, fit_theodorsen
 from ..aero.tables import TabulatedAero
 from ..aero.theodorsen import AeroMatrices
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.signals import load_vectors
 from ..lti.system import rate_polynomial, system_matrices
 from ..model import DEFAULT_MODES
+from ..structure.morphing import COEFFICIENT_FIELDS, StructuralCoefficients
 from ..wing import Wing
 
 __all__ = ["AERO_TERMS", "AeroFamily", "SystemSplines", "aero_family"]
 
-_STRUCT = ("mass", "damping_rate", "stiffness", "stiffness_rate2", "stiffness_accel", "coupling", "coupling_quadratic")
 _AERO = ("noncirc_mass", "noncirc_damping", "circ_damping", "circ_stiffness", "rate_noncirc", "rate_circ",
          "rate_mass", "rate2_mass", "lag_convection")
 
@@ -88,17 +89,18 @@ class AeroFamily:
             raise InvalidParameterError("span", span, f"it must lie in the precomputed range [{lo}, {hi}] m",
                                         "AeroFamily")
 
-    def structure(self, span: float, derivative: int = 0) -> dict[str, NDArray]:
+    def structure(self, span: float, derivative: int = 0) -> StructuralCoefficients:
         """Interpolated structural matrices only, or their ``derivative``-th span derivative (per metre^k).
 
-        Keys: ``mass``, ``damping_rate``, ``stiffness``, ``stiffness_rate2``, ``stiffness_accel``,
-        ``coupling``, ``coupling_quadratic`` (the fields of :class:`aerostate.model.RateMatrices`).
+        Attributes ``mass``, ``damping_rate``, ``stiffness``, ``stiffness_rate2``, ``stiffness_accel``,
+        ``coupling``, ``coupling_quadratic`` (:class:`~aerostate.structure.morphing.StructuralCoefficients`;
+        the ``["mass"]`` lookup of the dict it used to be works for one release, with a DeprecationWarning).
         """
         self._check(span)
         if derivative not in (0, 1, 2):
             raise InvalidParameterError("derivative", derivative, "choose 0, 1 or 2 (cubic splines)",
                                         "AeroFamily.structure")
-        return dict(zip(_STRUCT, self._struct(span, derivative)))
+        return StructuralCoefficients.from_stack(self._struct(span, derivative))
 
     def system(self, speed: float, density: float, theodorsen_fit: TheodorsenFit | None = None,
                lags: int = DEFAULT_LAGS, k_max: float = DEFAULT_K_MAX) -> "SystemSplines":
@@ -150,13 +152,11 @@ class AeroFamily:
         if self._tables is not None:   # tabulated aerodynamics: Q(k) splined in span (docs/dlm.md section 7)
             k, b_ref, Q, gust, source = self._tables
             gaf = TabulatedAero(k=k, Q=Q(span), reference_semichord=b_ref, source=source, gust=gust(span))
-        return SimpleNamespace(mass=s["mass"], damping=rate * s["damping_rate"],
-                               stiffness=s["stiffness"] + rate**2 * s["stiffness_rate2"]
-                               + acceleration * s["stiffness_accel"], aero=aero, rate=rate,
-                               acceleration=acceleration, size=self.size, gaf=gaf)
+        return SimpleNamespace(mass=s.mass, damping=s.damping(rate), stiffness=s.stiffness_at(rate, acceleration),
+                               aero=aero, rate=rate, acceleration=acceleration, size=self.size, gaf=gaf)
 
     def structure_stack(self, spans: NDArray, derivative: int = 0) -> NDArray[np.float64]:
-        """The structural matrices at many spans at once, ``(nt, 7, n, n)`` in the order of :meth:`structure`'s keys."""
+        """The structural matrices at many spans at once, ``(nt, 7, n, n)`` in the order of ``COEFFICIENT_FIELDS``."""
         spans = np.asarray(spans, dtype=float)
         if spans.size:
             self._check(float(spans.min()))
@@ -219,7 +219,7 @@ def aero_family(family: Callable[[float], Wing], spans: tuple[float, float], mod
             tq.append(m.gaf.Q)
             tg.append(m.gaf.gust)
         rm = m.rate_matrices
-        st.append(np.stack([getattr(rm, k) for k in _STRUCT]))
+        st.append(np.stack([getattr(rm, k) for k in COEFFICIENT_FIELDS]))
         ae.append([getattr(m.aero, k) for k in _AERO])
         ld = load_vectors(m)
         names = tuple(ld["rows"])
@@ -242,7 +242,8 @@ class SystemSplines:
     """First-order matrices of an :class:`AeroFamily` at one airspeed, as splines over span.
 
     ``A(span, rate, acceleration)`` and ``B(span)`` in the coordinates of
-    :func:`aerostate.lti.system_matrices` on the family's basis (states ``states``).
+    :func:`aerostate.lti.system_matrices` on the family's basis (states ``states``); ``source`` is the
+    :class:`AeroFamily` they come from.
     """
 
     coefficients: PPoly = field(repr=False)
@@ -250,8 +251,14 @@ class SystemSplines:
     states: tuple[str, ...]
     speed: float
     density: float
-    family: AeroFamily = field(repr=False)
+    source: AeroFamily = field(repr=False)
     _fixed: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def family(self) -> AeroFamily:
+        """Deprecated name of :attr:`source` (``family`` is a callable ``span -> Wing`` everywhere else)."""
+        warn_deprecated("SystemSplines.family", "SystemSplines.source")
+        return self.source
 
     @property
     def size(self) -> int:
@@ -315,7 +322,7 @@ class SystemSplines:
         c = self.coefficients.c[(Ellipsis, *ix)]
         A = PPoly.construct_fast(np.ascontiguousarray(c), self.coefficients.x)
         B = PPoly.construct_fast(np.ascontiguousarray(self.inputs.c[..., keep, :]), self.inputs.x)
-        return SystemSplines(A, B, tuple(self.states[i] for i in keep), self.speed, self.density, self.family), keep
+        return SystemSplines(A, B, tuple(self.states[i] for i in keep), self.speed, self.density, self.source), keep
 
     def span_derivative(self, span: float) -> NDArray[np.float64]:
         """``d/dL (A0, A1, A2, Aa)`` at ``span`` (4, N, N): the derivative of the splines."""
