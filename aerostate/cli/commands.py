@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..model import build_model
 from ..wing import asapp
-from .options import clean, json_default, wing_from_args
+from .options import aero_from_args, clean, json_default, wing_from_args
 
 __all__ = ["EXIT_ACCURACY", "EXIT_NO_ANSWER", "EXIT_OK", "cmd_flutter", "cmd_modes", "cmd_rate_limits", "cmd_report",
            "cmd_simulate", "cmd_statespace", "cmd_study"]
@@ -51,7 +51,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
     from ..stability import PKOptions, divergence, flutter
 
     wing = wing_from_args(args)
-    model = build_model(wing, modes=args.modes)
+    aero = aero_from_args(args)
+    model = build_model(wing, modes=args.modes, aero=aero)
     flutter_mode = None
     if args.rate:
         # follow the mode that flutters at rate 0 (docs/model.md section 5)
@@ -64,13 +65,13 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
     result = flutter(model, wing.density, max_speed=args.max_speed, flutter_mode=flutter_mode, method=args.method,
                      **plot_opts)
-    full = build_model(wing, modes=None) if args.modes is not None else model
+    full = build_model(wing, modes=None, aero=aero) if args.modes is not None else model
     div = divergence(full, wing.density)
     if args.json:
         out = result.to_dict()
         out.update({
             "wing": wing.name, "span": wing.span, "elements": wing.total_elements, "modes": args.modes,
-            "rate": args.rate, "frozen_time": True,
+            "rate": args.rate, "frozen_time": True, "aero": model.aero_model,
             "divergence_speed": div.divergence_speed, "divergence_status": div.status,
             "divergence_note": "static divergence of the frozen span (rate independent: computed at rate 0)",
         })
@@ -82,7 +83,8 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(json.dumps({k: clean(v) for k, v in out.items()}, default=json_default))
     else:
         print(f"wing {wing.name}: span {wing.span:g} m, {wing.total_elements} elements, density {wing.density:g} kg/m^3"
-              + (f", frozen-time morphing rate {args.rate:g} m/s" if args.rate else ""))
+              + (f", frozen-time morphing rate {args.rate:g} m/s" if args.rate else "")
+              + ("" if aero == "strip" else f", aerodynamics {model.aero_model}"))
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
@@ -129,6 +131,14 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     kwargs: dict[str, Any] = {k: getattr(args, k) for k in ("spans", "rates", "outboard_ea", "spring_gj", "modes")
                               if getattr(args, k) is not None}
+    aero = aero_from_args(args)
+    if args.aero not in ("strip", "dlm"):
+        raise InvalidParameterError("--aero", args.aero, "strip or dlm (an imported table holds one span's modes, "
+                                    "a study needs every span's)")
+    if aero != "strip":
+        if args.time_domain:
+            raise InvalidParameterError("--time-domain", True, "it runs with strip theory only (not --aero dlm)")
+        kwargs.update(aero="dlm", panels=aero.panels, mach=aero.mach)
     cfg = StudyConfig(**kwargs)                                # validated before anything runs
     td_cfg = None
     if args.time_domain:
@@ -192,12 +202,15 @@ def cmd_statespace(args: argparse.Namespace) -> int:
     from ..lti.system import statespace
 
     wing = wing_from_args(args)
+    aero = aero_from_args(args)
     sys_ = statespace(wing, args.speed, density=wing.density, rate=args.rate, modes=args.modes, lags=args.lags,
-                      rfa=args.rfa, coordinates=args.coordinates)
+                      rfa=args.rfa, coordinates=args.coordinates, aero=aero, focus=args.focus)
     data = {"A": sys_.A, "B": sys_.B, "C": sys_.C, "D": sys_.D,
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
-            "rate": args.rate, "coordinates": args.coordinates}
+            "rate": args.rate, "coordinates": args.coordinates, "aero": sys_.aerostate.aero}
+    if sys_.aerostate.fit_error is not None:
+        data.update(fit_error=sys_.aerostate.fit_error, aero_states=sys_.aerostate.aero_states)
     if sys_.aerostate.T is not None:
         data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
@@ -209,6 +222,10 @@ def cmd_statespace(args: argparse.Namespace) -> int:
         scipy.io.savemat(out, data)
     print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
           f"outputs {sys_.output_labels}) written to {out}")
+    if sys_.aerostate.fit_error is not None:
+        info = sys_.aerostate
+        print(f"aerodynamics {info.aero}: matrix {args.rfa} fit, {info.aero_states} aerodynamic states, fit error "
+              f"{100 * info.fit_error:.2g} % (gust {100 * info.gust_fit_error:.2g} %)")
     return EXIT_OK
 
 
@@ -220,7 +237,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     fam, _, _ = _family(args)
     sched = ramp(args.start, args.end, args.rate, smoothing=args.smoothing)
-    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end)
+    aero = aero_from_args(args)
+    if args.aero not in ("strip", "dlm"):
+        raise InvalidParameterError("--aero", args.aero, "strip or dlm (an imported table holds one span's modes, "
+                                    "a maneuver needs every span's)")
+    res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end, aero=aero)
     cols = ["t", "span", "rate", *res.outputs, "energy", "action"]
     with open(args.out, "w", newline="") as fh:
         w = csv.writer(fh)

@@ -12,7 +12,7 @@ from ..wing import PRESETS
 from .commands import cmd_flutter, cmd_modes, cmd_rate_limits, cmd_report, cmd_simulate, cmd_statespace, cmd_study
 from ..timedomain.adiabatic import NORMS
 from ..timedomain.family import AERO_TERMS
-from .options import (choices, count, number, numbers, numbers_or_none, output_dir, output_file, rate_range,
+from .options import (aero_choice, choices, count, mach, number, numbers, numbers_or_none, output_dir, output_file, panels, rate_range,
                       scheduler, span_pair, speed_list)
 
 __all__ = ["Parser", "build_parser"]
@@ -76,6 +76,16 @@ def _family_args(sp: argparse.ArgumentParser) -> None:
                     help="ASAPP spring GJ fraction, default 1")
 
 
+def _aero_args(sp: argparse.ArgumentParser) -> None:
+    """--aero, --panels, --mach (docs/dlm.md)."""
+    sp.add_argument("--aero", type=aero_choice("--aero"), default="strip", metavar="{strip,dlm,FILE.npz}",
+                    help="aerodynamics: Theodorsen strip theory, the doublet-lattice method, or a table of k and "
+                    "Q[k, i, j] on the modes (.npz or .mat, computed elsewhere); default strip")
+    sp.add_argument("--panels", type=panels("--panels"), metavar="NCxNS",
+                    help="--aero dlm: chordwise x spanwise boxes of the half wing, default 12x36")
+    sp.add_argument("--mach", type=mach("--mach"), help="--aero dlm: Mach number in [0, 1), default 0")
+
+
 def _add_flutter(sub) -> None:
     """The ``flutter`` subcommand."""
     f = sub.add_parser("flutter", help="p-k flutter and divergence (frozen-time with --rate)")
@@ -95,6 +105,7 @@ def _add_flutter(sub) -> None:
     f.add_argument("--json", action="store_true", help="print one JSON object")
     f.add_argument("--plot", type=output_file("--plot", FIGURES), metavar="FILE.png",
                    help="write V-g / V-f diagrams (.png, .pdf or .svg)")
+    _aero_args(f)
     f.set_defaults(func=cmd_flutter)
 
 
@@ -125,6 +136,10 @@ def _add_statespace(sub) -> None:
                     help="modal: q, qdot and raw lag states; energy: the LPV model's well-scaled z with x = T z (the "
                     "file then also holds T); default modal")
     ss.add_argument("--out", type=output_file("--out", (".npz", ".mat")), required=True, help="FILE.npz or FILE.mat")
+    _aero_args(ss)
+    ss.add_argument("--focus", type=number("--focus", low=0.0, low_open=True),
+                    help="--aero dlm or a table: reduced frequency (omega b / V) near which the fit is weighted, "
+                    "e.g. the flutter point's; default uniform weights")
     ss.set_defaults(func=cmd_statespace)
 
 
@@ -147,6 +162,7 @@ def _add_simulate(sub) -> None:
                     help="Magnus step (s), default 5e-4")
     sm.add_argument("--out", type=output_file("--out", (".csv",)), required=True, help="time histories, FILE.csv")
     sm.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of span, tip twist and action")
+    _aero_args(sm)
     sm.set_defaults(func=cmd_simulate)
 
 
@@ -168,6 +184,7 @@ def _add_study(sub) -> None:
     st.add_argument("--scheduler", type=scheduler("--scheduler"), metavar="ADDRESS",
                     help="dask.distributed scheduler address [tcp://]HOST:PORT")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    _aero_args(st)
     st.add_argument("--time-domain", action="store_true",
                     help="also the time-domain boundaries (local windows and whole maneuvers, simulated) beside the "
                     "frozen-time curves: time_domain.csv, time_domain_span_*.png, time_domain.md; spans default "

@@ -155,6 +155,9 @@ class LPVModel:
     basis : ModalBasis
     rfa : str
     lags : int
+    aero : str or object
+        The aerodynamics (``"strip"``, or those of :func:`aerostate.model.build_model`'s ``aero``:
+        docs/dlm.md section 7).
     """
 
     grid: NDArray[np.float64]
@@ -173,6 +176,7 @@ class LPVModel:
     basis: ModalBasis = field(repr=False)
     rfa: str = "roger"
     lags: int = DEFAULT_LPV_LAGS
+    aero: Any = field(default="strip", repr=False)
 
     @property
     def spans(self) -> NDArray[np.float64]:

@@ -46,6 +46,13 @@ class SystemInfo(LegacyMapping):
         ``"modal"`` or ``"energy"``.
     T : ndarray or None
         ``x_modal = T z`` for energy coordinates, None for modal ones.
+    aero : str
+        ``"strip"`` or the source of tabulated aerodynamics (docs/dlm.md).
+    aero_states, fit_error, fit_entry_errors, fit_rms_error, gust_fit_error, fit_focus, fit_status
+        Of tabulated aerodynamics only (None otherwise): the aerodynamic states (motion and
+        gust), the fit's largest relative error over ``k`` (per entry: ``fit_entry_errors``,
+        Roger; RMS: ``fit_rms_error``, minimum-state), the gust column's, the reduced frequency
+        the fit was weighted at and the minimum-state fit's status.
     """
 
     wing: str
@@ -58,6 +65,14 @@ class SystemInfo(LegacyMapping):
     modes: int
     coordinates: str
     T: NDArray[np.float64] | None
+    aero: str = "strip"
+    aero_states: int | None = None
+    fit_error: float | None = None
+    fit_entry_errors: NDArray[np.float64] | None = None
+    fit_rms_error: float | None = None
+    gust_fit_error: float | None = None
+    fit_focus: float | None = None
+    fit_status: str | None = None
 
 
 @functools.cache

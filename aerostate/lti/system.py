@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
+from ..aero.tabulated_rfa import TabulatedRoger, fit_tabulated, fit_tabulated_minimum_state
 from ..checks import choice, integer, real
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
@@ -40,6 +41,7 @@ from .basis import ModalBasis, modal_basis, model_on_basis
 from .coordinates import energy_transform
 from .described import SystemInfo, described
 from .signals import load_vectors
+from .tabulated_system import tabulated_minimum_state_terms, tabulated_terms
 
 __all__ = ["SystemMatrices", "rate_polynomial", "statespace", "system_matrices", "system_name"]
 
@@ -63,7 +65,8 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
                     lags: int | None = None, k_max: float = DEFAULT_K_MAX,
                     theodorsen_fit: TheodorsenFit | None = None, minimum_state=None,
                     loads: dict | None = None, convected_lags: bool = False,
-                    eulerian_apparent_mass: bool = False) -> SystemMatrices:
+                    eulerian_apparent_mass: bool = False, tabulated_fit: TabulatedRoger | None = None,
+                    focus: float | None = None) -> SystemMatrices:
     """First-order matrices of the frozen-time model at one airspeed (see module docstring).
 
     ``model`` needs ``mass, damping, stiffness, aero, rate, size`` (an AeroelasticModel or
@@ -78,6 +81,10 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
       filtered Eulerian downwash (Roger only);
     - ``eulerian_apparent_mass``: the apparent mass acts on the full Eulerian acceleration,
       adding ``-rho (2 r M_E1 qdot + (a M_E1 + r^2 M_E2) q)``.
+
+    A model with tabulated aerodynamics (``model.gaf``: doublet lattice or imported) uses
+    their Roger fit instead (``tabulated_fit``, else fitted here with ``lags`` roots, weighted
+    near the reduced frequency ``focus``; :mod:`aerostate.lti.tabulated_system`).
     """
     V = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
     rho = real(density, "density", "statespace", low=0.0, low_open=True, unit="kg/m^3")
@@ -91,6 +98,22 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
         lags = DEFAULT_LAGS if rfa == "roger" else DEFAULT_MS_STATES
     n = model.size
     ae = model.aero
+    if getattr(model, "gaf", None) is not None:
+        if convected_lags or eulerian_apparent_mass:
+            raise InvalidParameterError("convected_lags", True, "tabulated (doublet-lattice or imported) "
+                                        "aerodynamics have no convected lags or Eulerian apparent mass", "statespace")
+        kt = min(k_max, model.gaf.k_max)
+        if rfa == "minimum-state":
+            fit = tabulated_fit or fit_tabulated_minimum_state(model.gaf, lags, kt, focus=focus)
+            gfit = fit_tabulated(model.gaf, DEFAULT_LAGS, kt, focus=focus)
+            aero, gust = tabulated_minimum_state_terms(model, fit, gfit, V, rho)
+        else:
+            if theodorsen_fit is not None and tabulated_fit is None:   # the caller's lag count (e.g. the LPV model's)
+                lags = int(theodorsen_fit.lags.size)
+            fit = tabulated_fit or fit_tabulated(model.gaf, lags, kt, focus=focus)
+            aero, gust = tabulated_terms(model, fit, V, rho)
+        loads = loads if loads is not None else load_vectors(model)
+        return _assemble(model, loads, model.mass, model.damping, model.stiffness, aero, gust)
     tf = theodorsen_fit or fit_theodorsen(lags if rfa == "roger" else DEFAULT_LAGS, k_max)
     loads = loads if loads is not None else load_vectors(model)
     # structural and non-circulatory terms: (M + rho M_nc) qdd + C_eff qd + K_eff q = circulatory + lag forces
@@ -107,6 +130,12 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
     else:
         aero = _minimum_state(ae, minimum_state, lags, k_max, V, rho, model.rate)
     gust = _gust(ae, tf, loads, V, rho, n)
+    return _assemble(model, loads, Ma, Ceff, Keff, aero, gust)
+
+
+def _assemble(model, loads: dict, Ma, Ceff, Keff, aero: dict, gust: dict) -> SystemMatrices:
+    """First-order matrices from the second-order ones and the aerodynamic and gust lag terms."""
+    n = model.size
     Ma, Ceff, Keff = Ma + aero["M"], Ceff + aero["C"], Keff + aero["K"]
     n_aero, n_gust = aero["X_self"].shape[0], gust["E_self"].shape[0]
     Mi = np.linalg.inv(Ma)
@@ -230,7 +259,8 @@ def rate_polynomial(system_at) -> tuple[NDArray[np.float64], SystemMatrices]:
 
 def statespace(wing: Wing, speed: float, density: float | None = None, rate: float = 0.0, modes: int = DEFAULT_MODES,
                lags: int | None = None, rfa: str = "roger", basis: ModalBasis | None = None,
-               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX, coordinates: str = "modal"):
+               acceleration: float = 0.0, k_max: float = DEFAULT_K_MAX, coordinates: str = "modal",
+               aero: object = "strip", focus: float | None = None):
     """Frozen-time LTI model of a wing at one airspeed as a ``control.StateSpace``.
 
     Parameters
@@ -259,6 +289,15 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         (``z_q = R_K q``, ``z_qdot = R_M qdot``, lags scaled by their pole; states ``z_*``), the
         LPV model's coordinates, with entries of the size of the eigenvalues: use them for
         balancing, model reduction and LMI work.
+    aero : {"strip", "dlm"} or DLM or TabulatedAero
+        Aerodynamics (default strip theory; see :func:`aerostate.model.build_model`). Tabulated
+        ones (doublet lattice, imported) enter through a matrix Roger fit (or, with
+        ``rfa="minimum-state"``, Karpel's fit with ``lags`` states) with ``lags`` roots
+        (``n`` aerodynamic states per root, plus one gust state per root), docs/dlm.md section 5;
+        the fit errors are in ``sys.aerostate``.
+    focus : float, optional
+        Reduced frequency ``omega b_ref / V`` near which the tabulated fit is weighted
+        (e.g. the flutter point's); default uniform weights.
 
     Returns
     -------
@@ -300,18 +339,32 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
         modes = integer(modes, "modes", "statespace", low=1)  # the wing's own modes: assemble once for basis and model
         rm = rate_matrices(wing, slope_reference=wing.sections[0].length if wing.morphing else None)
         basis = modal_basis(wing, modes, matrices=rm)
-        model = model_on_basis(wing, basis, rate, acceleration, matrices=rm)
+        model = model_on_basis(wing, basis, rate, acceleration, matrices=rm, aero=aero)
     else:
-        model = model_on_basis(wing, basis, rate, acceleration)
-    sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max)
+        model = model_on_basis(wing, basis, rate, acceleration, aero=aero)
+    fit = None
+    if model.gaf is not None:
+        kt = min(k_max, model.gaf.k_max)
+        fit = (fit_tabulated(model.gaf, lags or DEFAULT_LAGS, kt, focus=focus) if rfa == "roger" else
+               fit_tabulated_minimum_state(model.gaf, lags or DEFAULT_MS_STATES, kt, focus=focus))
+    sm = system_matrices(model, speed, rho, rfa=rfa, lags=lags, k_max=k_max, tabulated_fit=fit)
     A, B, C, states, T = sm.A, sm.B, sm.C, list(sm.states), None
     if coordinates == "energy":
         n_gust = sum(1 for x in sm.states if x.startswith("gust_lag"))
         T = energy_transform(sm.A, model.stiffness, model.mass, n_gust)
         A, B, C = np.linalg.solve(T, sm.A @ T), np.linalg.solve(T, sm.B), sm.C @ T
         states = [f"z_{x}" for x in sm.states]
+    extra = {}
+    if fit is not None and rfa == "roger":
+        extra = {"aero_states": fit.aero_states + fit.lags.size, "fit_error": fit.error,
+                 "fit_entry_errors": fit.entry_errors, "gust_fit_error": fit.gust_error, "fit_focus": focus}
+    elif fit is not None:
+        gfit = fit_tabulated(model.gaf, DEFAULT_LAGS, min(k_max, model.gaf.k_max), focus=focus)
+        extra = {"aero_states": fit.n_states + gfit.lags.size, "fit_error": fit.max_errors[0],
+                 "fit_rms_error": fit.errors[0], "gust_fit_error": gfit.gust_error, "fit_focus": focus,
+                 "fit_status": fit.status}
     info = SystemInfo(wing=wing.name, speed=speed, density=rho, rate=rate, acceleration=acceleration, rfa=rfa,
-                      lags=lags, modes=basis.size, coordinates=coordinates, T=T)
+                      lags=lags, modes=basis.size, coordinates=coordinates, T=T, aero=model.aero_model, **extra)
     return described(A, B, C, sm.D, info, inputs=list(sm.inputs), outputs=list(sm.outputs), states=states,
                      name=system_name(wing))
 
