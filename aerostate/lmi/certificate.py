@@ -262,13 +262,21 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         check = _Verifier(model, g, rates, acceleration, decay, dense_spans, dense_rates)
         accept = None
         if early and gamma is not None and solver == "structured":
-            def accept(P: NDArray, check=check) -> bool:
+            def accept(P: NDArray, check=check) -> bool:   # the dense sample only: the proof follows the solve
                 ev = np.linalg.eigvalsh(P)
-                return bool(ev[:, 0].min() > 0 and ev[:, -1].max() <= gamma * ev[:, 0].min() and check(P)[0] < 0)
+                return bool(ev[:, 0].min() > 0 and ev[:, -1].max() <= gamma * ev[:, 0].min()
+                            and check.dense(P)[0] < 0)
         cert = solve_grid(model, rates, g, decay, gamma, acceleration, margin, solver=solver, accept=accept,
                           stop_above=-margin if accept is not None else None)
         if cert.status == "feasible":
             worst, bad = check(cert.P)
+            if worst >= 0 and cert.solver.get("early") and cert.solver.get("status") == "stopped":
+                # the early iterate passed the sample but not the proof: the optimum on this grid has
+                # the largest margin, so solve it fully before refining the grid
+                full = solve_grid(model, rates, g, decay, gamma, acceleration, margin, solver=solver)
+                if full.status == "feasible":
+                    cert = _with(full, solver={**full.solver, "early_not_proven": True})
+                    worst, bad = check(cert.P)
             ev = np.linalg.eigvalsh(cert.P)  # lambda_max is convex, lambda_min concave: extremes at nodes
             cert = _with(cert, worst_margin=worst, gamma_proven=float(ev[:, -1].max() / ev[:, 0].min()),
                          proof=check.proof_status, decay_proven=decay if worst < 0 else np.nan)
