@@ -31,7 +31,8 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["choice", "dense_memory", "integer", "interval", "is_number", "physical_memory", "real", "reals"]
+__all__ = ["MAX_DENSITY", "choice", "dense_memory", "density", "integer", "interval", "is_number", "physical_memory",
+           "real", "reals"]
 
 
 def is_number(value: object) -> bool:
@@ -72,6 +73,24 @@ def real(value: object, field: str, where: str = "", *, low: float | None = None
     if high is not None and (x > high or (high_open and x == high)):
         raise InvalidParameterError(field, value, desc, where)
     return x
+
+
+#: Densest fluid a density may be (kg/m^3): above mercury's 13 534; beyond it the products of density and
+#: speed squared overflow before any physics (``--density 1e308`` used to end in a LinAlgError).
+MAX_DENSITY = 2.0e4
+
+
+def density(value: object, field: str = "density", where: str = "") -> float:
+    """A fluid density in ``(0, MAX_DENSITY]`` (kg/m^3).
+
+    >>> density(1.225)
+    1.225
+    >>> density(1e308, where="flutter")
+    Traceback (most recent call last):
+    ...
+    aerostate.errors.InvalidParameterError: flutter: density = 1e+308 is not allowed; it must be a finite number > 0 and <= 20000 (kg/m^3)
+    """
+    return real(value, field, where, low=0.0, low_open=True, high=MAX_DENSITY, unit="kg/m^3")
 
 
 def integer(value: object, field: str, where: str = "", *, low: int | None = None, high: int | None = None,

@@ -24,7 +24,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .checks import integer, is_number, real
+from .checks import density as check_density, integer, is_number, real
 from .errors import InvalidParameterError, WingFileError
 
 if sys.version_info >= (3, 11):
@@ -204,7 +204,7 @@ class Wing:
                 raise InvalidParameterError(
                     f"sections[{i}]", type(s).__name__, "every section must be an aerostate.Section", "Wing"
                 )
-        object.__setattr__(self, "density", _positive("Wing", "density", self.density))
+        object.__setattr__(self, "density", check_density(self.density, "density", "Wing"))
         if not isinstance(self.name, str):
             raise InvalidParameterError("name", self.name, "it must be a string", "Wing")
         flags = [s.telescoping for s in self.sections]

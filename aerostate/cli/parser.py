@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import NoReturn
 
+from ..checks import MAX_DENSITY
 from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import DEFAULT_MODES
 from ..wing import PRESETS
@@ -54,7 +55,8 @@ def _wing_args(sp: argparse.ArgumentParser) -> None:
     """The options every single-wing command takes (the ASAPP ones apply with ``--wing asapp``)."""
     sp.add_argument("--wing", required=True, help=f"preset ({', '.join(sorted(PRESETS))}) or PATH.toml")
     sp.add_argument("--elements", type=count("--elements"), help="element count of a one-section wing")
-    sp.add_argument("--density", type=number("--density", low=0.0, low_open=True, unit="kg/m^3"),
+    sp.add_argument("--density", type=number("--density", low=0.0, low_open=True, high=MAX_DENSITY,
+                                                      unit="kg/m^3"),
                     help="air density (kg/m^3), default the wing's")
     sp.add_argument("--span", type=number("--span", low=0.0, low_open=True, unit="m"),
                     help="ASAPP half span (m), default 6.111")

@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from ..aero.rfa import DEFAULT_K_MAX, fit_theodorsen
-from ..checks import choice, integer, interval, real, reals
+from ..checks import choice, integer, interval, real, reals, density as check_density
 from ..errors import InvalidParameterError
 from ..lti.basis import ModalBasis, modal_basis, model_on_basis
 from ..lti.coordinates import energy_transform
@@ -307,8 +307,7 @@ def lpv(family: Callable[[float], Wing], speed: float, spans: tuple[float, float
     ref = family(ref_span)
     if not ref.morphing:
         raise InvalidParameterError("family", ref.name, "the family's wings must have a telescoping section", "lpv")
-    rho = ref.density if density is None else real(density, "density", "lpv", low=0.0, low_open=True,
-                                                    unit="kg/m^3")
+    rho = ref.density if density is None else check_density(density, "density", "lpv")
     if basis is None:
         basis = modal_basis(ref, modes, family=family, spans=(lo, ref_span, hi))
     tf = fit_theodorsen(int(lags), k_max)

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, DEFAULT_MS_STATES, TheodorsenFit, fit_minimum_state_gaf, fit_theodorsen
-from ..checks import choice, integer, real
+from ..checks import choice, integer, real, density as check_density
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, rate_matrices
 from ..wing import Wing
@@ -79,7 +79,7 @@ def system_matrices(model: AeroelasticModel, speed: float, density: float, rfa: 
       adding ``-rho (2 r M_E1 qdot + (a M_E1 + r^2 M_E2) q)``.
     """
     V = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
-    rho = real(density, "density", "statespace", low=0.0, low_open=True, unit="kg/m^3")
+    rho = check_density(density, "density", "statespace")
     choice(rfa, "rfa", ("roger", "minimum-state"), "statespace")
     if lags is not None:
         lags = integer(lags, "lags", "statespace", low=1)
@@ -284,8 +284,7 @@ def statespace(wing: Wing, speed: float, density: float | None = None, rate: flo
     if not isinstance(wing, Wing):
         raise InvalidParameterError("wing", wing, "pass an aerostate.Wing (e.g. aerostate.goland())", "statespace")
     speed = real(speed, "speed", "statespace", low=0.0, low_open=True, unit="m/s")
-    rho = wing.density if density is None else real(density, "density", "statespace", low=0.0, low_open=True,
-                                                     unit="kg/m^3")
+    rho = wing.density if density is None else check_density(density, "density", "statespace")
     rate = real(rate, "rate", "statespace", unit="m/s")
     acceleration = real(acceleration, "acceleration", "statespace", unit="m/s^2")
     choice(rfa, "rfa", ("roger", "minimum-state"), "statespace")

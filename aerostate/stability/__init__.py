@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..checks import choice, real
+from ..checks import choice, real, density as check_density
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, AeroelasticModel, build_model
 from ..wing import Wing
@@ -87,8 +87,7 @@ def flutter(wing: Wing | AeroelasticModel, density: float | None = None, *, rate
     if max_speed is not None:
         max_speed = real(max_speed, "max_speed", "flutter", low=0.0, low_open=True, unit="m/s")
     model = _model(wing, modes, rate, acceleration)
-    rho = model.wing.density if density is None else real(density, "density", "flutter", low=0.0, low_open=True,
-                                                           unit="kg/m^3")
+    rho = model.wing.density if density is None else check_density(density, "density", "flutter")
     return METHODS[method](model, rho, max_speed=max_speed, **options)
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ..checks import real
+from ..checks import density as check_density
 from ..model import AeroelasticModel
 
 __all__ = ["DivergenceResult", "divergence_of_model"]
@@ -52,7 +52,7 @@ class DivergenceResult:
 
 def divergence_of_model(model: AeroelasticModel, density: float) -> DivergenceResult:
     """Divergence of an assembled model (full order recommended: it is cheap)."""
-    density = real(density, "density", "divergence", low=0.0, low_open=True, unit="kg/m^3")
+    density = check_density(density, "density", "divergence")
     A0 = model.aero.quasi_steady_stiffness
     # K q = q A0 q  <=>  A0 q = (1/q) K q ; K is positive definite
     mu, vec = scipy.linalg.eig(A0, model.stiffness)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero.theodorsen import theodorsen
-from ..checks import real
+from ..checks import density as check_density
 from ..model import AeroelasticModel
 from .result import DEFAULT_MAX_SPEED, FlutterResult, PKOptions
 from .tracking import modal_assurance, track_flutter
@@ -216,7 +216,7 @@ def pk_flutter(model: AeroelasticModel, density: float, max_speed: float | None 
         Label stored in the result.
     """
     opt = options or PKOptions()
-    density = real(density, "density", "flutter", low=0.0, low_open=True, unit="kg/m^3")
+    density = check_density(density, "density", "flutter")
     solver = solver if solver is not None else _PK(model, density, opt)
     return track_flutter(model, density, solver, max_speed=max_speed, tracked_modes=tracked_modes, options=opt,
                          continue_past=continue_past, start_speed=start_speed, flutter_mode=flutter_mode,

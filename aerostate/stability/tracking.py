@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 from ..checks import integer, real
 from ..errors import InvalidParameterError
 from ..model import AeroelasticModel
+from .mass_ratio import resolvable_density
 from .result import DEFAULT_MAX_SPEED, FlutterResult, PKOptions, UnstableRange
 
 __all__ = ["RootSolver", "modal_assurance", "track_flutter"]
@@ -68,6 +69,7 @@ def track_flutter(model: AeroelasticModel, density: float, solver: RootSolver, m
     if flutter_mode is not None and not (isinstance(flutter_mode, (int, np.integer)) and 0 <= flutter_mode < nm):
         raise InvalidParameterError("flutter_mode", flutter_mode, f"it must be a tracked mode index in [0, {nm})",
                                     "flutter")
+    resolvable_density(model.wing, density, "flutter")
     w_vac = model.vacuum.frequencies[:nm].copy()
     if start_speed is None:
         v0 = min(w_vac[0] * solver.bmax / 5.0, 0.05 * vmax)
@@ -93,12 +95,23 @@ class _Tracker:
         self.model, self.density, self.solver, self.opt, self.nm = model, density, solver, opt, nm
         self.vmax, self.v_stop, self.flutter_mode, self.continue_past = vmax, vmax, flutter_mode, continue_past
         self.labels = model.vacuum.labels[:nm]
-        self.dv_max, self.dv_min = opt.max_step_fraction * vmax, 1e-6 * vmax
+        self.dv_max, self.dv_min = self._step_bounds(v0=0.0)
         self.flutter: tuple[float, float, int, NDArray, complex] | None = None
         self.divergence: list[float] = []
         self.transitions: list[tuple[int, float, str]] = []
         self.lost: list[tuple[int, float]] = []
         self.steps = 0
+
+    def _step_bounds(self, v0: float) -> tuple[float, float]:
+        """Largest and smallest speed step at speed ``v0`` (m/s), bounded in absolute terms.
+
+        Both scale with ``min(max_speed, max(DEFAULT_MAX_SPEED, V))``: a sweep to 340 m/s or less
+        steps as a fraction of ``max_speed``; a longer one (``--max-speed 1e9``) steps below 340 m/s
+        as a 340 m/s sweep does and geometrically above it, so that a large ``max_speed`` cannot
+        make the smallest step larger than the speed range over which a mode can be followed.
+        """
+        scale = min(self.vmax, max(DEFAULT_MAX_SPEED, v0))
+        return self.opt.max_step_fraction * scale, 1e-6 * scale
 
     def start(self, v0: float, w_vac: NDArray) -> None:
         ref = self.model.initial_vectors(self.nm).astype(complex)
@@ -113,6 +126,7 @@ class _Tracker:
     def step(self) -> None:
         """One continuation step (halved until every live mode is matched, or modes are lost)."""
         opt, solver = self.opt, self.solver
+        self.dv_max, self.dv_min = self._step_bounds(self.V)
         V, V_try = self.V, min(self.V + self.dv, self.v_stop)
         idx = np.nonzero(self.alive)[0]
         p_prev = self.roots[-1][idx]

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES, build_model
 from ..stability.pk import modal_assurance, pk_flutter
-from ..checks import integer, is_number, real, reals
+from ..checks import integer, is_number, real, reals, density as check_density
 from ..wing import ASAPP_ELEMENTS, ASAPP_OUTBOARD, SEA_LEVEL_DENSITY, asapp
 from .runner import Task, identity_key, run_cached
 
@@ -113,8 +113,7 @@ class StudyConfig:
         object.__setattr__(self, "elements", tuple(integer(e, "elements", where, low=1) for e in el))
         n_dof = 3 * (self.elements[0] + 1 + self.elements[1])
         object.__setattr__(self, "modes", integer(self.modes, "modes", where, low=1, high=n_dof))
-        object.__setattr__(self, "density", real(self.density, "density", where, low=0.0, low_open=True,
-                                                 unit="kg/m^3"))
+        object.__setattr__(self, "density", check_density(self.density, "density", where))
         object.__setattr__(self, "max_speed", real(self.max_speed, "max_speed", where, low=0.0, low_open=True,
                                                    unit="m/s"))
         if 0.0 not in self.rates:

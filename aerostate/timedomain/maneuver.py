@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
-from ..checks import choice, integer, real
+from ..checks import choice, integer, real, density as check_density
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
@@ -190,7 +190,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
 def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque):
     """The inputs of :func:`simulate`, checked (one message naming the field)."""
     speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
-    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
+    density = check_density(density, "density", "simulate")
     if not isinstance(schedule, Schedule):
         raise InvalidParameterError("schedule", schedule, "pass an aerostate.schedule.Schedule (e.g. ramp(...))",
                                     "simulate")
