@@ -62,14 +62,17 @@ class Interrupted(KeyboardInterrupt):
         Finished units of work kept (e.g. study groups) and how many there were.
     what : str
         What the units are ("groups", "cases", "airspeeds").
+    folder : str, optional
+        Where they were saved, when the user did not name the folder (a kept temporary one).
     """
 
-    def __init__(self, saved: int, total: int, what: str = "groups") -> None:
-        self.saved, self.total, self.what = saved, total, what
-        super().__init__(f"interrupted: {saved} of {total} {what} saved; rerun to resume")
+    def __init__(self, saved: int, total: int, what: str = "groups", folder: str | None = None) -> None:
+        self.saved, self.total, self.what, self.folder = saved, total, what, folder
+        where = f" in {folder}; rerun with --out {folder} to resume" if folder else "; rerun to resume"
+        super().__init__(f"interrupted: {saved} of {total} {what} saved{where}")
 
     def __reduce__(self):
-        return (type(self), (self.saved, self.total, self.what))
+        return (type(self), (self.saved, self.total, self.what, self.folder))
 
 
 class WingFileError(AerostateError, ValueError):

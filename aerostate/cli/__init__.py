@@ -74,6 +74,9 @@ def _quiet_solvers(verbose: bool) -> None:
     for noisy in ("aerostate.stability", "cvxpy", "distributed", "matplotlib"):
         logging.getLogger(noisy).setLevel(logging.DEBUG if verbose else logging.ERROR)
     if not verbose:
+        # numpy/scipy overflow and invalid-value warnings are not messages to the user: results say what
+        # happened (status, message), and a bad input ends in one line
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
         warnings.filterwarnings("ignore", module="cvxpy")
         warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 

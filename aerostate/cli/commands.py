@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError
+from ..errors import Interrupted, InvalidParameterError
 from ..model import build_model
 from ..wing import asapp
 from .options import clean, json_default, wing_from_args
@@ -201,12 +201,13 @@ def cmd_statespace(args: argparse.Namespace) -> int:
     if sys_.aerostate["T"] is not None:
         data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
     out = Path(args.out)
-    if out.suffix.lower() == ".npz":
-        np.savez(out, **data)
-    else:
-        import scipy.io
+    with open(out, "wb") as fh:                  # a file object: numpy and scipy add no second extension (UP.NPZ)
+        if out.suffix.lower() == ".npz":
+            np.savez(fh, **data)
+        else:
+            import scipy.io
 
-        scipy.io.savemat(out, data)
+            scipy.io.savemat(fh, data)
     print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
           f"outputs {sys_.output_labels}) written to {out}")
     return EXIT_OK
@@ -235,10 +236,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status == 1 else EXIT_NO_ANSWER
+    return EXIT_ACCURACY if res.status in (1, 2) else EXIT_NO_ANSWER      # step too large, or overflow
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:
+    import shutil
     import tempfile
 
     from ..studies.envelope import EnvelopeConfig, run_envelopes
@@ -262,13 +264,22 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
     client = _client(args.scheduler) if args.scheduler else None
+    # without --out the finished airspeeds go to a temporary folder, removed after a complete run and kept
+    # (and named) after Ctrl-C, so that "saved; rerun to resume" is true
+    folder, keep = args.out or Path(tempfile.mkdtemp(prefix="aerostate-rate-limits-")), False
     try:
-        with tempfile.TemporaryDirectory() as tmp:
-            run = run_envelopes(args.out or tmp, cfg, executor=client.get_executor() if client else None,
-                                workers=args.workers, progress=False if args.quiet else None)
+        run = run_envelopes(folder, cfg, executor=client.get_executor() if client else None,
+                            workers=args.workers, progress=False if args.quiet else None)
+    except Interrupted as exc:
+        if args.out is None and exc.saved:
+            keep = True
+            raise Interrupted(exc.saved, exc.total, exc.what, str(folder)) from None
+        raise
     finally:
         if client is not None:
             client.close()
+        if args.out is None and not keep:
+            shutil.rmtree(folder, ignore_errors=True)
     [env] = run.envelopes
     records = env.records()
     if args.json:

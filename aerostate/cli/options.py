@@ -189,6 +189,8 @@ def output_file(flag: str, suffixes: tuple[str, ...]) -> Callable[[str], Path]:
         path = Path(text)
         if path.is_dir():
             raise _bad(flag, text, f"it is a directory; give a file name ending in {allowed_suffix}")
+        if path.name.lower() in suffixes:
+            raise _bad(flag, text, f"give a file name before the extension, e.g. out{path.name}")
         if path.suffix.lower() not in suffixes:
             raise _bad(flag, text, f"the file name must end in {allowed_suffix}")
         parent = path.parent if str(path.parent) else Path(".")

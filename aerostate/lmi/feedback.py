@@ -132,12 +132,28 @@ class DynamicFeedback:
         return np.vstack([C, U])[:, self._perm()]
 
 
+def _real_array(value: Any, what: str = "a state-feedback gain") -> NDArray[np.float64]:
+    """``value`` as a real float array, or one line naming the controller: a complex, text or ragged gain is refused
+    (numpy would drop an imaginary part with only a ComplexWarning, leaving the open loop)."""
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):
+        arr = None
+    if arr is None or arr.dtype.kind not in "biufc":
+        raise InvalidParameterError("controller", value, f"{what} must be a real numeric array (a ragged list or "
+                                    "text is not one)", "with_feedback")
+    if arr.dtype.kind == "c":
+        raise InvalidParameterError("controller", value, f"{what} must be real; a complex gain has no meaning in "
+                                    "u = -K z", "with_feedback")
+    return arr.astype(float)
+
+
 def _state_gain(model: "LPVModel", controller: Any, m: int) -> tuple[Callable[[float], NDArray], str]:
     """The gain as a function of span, padded to all N states (gust-filter columns zero when given for f)."""
     N, f = model.size, model.free_states
 
     def pad(K: NDArray, where: str) -> NDArray:
-        K = np.atleast_2d(np.asarray(K, dtype=float))
+        K = np.atleast_2d(_real_array(K))
         if K.shape == (m, f):
             K = np.hstack([K, np.zeros((m, N - f))])
         if K.shape != (m, N) or not np.all(np.isfinite(K)):
@@ -148,7 +164,7 @@ def _state_gain(model: "LPVModel", controller: Any, m: int) -> tuple[Callable[[f
     if callable(controller):
         pad(controller(float(model.spans[0])), "at every span")
         return (lambda L: pad(controller(float(L)), "at every span")), "K(span) given as a function"
-    K = np.asarray(controller, dtype=float)
+    K = _real_array(controller)
     grid_of_rows = K.ndim == 2 and m == 1 and K.shape[0] == model.spans.size > 1     # (K spans, N) for one input
     if K.ndim == 3 or grid_of_rows:
         if grid_of_rows:
@@ -187,7 +203,7 @@ def _dynamic(model: "LPVModel", controller: Any, m: int, p: int):
         if (c.ninputs, c.noutputs) != (p, m):
             raise InvalidParameterError("controller", f"{c.ninputs} inputs, {c.noutputs} outputs", f"it must take the "
                                         f"{p} measurements and drive the {m} inputs", "with_feedback")
-        mats.append(tuple(np.asarray(x, dtype=float) for x in (c.A, c.B, c.C, c.D)))
+        mats.append(tuple(_real_array(x, "a controller's matrices") for x in (c.A, c.B, c.C, c.D)))
     if len({mm[0].shape for mm in mats}) != 1:
         raise InvalidParameterError("controller", "state dimensions differ", "controllers per grid span must have "
                                     "the same state dimension (and coordinates)", "with_feedback")

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 
-__all__ = ["MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "Transition", "magnus4", "transition_matrix"]
+__all__ = ["MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", "NONFINITE_STATUS", "Transition", "magnus4", "transition_matrix"]
 
 
 @dataclass
@@ -32,6 +32,9 @@ class MagnusSolution:
     message: str = "magnus4: reached the end of the interval"
     max_commutator: float = 0.0
 
+
+#: Status of a run stopped because its state became non-finite (overflow), beside ``solve_ivp``'s 0, 1, -1.
+NONFINITE_STATUS = 2
 
 #: Largest accepted norm of the commutator correction of one Magnus step (see :func:`magnus4`).
 MAGNUS_COMMUTATOR_LIMIT = 0.05
@@ -84,8 +87,13 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
     s3 = np.sqrt(3) / 12 * h * h
     for k, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
         comm = s3 * (A2 @ A1 - A1 @ A2)
-        worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
+        with np.errstate(over="ignore", invalid="ignore"):    # a growing state is cut when it overflows
+            worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
         y = expm(0.5 * h * (A1 + A2) + comm) @ y
+        if not np.all(np.isfinite(y)):          # overflow: stop here (status 2), never write inf/nan on
+            return MagnusSolution(ts[:k + 1], ys[:, :k + 1], 2 * (k + 1), NONFINITE_STATUS,
+                                  f"magnus4: the state overflowed (non-finite) after t = {ts[k]:.6g} s; the run "
+                                  "stopped there", worst)
         ys[:, k + 1] = y
     if worst > MAGNUS_COMMUTATOR_LIMIT:
         return MagnusSolution(ts, ys, 2 * nsteps, 1, f"magnus4: step {h:.3g} s too large for the rate of change "

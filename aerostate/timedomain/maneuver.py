@@ -29,7 +29,7 @@ from ..threads import blas_threads
 from ..wing import Wing
 from .family import AeroFamily, aero_family
 from .feedback import closed_loop
-from .integrators import magnus4
+from .integrators import NONFINITE_STATUS, magnus4
 
 __all__ = ["METHODS", "Simulation", "simulate", "simulate_family"]
 
@@ -44,7 +44,10 @@ class Simulation:
     Attributes
     ----------
     status : int
-        ``solve_ivp`` status (0: reached the end).
+        ``solve_ivp`` status (0: reached the end; 1: the Magnus step was too large; 2: the state overflowed
+        and the run stopped before the first non-finite state; -1: ``solve_ivp`` failed). A run whose state
+        grew past :data:`DIVERGENCE_GROWTH` times its initial norm says so in ``message`` and
+        ``stats["diverged_at"]``.
     message : str
     t : ndarray (nt,)
     states : ndarray (N, nt)
@@ -164,6 +167,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     with blas_threads(1):  # small matrices: threaded BLAS only adds overhead (aerostate.threads)
         sol = _integrate(system, many, rhs, calls, y0[keep] if reduce else y0, T, method, step, rtol, atol,
                          max_step, t_eval, gust, torque)
+    _stop_at_nonfinite(sol)
     if reduce:
         full = np.zeros((N, sol.t.size))
         full[keep] = sol.y
@@ -172,7 +176,9 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     span = np.asarray(schedule.span(t), dtype=float)
     rate = np.asarray(schedule.rate(t), dtype=float)
     acc = np.asarray(schedule.acceleration(t), dtype=float)
-    outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
+    with np.errstate(over="ignore", invalid="ignore"):     # an overflow is found and cut just below
+        outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
+    t, span, rate, acc, energy, action, outs = _cut_nonfinite(sol, t, span, rate, acc, energy, action, outs)
     states = poly.states
     if loop is not None:
         u = np.array([loop.command(sol.y[:, i], span[i]) for i in range(t.size)]).T
@@ -183,8 +189,55 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
              "speed": float(speed), "density": float(density), "lags": int(lags), "k_max": float(k_max),
              "inputs": tuple(k for k, f in (("gust", gust), ("torque", torque)) if f is not None)}
     stats["controller"] = None if loop is None else {"input": loop.names, "states": loop.order}
-    return Simulation(int(sol.status), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
-                      action, stats)
+    message, stats["diverged_at"] = _divergence_note(str(sol.message), t, sol.y)
+    return Simulation(int(sol.status), message, t, sol.y, states, outs, span, rate, acc, energy, action, stats)
+
+
+#: A run whose state norm grows past this factor of its initial norm is reported as diverged (in its message
+#: and ``stats["diverged_at"]``); a state that overflows stops the run (status 2, ``NONFINITE_STATUS``).
+DIVERGENCE_GROWTH = 1.0e6
+
+
+def _stop_at_nonfinite(sol) -> None:
+    """Cut a ``solve_ivp`` (or Magnus) solution before its first non-finite state and give it status 2."""
+    bad = ~np.all(np.isfinite(sol.y), axis=0)
+    if not bad.any():
+        return
+    k = int(np.argmax(bad))
+    t_bad = float(sol.t[k])
+    sol.t, sol.y = sol.t[:k], sol.y[:, :k]
+    if sol.status != NONFINITE_STATUS:
+        sol.status = NONFINITE_STATUS
+        sol.message = f"the state overflowed (non-finite) at t = {t_bad:.6g} s; the run stopped before it"
+
+
+def _cut_nonfinite(sol, t, span, rate, acc, energy, action, outs):
+    """Cut the run before its first sample with a non-finite state, output or energy (status 2).
+
+    The energy is quadratic in the state, so it overflows first (``|x| > 1e154``).
+    """
+    bad = ~(np.all(np.isfinite(sol.y), axis=0) & np.isfinite(energy) & np.isfinite(action)
+            & np.all([np.isfinite(v) for v in outs.values()], axis=0))
+    if not bad.any():
+        return t, span, rate, acc, energy, action, outs
+    k = int(np.argmax(bad))
+    sol.status, sol.message = NONFINITE_STATUS, (f"the state overflowed (non-finite state, outputs or energy) at "
+                                                 f"t = {t[k]:.6g} s; the run stopped before it")
+    sol.y = sol.y[:, :k]
+    return t[:k], span[:k], rate[:k], acc[:k], energy[:k], action[:k], {key: v[:k] for key, v in outs.items()}
+
+
+def _divergence_note(message: str, t: NDArray, y: NDArray) -> tuple[str, float | None]:
+    """The message, with where the state norm first exceeded :data:`DIVERGENCE_GROWTH` times its initial norm."""
+    if t.size == 0:
+        return message, None
+    norms = np.linalg.norm(y, axis=0)
+    grown = norms > DIVERGENCE_GROWTH * max(float(norms[0]), 1e-300)
+    if not grown.any():
+        return message, None
+    at = float(t[int(np.argmax(grown))])
+    return (f"{message}; diverged: the state norm grew past {DIVERGENCE_GROWTH:.0e} times its initial value at "
+            f"t = {at:.4g} s"), at
 
 
 def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lags, tracked_mode, gust, torque):
