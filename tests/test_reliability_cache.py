@@ -70,3 +70,54 @@ def test_a_record_that_lost_rows_is_caught_without_a_stated_row_count(tmp_path):
     path.write_text(json.dumps(rec))
     _, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
     assert (computed, reused) == (1, 0)
+
+
+@pytest.mark.parametrize("edit", [
+    lambda row: row.update(flutter_speed=row["flutter_speed"] * 1.1),
+    lambda row: row.update(status="no_flutter"),
+    lambda row: row.update(flutter_speed="fast"),
+    lambda row: row.clear(),
+])
+def test_an_edited_study_record_is_recomputed_with_a_log_line(tmp_path, edit, caplog):
+    """Issue 22 item 7: a cached flutter_speed x 1.1, a status set to no_flutter, "fast", an emptied row."""
+    cfg = StudyConfig(spans=(6.111,), rates=(0.0, 1.0), outboard_ea=(0.33,), spring_gj=(1.0,), elements=(4, 2))
+    first = run_study(tmp_path, cfg, workers=1, progress=False)
+    [path] = (tmp_path / "cases").glob("*.json")
+    rec = json.loads(path.read_text())
+    edit(rec["rows"][0])
+    path.write_text(json.dumps(rec))
+    with caplog.at_level(logging.WARNING, logger="aerostate.studies.runner"):
+        again = run_study(tmp_path, cfg, workers=1, progress=False)
+    assert (again.computed, again.reused) == (1, 0)
+    assert any(path.name in r.message and "checksum" in r.message for r in caplog.records)
+    assert [r["flutter_speed"] for r in again.rows] == [r["flutter_speed"] for r in first.rows]
+
+
+def test_rows_set_to_null_are_a_bad_record(tmp_path, caplog):
+    tasks = [_task(0)]
+    run_cached(tasks, _fn, tmp_path, workers=1)
+    path = tmp_path / "k0.json"
+    for rows in (None, [None, None]):
+        rec = json.loads(path.read_text())
+        rec["rows"] = rows
+        path.write_text(json.dumps(rec))
+        with caplog.at_level(logging.WARNING, logger="aerostate.studies.runner"):
+            done, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+        assert (computed, reused) == (1, 0) and done["k0"]["rows"] == _fn(0, 2)["rows"]
+        assert "recomputing" in caplog.records[-1].message
+
+
+def test_an_edited_rate_limit_record_is_recomputed(tmp_path, caplog):
+    """extension_limit 1.0 -> 9.99 in a cached airspeed of rate-limits --out."""
+    from aerostate.studies.runner import record_checksum
+
+    tasks = [_task(0)]
+    run_cached(tasks, _fn, tmp_path, workers=1)
+    path = tmp_path / "k0.json"
+    rec = json.loads(path.read_text())
+    assert rec["checksum"] == record_checksum(rec)
+    rec["rows"][0]["extension_limit"] = 9.99
+    path.write_text(json.dumps(rec))
+    with caplog.at_level(logging.WARNING, logger="aerostate.studies.runner"):
+        done, computed, reused = run_cached(tasks, _fn, tmp_path, workers=1)
+    assert (computed, reused) == (1, 0) and "extension_limit" not in done["k0"]["rows"][0]

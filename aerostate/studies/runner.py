@@ -7,8 +7,9 @@ process pool, or on any executor (e.g. ``distributed.Client(...).get_executor()`
 
 A cached case is trusted only when it is the case asked for: the record carries its key, its
 identity (the case and every setting that changes its rows) and its rows, and a record whose
-key or identity differs, or whose row count is not the expected one, is recomputed with a
-warning (a file copied from another case, a truncated file, a file of another version).
+key or identity differs, whose row count is not the expected one, or whose content does not match
+the SHA-256 checksum stored with it, is recomputed with a warning (a file copied from another case,
+a truncated file, a file of another version, an edited value).
 
 Ctrl-C stops promptly: what has finished is saved, the rest is cancelled, the workers are
 stopped and :class:`~aerostate.errors.Interrupted` says how many units were saved.
@@ -31,7 +32,7 @@ from typing import Any
 from ..errors import Interrupted
 from ..workers import process_pool, stop_pool
 
-__all__ = ["Task", "atomic_write", "identity_key", "json_plain", "owned_executor", "run_cached"]
+__all__ = ["Task", "atomic_write", "identity_key", "json_plain", "owned_executor", "record_checksum", "run_cached"]
 
 log = logging.getLogger(__name__)
 
@@ -109,6 +110,12 @@ def _normalised(obj: Any) -> Any:
     return json.loads(json.dumps(obj))
 
 
+def record_checksum(rec: dict) -> str:
+    """SHA-256 of a record's content (JSON with sorted keys), its ``"checksum"`` entry left out."""
+    body = {k: v for k, v in rec.items() if k != "checksum"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=json_plain).encode()).hexdigest()
+
+
 def _cached(task: Task, path: Path, desc: str) -> dict | None:
     """The cached record of ``task`` if it is trustworthy, else None (with a warning saying why)."""
     try:
@@ -119,6 +126,11 @@ def _cached(task: Task, path: Path, desc: str) -> dict | None:
         return None
     if not isinstance(rec, dict) or not isinstance(rows, list):
         log.warning("%s: cached case %s is not a case record; recomputing it", desc, path.name)
+        return None
+    if rec.get("checksum") != record_checksum(rec):
+        # an edited value (flutter_speed x 1.1, a status, a limit) or a record of a version without checksums
+        log.warning("%s: cached case %s does not match its checksum (edited, damaged or written by an older "
+                    "version); recomputing it", desc, path.name)
         return None
     if rec.get("key") != task.key:
         log.warning("%s: cached case %s belongs to another case (key %r); recomputing it", desc, path.name,
@@ -166,7 +178,9 @@ def run_cached(tasks: Sequence[Task | tuple[str, tuple]], fn: Callable[..., dict
         bar = tqdm(total=len(todo), unit=what.rstrip("s") or "case", desc=desc, file=sys.stderr)
 
     def store(task: Task, rec: dict) -> None:
-        rec = {"key": task.key, "identity": _normalised(task.identity), "row_count": len(rec["rows"]), **rec}
+        rec = _normalised({"key": task.key, "identity": _normalised(task.identity), "row_count": len(rec["rows"]),
+                           **rec})
+        rec["checksum"] = record_checksum(rec)
         atomic_write(cache / f"{task.key}.json", json.dumps(rec))
         done[task.key] = rec
         if bar is not None:
