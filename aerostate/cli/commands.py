@@ -243,6 +243,7 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     import shutil
     import tempfile
 
+    from ..lmi.quality import NOT_REPRESENTATIVE
     from ..studies.envelope import EnvelopeConfig, run_envelopes
 
     _, ea, gj = _family(args)
@@ -260,7 +261,7 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
                          amplification=amp, decay_fraction=args.decay_fraction, gamma_factor=args.gamma_factor,
                          acceleration=args.acceleration, ramp_time=args.ramp_time, search_limit=args.search_limit,
                          tolerance=args.tolerance, truth=args.truth, pk=not args.no_pk,
-                         solver=args.solver, **opts)     # validated before anything runs
+                         solver=args.solver, check_model=not args.no_model_check, **opts)  # validated before it runs
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
     client = _client(args.scheduler) if args.scheduler else None
@@ -291,11 +292,16 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
         from ..report.plots import plot_envelope
 
         plot_envelope(env, args.plot)
+    if any(r["status"] == NOT_REPRESENTATIVE for r in records):
+        return EXIT_ACCURACY                   # the model-quality guard refused the LPV model (aerostate.lmi.quality)
     return EXIT_NO_ANSWER if any(r["status"] == "solver_failed" for r in records) else EXIT_OK
 
 
 def _print_limits(records: list[dict], env, run) -> None:
-    """The envelope as a table: every lower bound marked ">=", the specification in words above it."""
+    """The envelope as a table: every lower bound marked ">=", the specification in words above it, and the
+    model-quality guard of every airspeed below it."""
+    from ..lmi.quality import NOT_REPRESENTATIVE
+
     print(f"rate limits, {env.label}: {env.spec_words} (retraction as a positive rate; '>=': a lower bound, nothing "
           f"limits up to the search limit {env.search_limit:g} m/s)")
     print(f"{len(records)} airspeeds in {run.wall_time:.1f} s ({run.computed} computed, {run.reused} reused)")
@@ -307,7 +313,8 @@ def _print_limits(records: list[dict], env, run) -> None:
 
     def fmt(x, status: str | None) -> str:
         if x is None:
-            return "none" if status in ("no stable rate", "frozen not certified") else "-"
+            return {"no stable rate": "none", "frozen not certified": "none",
+                    NOT_REPRESENTATIVE: "refused"}.get(status, "-")
         return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
     def pair(r: dict, key: str) -> str:
@@ -321,6 +328,9 @@ def _print_limits(records: list[dict], env, run) -> None:
             line += (f" {fmt(r.get('floquet_limit'), r.get('floquet_status')):>12}" if k == "floquet" else
                      f" {pair(r, 'profile_{}_limit'):>17}")
         print(line + f" {pair(r, 'frozen_ss_{}'):>18} {pair(r, 'frozen_pk_{}'):>18}  {r['status']}")
+    for r in records:                           # the model-quality guard of every airspeed (aerostate.lmi.quality)
+        print(f"model at {r['speed']:.2f} m/s: {r.get('model_check', 'not checked')}"
+              + (f"; {r['model_message']}" if r.get("model_status") == NOT_REPRESENTATIVE else ""))
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -248,6 +248,10 @@ def _add_rate_limits(sub) -> None:
                     help="folder caching every finished airspeed (reruns resume); default a temporary folder")
     rl.add_argument("--quiet", action="store_true", help="no progress bar")
     rl.add_argument("--no-pk", action="store_true", help="skip the frozen-time p-k limits")
+    rl.add_argument("--no-model-check", action="store_true",
+                    help="skip the model-quality guard (LPV frozen flutter against p-k at the grid spans, mid-interval "
+                    "error): the limits are then the LPV model's only; by default a model that fails is refused "
+                    "(exit 4)")
     rl.add_argument("--json", action="store_true", help="JSON list of records")
     rl.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of the morphing envelope")
     rl.set_defaults(func=cmd_rate_limits)

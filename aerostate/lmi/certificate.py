@@ -44,6 +44,7 @@ from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
 from .box import initial_grid, validate_box
 from .lpvmodel import LPVModel
+from .quality import NOT_REPRESENTATIVE, representative
 from .solver import SOLVERS, SDPSolution, rate_vertices, solve_sdp
 
 if TYPE_CHECKING:
@@ -70,7 +71,9 @@ class Certificate:
     status : str
         ``"feasible"`` (a verified certificate), ``"infeasible"`` (no piecewise-affine ``P``
         on the grid proves it, or one that satisfied the grid conditions failed the dense
-        re-check after the last refinement: see ``message``) or ``"solver_failed"``.
+        re-check after the last refinement: see ``message``), ``"solver_failed"``, or
+        ``"model_not_representative"`` (not solved: the LPV model fails the model-quality guard of
+        :mod:`aerostate.lmi.quality`; ``message`` says where, ``solver["model_quality"]`` the numbers).
     message : str
     rates, spans : (float, float)
         The certified rate box (m/s) and span range (m).
@@ -173,7 +176,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
             decay: float = DEFAULT_DECAY, gamma: float | None = DEFAULT_GAMMA, acceleration: float = 0.0,
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
-            early: bool = True, performance: tuple | None = None) -> Certificate | GainCertificate:
+            early: bool = True, performance: tuple | None = None,
+            check_model: bool = True) -> Certificate | GainCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
 
     With ``performance=(input, output)`` (e.g. ``("gust", "root_bending_moment")``) it proves a
@@ -220,6 +224,10 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         i.e. an iterate's ``P`` passes the dense re-check with ``lambda_max / lambda_min <= gamma``
         (certified) or the proven lower bound on the margin exceeds ``-margin`` (not
         certified). The returned ``P`` is then that iterate, not the optimum.
+    check_model : bool
+        First check that the model represents the wing (:mod:`aerostate.lmi.quality`: frozen flutter
+        against p-k at the grid spans, mid-interval error); a model that fails is not solved and the
+        certificate has status ``"model_not_representative"``. False: certify the model alone.
 
     Examples
     --------
@@ -232,9 +240,16 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
     """
+    quality = representative(model, check_model, "certify")            # the model-quality guard
+    if quality is not None and not quality.ok and performance is not None:
+        raise InvalidParameterError("model", NOT_REPRESENTATIVE, quality.message, "certify")
     if performance is not None:
         return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
+    if quality is not None and not quality.ok:
+        return Certificate("model_not_representative", quality.message, rates, spans, float(acceleration),
+                           float(decay), np.nan if gamma is None else float(gamma), initial_grid(model, spans), np.nan,
+                           {"model_quality": quality.as_dict()})
     refinements = integer(refinements, "refinements", "certify", low=0)
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
     dense_spans = integer(dense_spans, "dense_spans", "certify", low=2)
@@ -371,14 +386,14 @@ def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, 
 
 def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0, tolerance: float = 0.02,
-               upper: float | None = None) -> tuple[float | None, Certificate | None]:
+               upper: float | None = None, check_model: bool = True) -> tuple[float | None, Certificate | None]:
     """Largest certified decay rate ``alpha`` (1/s) for a rate box, by bisection.
 
     Returns ``(alpha, certificate)``; ``(None, last_result)`` when even ``alpha = 0`` is not
     certified. ``tolerance`` is relative to ``upper`` (default: the largest frozen
     ``-Re(lambda)`` bound, ``min over spans of -max Re`` of the frozen eigenvalues).
     """
-    c0 = certify(model, rates, spans, 0.0, gamma, acceleration)
+    c0 = certify(model, rates, spans, 0.0, gamma, acceleration, check_model=check_model)
     if not c0.feasible:
         return None, c0
     if upper is None:
@@ -388,7 +403,7 @@ def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     lo, hi, best = 0.0, float(upper), c0
     while hi - lo > tolerance * upper:
         mid = 0.5 * (lo + hi)
-        c = certify(model, rates, spans, mid, gamma, acceleration)
+        c = certify(model, rates, spans, mid, gamma, acceleration, check_model=check_model)
         if c.feasible:
             lo, best = mid, c
         else:

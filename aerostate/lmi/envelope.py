@@ -185,8 +185,8 @@ def envelope_row(source, speed: float, spans=(6.096, 7.62), truth=("transit",), 
     model = source(float(speed)) if models else lpv(source, float(speed), spans=spans, **(lpv_options or {}))
     [res] = rate_limits(model, [float(speed)], spans=spans, simulate="transit" in truth, **limit_options)
     rec = res.as_dict()
-    fz = frozen_limits(model, spans, res.decay, res.search_limit)
-    rec.update({f"frozen_ss_{k}": v for k, v in fz.items()})
+    if res.model_quality is None or res.model_quality.ok:     # a model that fails the guard: no model limits
+        rec.update({f"frozen_ss_{k}": v for k, v in frozen_limits(model, spans, res.decay, res.search_limit).items()})
     if pk_table is not None:
         rec.update({f"frozen_pk_{k}": v for k, v in pk_limits(pk_table, pk_rates, float(speed)).items()})
     t0 = time.perf_counter()
@@ -216,7 +216,7 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
                       pk_spans: int = 5, pk_rates: int = 17, executor: Executor | None = None, label: str = "",
                       *, amplification: float | None = None, ramp_time: float | None = None, models=None,
                       truth=("transit",), solver: str = "structured", early: bool = True,
-                      **lpv_options) -> Envelope:
+                      check_model: bool = True, **lpv_options) -> Envelope:
     """Certified, simulated and frozen-time rate limits of a wing family at each airspeed.
 
     ``family`` (``span -> Wing``) builds one LPV model per airspeed with ``lpv_options``;
@@ -228,7 +228,8 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     ``concurrent.futures.Executor``, e.g. :func:`sdp_pool`: spawned workers; a *forked* pool
     created after this process solved an SDP can hang) runs the airspeeds in parallel.
     ``pk=False`` skips the p-k table (``pk_spans`` x ``pk_rates`` flutter solutions over
-    ``[-search_limit, search_limit]``).
+    ``[-search_limit, search_limit]``). ``check_model`` (default True): the model-quality guard of
+    :mod:`aerostate.lmi.quality` at every airspeed (:func:`aerostate.rate_limits`).
     """
     where = "morphing_envelope"
     spans = interval(spans, "spans", where, low=0.0, low_open=True, unit="m",
@@ -249,7 +250,8 @@ def morphing_envelope(family: Callable[[float], Wing] | None = None, speeds=None
     real(search_limit, "search_limit", where, low=0.0, low_open=True, unit="m/s")
     limit_options = {"decay": decay, "decay_fraction": decay_fraction, "gamma": gamma, "gamma_factor": gamma_factor,
                      "acceleration": acceleration, "tolerance": tolerance, "search_limit": search_limit,
-                     "amplification": amplification, "ramp_time": ramp_time, "solver": solver, "early": early}
+                     "amplification": amplification, "ramp_time": ramp_time, "solver": solver, "early": early,
+                     "check_model": check_model}
     rts = tab = None
     if pk:
         rts = np.linspace(-search_limit, search_limit, int(pk_rates))

@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from ..checks import choice, interval, is_number, real, reals
 from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
 from .solver import SOLVERS
+from .quality import NOT_REPRESENTATIVE, representative
 from .spec import Spec
 
 __all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "SEARCHES", "RateLimits", "rate_limits"]
@@ -80,6 +82,9 @@ class RateLimits:
         :func:`aerostate.lmi.truth.transit_limit`); the search limit with status ``"meets the
         spec to search limit"``; None when not computed.
     simulated_extension_status, simulated_retraction_status : str
+    model_quality : ModelQuality or None
+        The model-quality guard's verdict (:mod:`aerostate.lmi.quality`); None when not checked.
+        A model that fails it has every status ``"model does not represent the wing"`` and no limits.
     certificates : dict
         ``"extension"``/``"retraction"`` -> the certificate at the reported limit.
     solves : int
@@ -115,6 +120,7 @@ class RateLimits:
     simulated_extension_status: str = "not computed"
     simulated_retraction_status: str = "not computed"
     simulation_time: float = 0.0
+    model_quality: Any = field(default=None, repr=False)
 
     @property
     def amplification(self) -> float | None:
@@ -155,6 +161,8 @@ class RateLimits:
                "simulated_extension_status": self.simulated_extension_status,
                "simulated_retraction_status": self.simulated_retraction_status,
                "simulation_time": self.simulation_time}
+        out.update(self.model_quality.as_dict() if self.model_quality is not None else
+                   {"model_status": "not checked", "model_check": "not checked (check_model=False)"})
         return out
 
 
@@ -186,7 +194,8 @@ def _limit(model, sign: int, spec: Spec, tolerance, search_limit, counter, froze
         counter[0] += 1
         box = (0.0, x) if sign > 0 else (-x, 0.0)
         c = certify(model, box, spec.spans, spec.decay, spec.gamma, spec.acceleration_at(x),
-                    solver=options.get("solver", "structured"), early=options.get("early", True))
+                    solver=options.get("solver", "structured"), early=options.get("early", True),
+                    check_model=options.get("check_model", True))
         if c.status == "solver_failed":  # not certified; the search goes on below it (counted, reported)
             failures.append(f"{x:.3g} m/s: {c.message}")
         return c
@@ -222,7 +231,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                 tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
                 executor=None, *, amplification: float | None = None, ramp_time: float | None = None,
                 models=None, solver: str = "structured", early: bool = True, search: str = "bisection",
-                simulate: bool = True, **lpv_options) -> list[RateLimits]:
+                simulate: bool = True, check_model: bool = True, **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
     Parameters
@@ -277,6 +286,10 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         How each limit is bracketed (``"illinois"`` needs ``early=False``).
     simulate : bool
         Also the simulated one-way transit limits (``simulated_extension_limit``, ...).
+    check_model : bool
+        First check at each airspeed that the LPV model represents the wing (:mod:`aerostate.lmi.quality`);
+        a model that fails gets the status ``"model does not represent the wing"`` and no limits.
+        Every result carries the check (``model_quality``). False: limits of the model alone.
 
     Examples
     --------
@@ -299,6 +312,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                      grid_hint="for an LPV grid pass points= or grid= (lpv options)")
     settings = _settings(decay, decay_fraction, gamma, gamma_factor, amplification, acceleration, ramp_time,
                          tolerance, search_limit, solver, early, search, simulate)
+    settings["check_model"] = check_model
     if (models is None) == (model_or_family is None):
         raise InvalidParameterError("models", models, "give either an LPV model / wing family or models= "
                                     "(a callable speed -> LPVModel)", where)
@@ -399,7 +413,8 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
         g0 = c0.solver.get("gamma_min")
         if c0.status == "solver_failed" or g0 is None:
             counter[0] += 1  # classify with the (always feasible) margin form at a generous bound
-            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"])
+            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"],
+                          check_model=s["check_model"])
             if not big.feasible:
                 st = "solver_failed" if big.status == "solver_failed" else "frozen not certified"
                 return spec(np.nan), worst_re, None, big, st
@@ -409,7 +424,8 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     else:
         gamma = s["gamma"]
     counter[0] += 1
-    frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"])
+    frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"],
+                     check_model=s["check_model"])
     if not frozen.feasible:
         return spec(gamma), worst_re, g0, frozen, "solver_failed" if frozen.status == "solver_failed" else \
             "frozen not certified"
@@ -422,10 +438,16 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     counter = [0]
     spans = validate_box(model, (0.0, 0.0), spans, 0.0 if s["decay"] is None else s["decay"], 1.0,
                          s["acceleration"])[1]
+    quality = representative(model, s.setdefault("check_model", True), "rate_limits")      # model-quality guard
+    if quality is not None and not quality.ok:
+        return RateLimits(float(V), None, None, *(NOT_REPRESENTATIVE,) * 3, decay=np.nan, gamma=s["gamma"],
+                          acceleration=s["acceleration"], tolerance=s["tolerance"], search_limit=s["search_limit"],
+                          spans=spans, message=quality.message, model_quality=quality,
+                          wall_time=time.perf_counter() - t0)
     spec, worst_re, g0, frozen, why = _frozen_spec(model, spans, s, counter)
     common = {"decay": spec.decay, "acceleration": s["acceleration"], "ramp_time": s["ramp_time"],
               "tolerance": s["tolerance"], "search_limit": s["search_limit"], "spans": spans,
-              "frozen_growth": worst_re, "spec": spec, "gamma_frozen": g0}
+              "frozen_growth": worst_re, "spec": spec, "gamma_frozen": g0, "model_quality": quality}
     gamma = None if not np.isfinite(spec.gamma) else spec.gamma
     if why:
         msg = (f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -{spec.decay:.3g} somewhere in "
@@ -447,7 +469,8 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     status = "certified to search limit" if {ext_st, ret_st} == {"certified to search limit"} else "limited"
     cd = None
     if decay_box is not None:
-        cd, _ = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box))))
+        cd, _ = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box))),
+                           check_model=s["check_model"])
     log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
              counter[0])
     msg = f"{len(failures)} solve(s) failed, counted as not certified: " + "; ".join(failures) if failures else ""

@@ -43,6 +43,7 @@ from ..errors import InvalidParameterError
 from .certificate import Certificate, certify, initial_grid, validate_box
 from .feedback import _input_columns
 from .lpvmodel import LPVModel
+from .quality import NOT_REPRESENTATIVE, representative
 from .sdp_reference import CLARABEL_SETTINGS
 from .solver import rate_vertices, sample_points
 
@@ -61,7 +62,8 @@ class Synthesis:
         ``"certified"`` (the synthesis LMIs were feasible and the closed loop with the
         interpolated gains passed :func:`aerostate.certify`), ``"not certified"`` (the
         synthesis was feasible, the closed-loop certificate was not: see ``certificate``),
-        ``"infeasible"`` (no gain of this form meets the specification) or ``"solver_failed"``.
+        ``"infeasible"`` (no gain of this form meets the specification), ``"solver_failed"``, or
+        ``"model does not represent the wing"`` (not solved: :mod:`aerostate.lmi.quality`).
     message : str
     gains : ndarray (K, m, N)
         ``K`` at the grid spans (``u = -K z``, LPV coordinates; zeros on the gust-filter states).
@@ -101,6 +103,24 @@ class Synthesis:
         return self.closed_loop.feedback.K(span) if self.closed_loop is not None else np.nan * self.gains[0]
 
 
+def _certify_options(options: dict | None, check_model: bool) -> dict:
+    """``certify_options``, checked before anything is solved: keywords of :func:`aerostate.certify` that the
+    synthesis does not set itself (``check_model`` is passed on unless given)."""
+    import inspect
+
+    if options is None:
+        options = {}
+    if not isinstance(options, dict):
+        raise InvalidParameterError("certify_options", options, "give a dict of aerostate.certify keywords",
+                                    "synthesize")
+    known = set(inspect.signature(certify).parameters) - {"model", "rates", "decay", "gamma", "acceleration"}
+    unknown = sorted(k for k in options if k not in known)
+    if unknown:
+        raise InvalidParameterError("certify_options", options, f"unknown key(s) {unknown}; known: "
+                                    f"{', '.join(sorted(known))}", "synthesize")
+    return {"check_model": check_model, **options}
+
+
 def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.float64]:
     """Scale of each input so that ``B_u s`` is comparable to the free-response matrix (well-posed LMIs)."""
     L = 0.5 * (model.spans[0] + model.spans[-1])
@@ -112,7 +132,7 @@ def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.f
 def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                decay: float = 0.0, gamma: float = 1000.0, input: str | tuple[str, ...] = "torque",
                effort: float | None = None, acceleration: float = 0.0, margin: float = 1e-6,
-               certify_options: dict | None = None) -> Synthesis:
+               certify_options: dict | None = None, check_model: bool = True) -> Synthesis:
     """Gain-scheduled state feedback ``u = -K(L) z`` proven for every maneuver in the rate box.
 
     Parameters
@@ -138,7 +158,10 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     margin : float
         Strictness of the synthesis LMIs (scaled problem).
     certify_options : dict, optional
-        Passed to the closed-loop :func:`aerostate.certify`.
+        Passed to the closed-loop :func:`aerostate.certify` (checked before anything is solved).
+    check_model : bool
+        First check that the open loop represents the wing (:mod:`aerostate.lmi.quality`); a model
+        that fails is not solved: status ``"model does not represent the wing"``.
 
     Examples
     --------
@@ -163,6 +186,12 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     cols = _input_columns(model, input)
     f, N, w = model.free_states, model.size, model.omega_ref
     g = initial_grid(model, spans)
+    certify_options = _certify_options(certify_options, check_model)
+    quality = representative(model, check_model, "synthesize")          # the model-quality guard
+    if quality is not None and not quality.ok:
+        return Synthesis(NOT_REPRESENTATIVE, quality.message, np.full((g.size, len(cols), N), np.nan), g,
+                         tuple(model.inputs[i] for i in cols), None, None, None, rates, decay, gamma, acceleration,
+                         {"model_quality": quality.as_dict()})
     su = _input_scale(model, cols, f)
     t0 = time.perf_counter()
     Y = [cp.Variable((f, f), symmetric=True) for _ in g]
@@ -221,7 +250,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
         return unsolved("infeasible", f"effort={effort:.6g} is below the smallest bound this LMI form proves for the "
                         f"specification ({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or "
                         f"relax the decay, the rate box or gamma")
-    return _certified(model, K, g, cols, bound, info, spec, certify_options or {})
+    return _certified(model, K, g, cols, bound, info, spec, certify_options)
 
 
 def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info: dict, spec: dict,

@@ -38,7 +38,7 @@ __all__ = ["ENVELOPE_VERSION", "EnvelopeConfig", "EnvelopeRun", "lowest_flutter_
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-ENVELOPE_VERSION = 1
+ENVELOPE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,8 @@ class EnvelopeConfig:
     pk, pk_spans, pk_rates
         Frozen-time p-k limits from a table of ``pk_spans`` x ``pk_rates`` flutter solutions.
     solver : str
+    check_model : bool
+        The model-quality guard at every airspeed (:mod:`aerostate.lmi.quality`); default True.
     """
 
     wings: tuple[tuple[float, float], ...] = ((0.33, 1.0), (0.13, 0.01))
@@ -89,6 +91,7 @@ class EnvelopeConfig:
     pk_spans: int = 5
     pk_rates: int = 17
     solver: str = "structured"
+    check_model: bool = True
     labels: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
@@ -126,7 +129,8 @@ class EnvelopeConfig:
         """The keyword arguments of :func:`aerostate.rate_limits` for this specification."""
         return {"decay": self.decay, "decay_fraction": self.decay_fraction, "amplification": self.amplification,
                 "gamma_factor": self.gamma_factor, "acceleration": self.acceleration, "ramp_time": self.ramp_time,
-                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver}
+                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver,
+                "check_model": self.check_model}
 
     def words(self) -> str:
         """The specification in words (the envelope's title)."""
