@@ -449,11 +449,12 @@ def load_wing(path: str | Path) -> Wing:
         If a value is out of range.
     """
     path = Path(path)
-    if path.is_dir():
-        raise WingFileError(f"wing file {str(path)!r} is a directory; give a .toml file")
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
+        if path.is_dir():
+            raise WingFileError(f"wing file {str(path)!r} is a directory; give a .toml file")
+        raw = path.read_bytes()
+        # a UTF-8 byte-order mark (written by some Windows editors) is not TOML; it is accepted and dropped
+        data = tomllib.loads(raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
     except FileNotFoundError:
         raise WingFileError(f"wing file {str(path)!r} does not exist") from None
     except PermissionError:
@@ -463,7 +464,8 @@ def load_wing(path: str | Path) -> Wing:
     except tomllib.TOMLDecodeError as exc:
         raise WingFileError(f"{path.name}: not valid TOML: {exc}") from None
     except OSError as exc:
-        raise WingFileError(f"wing file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+        name = str(path) if len(str(path)) <= 120 else str(path)[:100] + " ... " + str(path)[-12:]
+        raise WingFileError(f"wing file {name!r} cannot be read: {exc.strerror or exc}") from None
     return wing_from_mapping(data, source=path.name)
 
 
@@ -473,6 +475,11 @@ def resolve_wing(spec: str) -> Wing:
         raise InvalidParameterError("wing", spec, f"give a preset name {sorted(PRESETS)} or a path to a .toml file")
     if spec in PRESETS:
         return PRESETS[spec]()
-    if spec.endswith(".toml") or Path(spec).exists():
+    try:
+        is_file = spec.endswith(".toml") or Path(spec).exists()
+    except OSError as exc:                     # e.g. a 5000-character name (ENAMETOOLONG)
+        raise InvalidParameterError("wing", spec, f"give a preset {sorted(PRESETS)} or a path to a .toml file "
+                                    f"({exc.strerror or exc})") from None
+    if is_file:
         return load_wing(spec)
     raise WingFileError(f"unknown wing {spec!r}: use a preset {sorted(PRESETS)} or a path to a .toml wing file")

@@ -81,10 +81,16 @@ def _quiet_solvers(verbose: bool) -> None:
         warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 
 
-def _as_option(exc: AerostateError, parser, command: str) -> str:
-    """The message of an error, naming the command-line option when the field is one (``count`` -> ``--count``)."""
+def _as_option(exc: AerostateError, parser, command: str, wing_file: str | None = None) -> str:
+    """The message of an error, naming the command-line option when the field is one (``count`` -> ``--count``).
+
+    An error inside a wing file keeps the file, the section and the key (``w.toml: section 1: elements = 0``):
+    it is not the option of the same name.
+    """
     field = getattr(exc, "field", None)
     if not isinstance(exc, InvalidParameterError) or not isinstance(field, str):
+        return str(exc)
+    if wing_file and exc.where and exc.where.split(":")[0] == os.path.basename(wing_file):
         return str(exc)
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
     flag = "--" + field.replace("_", "-")
@@ -102,27 +108,95 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:                     # --help, --version (0) and one-line argument errors (2)
         return int(exc.code or 0)
     _quiet_solvers(args.verbose)
+    stream = sys.stdout
+    if stream is not None:
+        sys.stdout = _GuardedStdout(stream)
     try:
-        return args.func(args)
+        return _run(args, parser)
+    finally:
+        sys.stdout = stream
+
+
+def _run(args: argparse.Namespace, parser) -> int:
+    """The command, with every failure as one line and its exit status (see the module docstring)."""
+    wing_file = getattr(args, "wing", None)
+    try:
+        status = args.func(args)
+        sys.stdout.flush()                        # a full or failing stdout is reported here, not at exit
+        return status
     except AerostateError as exc:
-        print(f"aerostate {args.command}: error: {_as_option(exc, parser, args.command)}", file=sys.stderr)
+        _say(f"aerostate {args.command}: error: {_as_option(exc, parser, args.command, wing_file)}")
         return EXIT_INPUT
     except (Interrupted, KeyboardInterrupt) as exc:
         msg = str(exc) if isinstance(exc, Interrupted) else "interrupted"
-        print(f"aerostate {args.command}: {msg}", file=sys.stderr)
+        _say(f"aerostate {args.command}: {msg}")
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         return _closed_pipe()
     except OSError as exc:                        # an output that cannot be written, a file that cannot be read
-        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
-        print(f"aerostate {args.command}: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
+        if isinstance(exc, _StdoutError):
+            _devnull_stdout()
+            _say(f"aerostate {args.command}: error: cannot write to standard output: {exc.strerror or exc}")
+            return EXIT_INPUT
+        name = str(getattr(exc, "filename", None) or "")
+        where = f" {(name if len(name) <= 120 else name[:100] + ' ... ' + name[-12:])!r}" if name else ""
+        _say(f"aerostate {args.command}: error: cannot use{where}: {exc.strerror or exc}")
         return EXIT_INPUT
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback with -v
-        if args.verbose:
+        if args.verbose and sys.stderr is not None:
             traceback.print_exc()
-        print(f"aerostate {args.command}: internal error: {type(exc).__name__}: {exc} (this is a bug in aerostate; "
-              "rerun with -v for the traceback and report it)", file=sys.stderr)
+        _say(f"aerostate {args.command}: internal error: {type(exc).__name__}: {exc} (this is a bug in aerostate; "
+             "rerun with -v for the traceback and report it)")
         return EXIT_INTERNAL
+
+
+def _say(text: str) -> None:
+    """One line on stderr; nothing when stderr is closed (``2>&-``: ``print(file=None)`` would write to stdout)."""
+    if sys.stderr is None:
+        return
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
+class _StdoutError(OSError):
+    """Writing standard output failed (``> /dev/full``): said as such, not as a file that cannot be used."""
+
+
+class _GuardedStdout:
+    """``sys.stdout`` during a command: a failed write or flush is a :class:`_StdoutError` (a closed pipe stays
+    ``BrokenPipeError``, exit 141); everything else is the stream's own."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise _StdoutError(exc.errno, exc.strerror) from None
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+def _devnull_stdout() -> None:
+    """Point stdout at /dev/null so that the flush at exit is silent."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # pragma: no cover
+        pass
 
 
 def _closed_pipe() -> int:

@@ -187,6 +187,13 @@ def output_file(flag: str, suffixes: tuple[str, ...]) -> Callable[[str], Path]:
 
     def convert(text: str) -> Path:
         path = Path(text)
+        try:
+            return _checked_file(path)
+        except OSError as exc:                 # e.g. a name over 255 characters (ENAMETOOLONG) at parse time
+            raise _bad(flag, text, f"it cannot be a file name here: {exc.strerror or exc}") from None
+
+    def _checked_file(path: Path) -> Path:
+        text = str(path)
         if path.is_dir():
             raise _bad(flag, text, f"it is a directory; give a file name ending in {allowed_suffix}")
         if path.name.lower() in suffixes:
@@ -207,8 +214,11 @@ def output_dir(flag: str) -> Callable[[str], Path]:
         if not text.strip():
             raise _bad(flag, text, "give a folder name")
         path = Path(text)
-        if path.exists() and not path.is_dir():
-            raise _bad(flag, text, "it is an existing file; give a folder (created if missing)")
+        try:
+            if path.exists() and not path.is_dir():
+                raise _bad(flag, text, "it is an existing file; give a folder (created if missing)")
+        except OSError as exc:                 # e.g. a name over 255 characters (ENAMETOOLONG) at parse time
+            raise _bad(flag, text, f"it cannot be a folder name here: {exc.strerror or exc}") from None
         return path
 
     return convert
