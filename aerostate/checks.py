@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["MAX_DENSITY", "choice", "dense_memory", "density", "integer", "interval", "is_number", "physical_memory",
+__all__ = ["MAX_DENSITY", "choice", "dense_memory", "density", "history_memory", "integer", "interval", "is_number", "physical_memory",
            "real", "reals"]
 
 
@@ -163,6 +163,25 @@ def physical_memory() -> int | None:
 #: Dense ``n x n`` double matrices an assembly and eigen-solution of ``n`` DOF holds at once (measured
 #: order of magnitude: the structural rate polynomial, the aerodynamic groups and LAPACK workspace).
 DENSE_MATRICES = 40
+
+
+def history_memory(samples: float, values: int, field: str, value: object, where: str = "", copies: int = 4,
+                   fraction: float = 0.5) -> None:
+    """Refuse a time history of ``samples`` x ``values`` doubles (held ``copies`` times: states, outputs, the
+    observed quantities and the CSV rows) needing more than ``fraction`` of the memory, before it is allocated.
+
+    >>> history_memory(1e3, 30, "t_end", 0.5, "simulate")
+    >>> history_memory(2e12, 30, "t_end", 1e9, "simulate")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    aerostate.errors.InvalidParameterError: simulate: t_end = 1000000000.0 is not allowed; its 2e+12 time samples of 30 values need about ... TiB, more than 50 % of this machine's ... GiB; shorten the run or lengthen the step
+    """
+    need = float(copies) * float(samples) * float(values) * 8.0
+    have = physical_memory()
+    if have is not None and need > fraction * have:
+        raise InvalidParameterError(field, value, f"its {samples:.3g} time samples of {values} values need about "
+                                    f"{need / 2**40:.3g} TiB, more than {100 * fraction:g} % of this machine's "
+                                    f"{have / 2**30:.3g} GiB; shorten the run or lengthen the step", where)
 
 
 def dense_memory(n: int, field: str, value: object, where: str = "", matrices: int = DENSE_MATRICES,

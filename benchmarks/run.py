@@ -317,15 +317,15 @@ def bench_lpv(quick: bool) -> dict:
     A = model.A(6.858)[:f, :f]
     t_eig = best_time(lambda: np.linalg.eigvals(A), 50)
     box = (0.0, 5.0)
-    t_s, c_s = median_time(lambda: certify(model, box, gamma=1e3), 3)
-    t_f, c_f = median_time(lambda: certify(model, box, gamma=1e3, early=False), 3)
-    t_c, c_c = median_time(lambda: certify(model, box, gamma=1e3, solver="clarabel"), 2)
-    t_116, p116 = median_time(lambda: rate_limits(model, [116.0], simulate=False)[0], 2)
-    t_100, p100 = median_time(lambda: rate_limits(m100, [100.0], simulate=False)[0], 2)
+    t_s, c_s = median_time(lambda: certify(model, box, gamma=1e3, check_model=False), 3)
+    t_f, c_f = median_time(lambda: certify(model, box, gamma=1e3, early=False, check_model=False), 3)
+    t_c, c_c = median_time(lambda: certify(model, box, gamma=1e3, solver="clarabel", check_model=False), 2)
+    t_116, p116 = median_time(lambda: rate_limits(model, [116.0], simulate=False, check_model=False)[0], 2)
+    t_100, p100 = median_time(lambda: rate_limits(m100, [100.0], simulate=False, check_model=False)[0], 2)
     t_ill, pill = median_time(lambda: rate_limits(m100, [100.0], simulate=False, early=False,
-                                                  search="illinois")[0], 1)
+                                                  search="illinois", check_model=False)[0], 1)
     m20 = aerostate.lpv(family, 116.0, modes=4, lags=3) if not quick else model
-    t_20, c_20 = median_time(lambda: certify(m20, box, gamma=1e3), 3)
+    t_20, c_20 = median_time(lambda: certify(m20, box, gamma=1e3, check_model=False), 3)
     t_tr, _ = median_time(lambda: [transit_limit(model, s, (6.096, 7.62), p116.decay, p116.amplification)
                                    for s in (1, -1)], 1)
     return {

@@ -52,7 +52,8 @@ def certified_ramp(speed: float, ramp_time: float, quick: bool = False):
     opts = {"modes": 2, "lags": 1, "points": 3} if quick else {}
     model = aerostate.lpv(family, speed, spans=spans, **opts)
     [lim] = rate_limits(model, [speed], spans=spans, ramp_time=ramp_time, search_limit=4.0 if quick else 10.0,
-                        tolerance=0.5 if quick else 0.25, simulate=False)
+                        tolerance=0.5 if quick else 0.25, simulate=False,
+                        check_model=not quick)    # the quick 2-mode model has no flutter: certify it alone
     if lim.extension_limit is None or lim.extension_limit <= 0:
         return model, lim, None, None
     if ramp_time > (spans[1] - spans[0]) / lim.extension_limit:  # the range is too short to reach the rate

@@ -58,8 +58,8 @@ def dense_margin(model, cert, per_interval=9, n_rates=9):
     ((0.0, 3.0), 0.0, 1.5, 0.0),      # infeasible: the bound is far too small
 ])
 def test_structured_and_clarabel_certify_alike(small, rates, decay, gamma, acc):
-    s = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, early=False)
-    c = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, solver="clarabel")
+    s = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, early=False, check_model=False)
+    c = certify(small, rates, decay=decay, gamma=gamma, acceleration=acc, solver="clarabel", check_model=False)
     assert s.status == c.status, (s.message, c.message)
     assert s.solver["solver"] == "structured" and c.solver["solver"] == "clarabel"
     if s.feasible:
@@ -69,9 +69,9 @@ def test_structured_and_clarabel_certify_alike(small, rates, decay, gamma, acc):
 
 
 def test_twelve_states_agree_and_early_termination_keeps_the_verdict(default116):
-    full = certify(default116, (0.0, 5.0), gamma=1e3, early=False)
-    early = certify(default116, (0.0, 5.0), gamma=1e3)
-    ref = certify(default116, (0.0, 5.0), gamma=1e3, solver="clarabel")
+    full = certify(default116, (0.0, 5.0), gamma=1e3, early=False, check_model=False)
+    early = certify(default116, (0.0, 5.0), gamma=1e3, check_model=False)
+    ref = certify(default116, (0.0, 5.0), gamma=1e3, solver="clarabel", check_model=False)
     assert full.status == early.status == ref.status == "feasible"
     assert abs(full.solver["grid_margin"] - ref.solver["grid_margin"]) <= TOL
     assert early.solver["early"] and early.solver["iterations"] < full.solver["iterations"]
@@ -82,8 +82,8 @@ def test_twelve_states_agree_and_early_termination_keeps_the_verdict(default116)
 def test_borderline_boxes_get_the_same_verdict(default116):
     """Either side of the 116 m/s retraction limit of a tight specification: same verdicts."""
     for box in ((-6.0, 0.0), (-9.0, 0.0)):
-        s = certify(default116, box, decay=0.6, gamma=300.0)
-        c = certify(default116, box, decay=0.6, gamma=300.0, solver="clarabel")
+        s = certify(default116, box, decay=0.6, gamma=300.0, check_model=False)
+        c = certify(default116, box, decay=0.6, gamma=300.0, solver="clarabel", check_model=False)
         assert s.status == c.status, (box, s.message, c.message)
 
 
@@ -93,7 +93,7 @@ def test_ill_scaled_basis_same_certificate():
     bad = replace(m0.basis, vectors=m0.basis.vectors * np.array([1e-4, 1e4]))
     m = aerostate.lpv(FAM, 90.0, spans=(6.096, 6.858), basis=bad, modes=2, lags=1, points=5)
     for solver in ("structured", "clarabel"):
-        c = certify(m, (0.0, 3.0), gamma=1e3, solver=solver)
+        c = certify(m, (0.0, 3.0), gamma=1e3, solver=solver, check_model=False)
         assert c.status == "feasible", (solver, c.message)
 
 
@@ -104,7 +104,7 @@ def test_gamma_minimisation_reports_infeasible_instead_of_crashing():
         c = solve_grid(m, (0.0, 5.0), initial_grid(m, (6.096, 7.62)), 0.5, None, 2.0, 1e-6, solver=solver)
         assert c.status in ("infeasible", "solver_failed"), c.message
         assert c.solver["gamma_min"] is None and np.isnan(c.gamma)
-    assert certify(m, (0.0, 5.0), decay=0.5, gamma=None, acceleration=2.0).status == "infeasible"
+    assert certify(m, (0.0, 5.0), decay=0.5, gamma=None, acceleration=2.0, check_model=False).status == "infeasible"
 
 
 def _failed(*args, **kwargs) -> SDPResult:
@@ -115,7 +115,7 @@ def test_a_failed_structured_solve_falls_back_to_clarabel_and_says_so(small, mon
     import aerostate.lmi.solver as solver_module
 
     monkeypatch.setattr(solver_module, "solve_structured", _failed)
-    c = certify(small, (0.0, 3.0), gamma=1e3)
+    c = certify(small, (0.0, 3.0), gamma=1e3, check_model=False)
     assert c.status == "feasible"
     assert c.solver["solver"] == "clarabel (fallback)" and "forced failure" in c.solver["fallback"]
     assert "solved by Clarabel instead" in c.message
@@ -132,21 +132,21 @@ def test_both_solvers_failing_is_a_solver_failure_not_an_infeasibility(small, mo
 
     monkeypatch.setattr(solver_module, "solve_structured", _failed)
     monkeypatch.setattr(cp.Problem, "solve", boom)
-    c = certify(small, (0.0, 1.0))
+    c = certify(small, (0.0, 1.0), check_model=False)
     assert c.status == "solver_failed" and "forced" in c.message and "structured solver failed" in c.message
-    c = certify(small, (0.0, 1.0), solver="clarabel")
+    c = certify(small, (0.0, 1.0), solver="clarabel", check_model=False)
     assert c.status == "solver_failed" and "forced" in c.message
 
 
 def test_rate_limits_of_both_solvers_agree_within_the_tolerance(small):
     kw = dict(spans=(6.096, 6.858), decay=1.0, gamma=60.0, search_limit=6.0, tolerance=0.5, simulate=False)
-    [s] = rate_limits(small, [90.0], **kw)
-    [c] = rate_limits(small, [90.0], solver="clarabel", early=False, **kw)
+    [s] = rate_limits(small, [90.0], **kw, check_model=False)
+    [c] = rate_limits(small, [90.0], solver="clarabel", early=False, **kw, check_model=False)
     for d in ("extension", "retraction"):
         ls, ss = s.limit(d)
         lc, sc = c.limit(d)
         assert ss == sc and abs(ls - lc) <= 0.5 + 1e-9, (d, ls, lc)
-    [i] = rate_limits(small, [90.0], early=False, search="illinois", **kw)
+    [i] = rate_limits(small, [90.0], early=False, search="illinois", **kw, check_model=False)
     assert abs(i.extension_limit - s.extension_limit) <= 0.5 + 1e-9
 
 
@@ -160,12 +160,12 @@ def test_rate_limits_of_both_solvers_agree_within_the_tolerance(small):
 def test_new_rate_limit_arguments_are_validated(small, kw, field):
     source = {} if "models" in kw else {"model_or_family": small}
     with pytest.raises(InvalidParameterError) as exc:
-        rate_limits(speeds=[90.0], spans=(6.096, 6.858), **source, **kw)
+        rate_limits(speeds=[90.0], spans=(6.096, 6.858), **source, **kw, check_model=False)
     assert exc.value.field == field
 
 
 def test_certify_validates_solver_and_early(small):
     with pytest.raises(InvalidParameterError, match="solver"):
-        certify(small, (0.0, 1.0), solver="mosek")
+        certify(small, (0.0, 1.0), solver="mosek", check_model=False)
     with pytest.raises(InvalidParameterError, match="early"):
-        certify(small, (0.0, 1.0), early=1)
+        certify(small, (0.0, 1.0), early=1, check_model=False)

@@ -21,7 +21,7 @@ from aerostate.schedule import from_callable
 from aerostate.studies.closed_loop import ClosedLoopConfig, run_closed_loop
 from aerostate.timedomain import aero_family
 
-CFG = ClosedLoopConfig(fractions=(0.9, 1.1, 1.6), modes=3, lags=1, points=3, search_limit=8.0, tolerance=1.0,
+CFG = ClosedLoopConfig(fractions=(0.9, 1.1, 1.6), modes=3, lags=1, points=3, check_model=False, search_limit=8.0, tolerance=1.0,
                        design_rate=3.0)
 
 
@@ -83,7 +83,7 @@ def test_an_unstable_fixed_loop_also_grows_in_the_time_varying_wing(run, tmp_pat
 
 def test_a_rerun_reuses_every_airspeed(run, tmp_path):
     out = tmp_path / "cl"
-    first = run_closed_loop(out, ClosedLoopConfig(fractions=(1.2,), modes=3, lags=1, points=3, search_limit=4.0,
+    first = run_closed_loop(out, ClosedLoopConfig(fractions=(1.2,), modes=3, lags=1, points=3, check_model=False, search_limit=4.0,
                                                   tolerance=1.0, design_rate=2.0), workers=1, progress=False)
     again = run_closed_loop(out, first.config, workers=1, progress=False)
     assert first.computed == 2 and again.computed == 0 and again.reused == 2

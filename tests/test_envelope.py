@@ -50,18 +50,18 @@ def _closed(V: float):
 
 def test_closed_loops_reuse_the_rate_limit_machinery():
     kw = dict(spans=SPANS, decay=0.5, amplification=5.0, search_limit=2.0, tolerance=1.0, simulate=False)
-    [open_] = rate_limits(FAM, [90.0], **QUICK, **kw)
-    [closed] = rate_limits(models=_closed, speeds=[90.0], **kw)
+    [open_] = rate_limits(FAM, [90.0], **QUICK, **kw, check_model=False)
+    [closed] = rate_limits(models=_closed, speeds=[90.0], **kw, check_model=False)
     assert (closed.extension_limit, closed.retraction_limit) == (open_.extension_limit, open_.retraction_limit)
     env = morphing_envelope(models=_closed, speeds=[90.0], pk=False, spans=SPANS, decay=0.5, amplification=5.0,
-                            search_limit=2.0, tolerance=1.0, truth=())
+                            search_limit=2.0, tolerance=1.0, truth=(), check_model=False)
     assert env.rows[0]["extension_limit"] == open_.extension_limit
     with pytest.raises(InvalidParameterError, match="p-k limits need the wing family"):
-        morphing_envelope(models=_closed, speeds=[90.0], spans=SPANS)
+        morphing_envelope(models=_closed, speeds=[90.0], spans=SPANS, check_model=False)
     with pytest.raises(InvalidParameterError, match="grid="):
-        morphing_envelope(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5))
+        morphing_envelope(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5), check_model=False)
     with pytest.raises(InvalidParameterError, match="truth"):
-        morphing_envelope(FAM, [90.0], truth=("profile",))
+        morphing_envelope(FAM, [90.0], truth=("profile",), check_model=False)
 
 
 def test_envelope_figure_draws_lower_bounds_and_the_spec(tmp_path):
@@ -69,7 +69,7 @@ def test_envelope_figure_draws_lower_bounds_and_the_spec(tmp_path):
 
     # at 20 m/s the frozen wing decays at 0.91 1/s only: nothing meets a decay of 1.5 1/s
     env = morphing_envelope(FAM, [20.0, 90.0], spans=SPANS, decay=1.5, amplification=5.0, ramp_time=0.05,
-                            search_limit=2.0, tolerance=1.0, pk=False, **QUICK)
+                            search_limit=2.0, tolerance=1.0, pk=False, **QUICK, check_model=False)
     assert env.rows[0]["status"] == "no stable rate" and env.rows[0]["extension_limit"] is None
     assert "full rate reached in 0.05 s" in env.title()
     fig = plot_envelope(env)
@@ -123,7 +123,7 @@ def test_envelope_config_is_validated(kw, field):
 def test_cli_rate_limits_prints_the_spec_and_lower_bounds(tmp_path, capsys):
     from aerostate.cli import main
 
-    args = ["rate-limits", "--speeds", "90", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1", "--points", "3",
+    args = ["rate-limits", "--no-model-check", "--speeds", "90", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1", "--points", "3",
             "--search-limit", "2", "--tolerance", "1", "--no-pk", "--workers", "1", "--decay", "0.5",
             "--amplification", "5", "--ramp-time", "0.05", "--truth", "transit floquet", "--out", str(tmp_path)]
     assert main(args) == 0

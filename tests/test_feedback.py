@@ -88,8 +88,8 @@ def test_static_output_feedback_equals_the_state_feedback_it_implies(open_loop):
 
 def test_certify_takes_the_closed_loop(open_loop):
     cl = open_loop.with_feedback(np.zeros((1, open_loop.free_states)))
-    c_open = aerostate.certify(open_loop, rates=(0.0, 1.0), gamma=1e3)
-    c_cl = aerostate.certify(cl, rates=(0.0, 1.0), gamma=1e3)
+    c_open = aerostate.certify(open_loop, rates=(0.0, 1.0), gamma=1e3, check_model=False)
+    c_cl = aerostate.certify(cl, rates=(0.0, 1.0), gamma=1e3, check_model=False)
     assert c_open.status == c_cl.status
     assert c_open.solver.get("grid_margin") == pytest.approx(c_cl.solver.get("grid_margin"), rel=1e-6, abs=1e-9) \
         or c_open.feasible

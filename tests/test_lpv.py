@@ -98,7 +98,7 @@ def test_rate_vertices_contain_the_arc():
 
 
 def test_feasible_certificate_passes_an_independent_dense_check(small):
-    c = certify(small, rates=(0.0, 3.0), gamma=1e3)
+    c = certify(small, rates=(0.0, 3.0), gamma=1e3, check_model=False)
     assert c.status == "feasible", c.message
     worst, pmin = _independent_margin(small, c)
     assert worst < 0 and pmin > 0
@@ -112,7 +112,7 @@ def test_infeasible_above_the_frozen_flutter_speed():
     model = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
     f = model.free_states
     assert np.max(np.linalg.eigvals(model.A(7.62)[:f, :f]).real) > 0  # frozen-unstable there
-    c = certify(model, rates=(0.0, 0.0))
+    c = certify(model, rates=(0.0, 0.0), check_model=False)
     assert c.status == "infeasible"
     with pytest.raises(InvalidParameterError):
         c.lyapunov(7.5)
@@ -127,7 +127,7 @@ def test_ill_scaled_basis_is_handled_by_the_scaling(small):
     m = lpv(FAM, 90.0, spans=(6.096, 6.858), basis=bad, **SMALL)
     np.testing.assert_allclose(np.sort_complex(m.frozen_eigenvalues(6.5)),
                                np.sort_complex(small.frozen_eigenvalues(6.5)), rtol=1e-8, atol=1e-8)
-    assert certify(m, rates=(0.0, 3.0), gamma=1e3).status == "feasible"
+    assert certify(m, rates=(0.0, 3.0), gamma=1e3, check_model=False).status == "feasible"
 
 
 def test_solver_failure_is_not_reported_as_infeasible(small, monkeypatch):
@@ -137,17 +137,17 @@ def test_solver_failure_is_not_reported_as_infeasible(small, monkeypatch):
         raise cp.error.SolverError("forced")
 
     monkeypatch.setattr(cp.Problem, "solve", boom)
-    c = certify(small, rates=(0.0, 1.0), solver="clarabel")
+    c = certify(small, rates=(0.0, 1.0), solver="clarabel", check_model=False)
     assert c.status == "solver_failed" and "forced" in c.message
 
 
 def test_bad_input_is_rejected(small):
     with pytest.raises(InvalidParameterError, match="r_lo <= r_hi"):
-        certify(small, rates=(2.0, 1.0))
+        certify(small, rates=(2.0, 1.0), check_model=False)
     with pytest.raises(InvalidParameterError, match="gamma"):
-        certify(small, gamma=0.5)
+        certify(small, gamma=0.5, check_model=False)
     with pytest.raises(InvalidParameterError, match="model.s range"):
-        certify(small, spans=(5.0, 6.0))
+        certify(small, spans=(5.0, 6.0), check_model=False)
     with pytest.raises(InvalidParameterError, match="span"):
         small.A(9.0)
     with pytest.raises(InvalidParameterError, match="interpolation"):
@@ -166,7 +166,7 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
 
     sched = ramp(6.096, 6.858, 3.0, smoothing=0.05)
     a_max = float(np.max(np.abs(sched.acceleration(np.linspace(0, sched.duration, 2001)))))
-    c = certify(small, rates=(0.0, 3.0), decay=0.5, gamma=1e3, acceleration=a_max)
+    c = certify(small, rates=(0.0, 3.0), decay=0.5, gamma=1e3, acceleration=a_max, check_model=False)
     assert c.status == "feasible", c.message
     fam = aero_family(FAM, (6.096, 6.858), basis=small.basis, points=9)
     n = small.basis.size
@@ -184,30 +184,30 @@ def test_simulated_maneuver_obeys_the_certified_bound(small):
 
 
 def test_rate_limits_statuses(small):
-    [low] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1e3, search_limit=4.0, tolerance=0.5)
+    [low] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1e3, search_limit=4.0, tolerance=0.5, check_model=False)
     assert low.status == "certified to search limit" and low.extension_limit == 4.0
     hot = lpv(FAM, 130.0, spans=(7.3, 7.62), modes=3, lags=1, points=3)
-    [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5)
+    [high] = rate_limits(hot, [130.0], spans=(7.3, 7.62), search_limit=4.0, tolerance=0.5, check_model=False)
     assert high.status == "no stable rate" and high.extension_limit is None
-    [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0)
+    [tight] = rate_limits(small, [90.0], spans=(6.096, 6.858), gamma=1.5, search_limit=4.0, check_model=False)
     assert tight.status == "frozen not certified" and "raise the amplification bound" in tight.message
     coarse = lpv(FAM, 116.0, modes=2, lags=1, points=3)   # stable at 33 spans, no common P on 3 spans
-    [nop] = rate_limits(coarse, [116.0])
+    [nop] = rate_limits(coarse, [116.0], check_model=False)
     assert nop.status == "frozen not certified" and nop.frozen_growth < 0
-    [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5)
+    [auto] = rate_limits(small, [90.0], spans=(6.096, 6.858), search_limit=2.0, tolerance=0.5, check_model=False)
     assert auto.gamma == pytest.approx(4.0 * auto.gamma_frozen) and auto.status != "frozen not certified"
     with pytest.raises(InvalidParameterError, match="one airspeed"):
-        rate_limits(small, [100.0])
+        rate_limits(small, [100.0], check_model=False)
     with pytest.raises(InvalidParameterError, match="grid="):
-        rate_limits(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5))
+        rate_limits(FAM, [90.0], spans=np.linspace(6.111, 7.605, 5), check_model=False)
     with pytest.raises(InvalidParameterError, match="grid="):
-        certify(small, spans=np.linspace(6.111, 6.8, 5))
+        certify(small, spans=np.linspace(6.111, 6.8, 5), check_model=False)
 
 
 def test_cli_rate_limits_json(capsys):
     from aerostate.cli import main
 
-    rc = main(["rate-limits", "--speeds", "90", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
+    rc = main(["rate-limits", "--no-model-check", "--speeds", "90", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
                "--points", "3", "--search-limit", "2", "--tolerance", "1", "--no-pk", "--json", "--workers", "1"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out[0]["speed"] == 90.0
@@ -220,9 +220,9 @@ def test_cli_rate_limits_on_spawned_workers(tmp_path, capsys):
     from aerostate.cli import main
     from aerostate.lmi import certify
 
-    certify(lpv(FAM, 90.0, spans=(6.096, 6.5), modes=2, lags=1, points=3), rates=(0.0, 1.0), gamma=1e3)
+    certify(lpv(FAM, 90.0, spans=(6.096, 6.5), modes=2, lags=1, points=3), rates=(0.0, 1.0), gamma=1e3, check_model=False)
     png = tmp_path / "envelope.png"
-    rc = main(["rate-limits", "--speeds", "90 95", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
+    rc = main(["rate-limits", "--no-model-check", "--speeds", "90 95", "--spans", "6.096:6.5", "--modes", "2", "--lags", "1",
                "--points", "3", "--search-limit", "2", "--tolerance", "1", "--no-pk", "--plot", str(png)])
     out = capsys.readouterr().out
     assert rc == 0 and png.stat().st_size > 1000

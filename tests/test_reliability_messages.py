@@ -112,7 +112,7 @@ def test_a_range_that_restabilises_has_a_known_end():
 
 def test_solver_warnings_do_not_reach_the_terminal(tmp_path):
     """A rate-limit search whose SDPs end "inaccurate" prints its table, not cvxpy's warnings."""
-    p = subprocess.run([sys.executable, "-m", "aerostate", "rate-limits", "--speeds", "100", "--spans", "6.096:6.6",
+    p = subprocess.run([sys.executable, "-m", "aerostate", "rate-limits", "--no-model-check", "--speeds", "100", "--spans", "6.096:6.6",
                         "--gamma", "1000", "--search-limit", "2", "--tolerance", "0.5", "--modes", "2", "--lags", "1",
                         "--points", "3", "--no-pk", "--workers", "1"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr

@@ -94,7 +94,7 @@ def test_certificates_lie_below_every_simulated_limit(tight):
     m, decay, amp = tight
     search, tol = 30.0, 1.0
     [lim] = rate_limits(m, [90.0], spans=SPANS, decay=decay, amplification=amp, search_limit=search, tolerance=tol,
-                        simulate=True)
+                        simulate=True, check_model=False)
     assert lim.status != "frozen not certified", lim.message
     for d, sign in (("extension", 1), ("retraction", -1)):
         cert, st = lim.limit(d)
@@ -112,7 +112,7 @@ def test_certificates_lie_below_every_simulated_limit(tight):
                 np.sqrt(c.gamma_proven) * (1 + 1e-3)
     fl = floquet_limit(m, SPANS, decay, search, tol)
     sym = [r for r in np.linspace(1.0, search, 8)
-           if certify(m, (-r, r), SPANS, decay, amp ** 2).feasible]
+           if certify(m, (-r, r), SPANS, decay, amp ** 2, check_model=False).feasible]
     if sym:
         r = max(sym)
         assert r <= fl.value + 1e-9
@@ -135,7 +135,7 @@ def test_a_ramp_flown_is_covered_by_the_acceleration_its_certificate_assumed(sma
     """With ramp_time, the certificate of the box up to r covers the half-sine ramp reaching r in that time."""
     t_ramp = 0.05
     [lim] = rate_limits(small, [90.0], spans=SPANS, gamma=1e3, ramp_time=t_ramp, search_limit=4.0, tolerance=0.5,
-                        simulate=False)
+                        simulate=False, check_model=False)
     for d in ("extension", "retraction"):
         r, _ = lim.limit(d)
         cert = lim.certificates[d]
@@ -159,9 +159,9 @@ def test_the_example_certifies_the_ramp_it_flies():
 
 
 def test_constant_rate_certificates_say_so(small):
-    c = certify(small, (0.0, 2.0), gamma=1e3)
+    c = certify(small, (0.0, 2.0), gamma=1e3, check_model=False)
     assert "constant-rate segments only (acceleration 0)" in c.statement()
-    [lim] = rate_limits(small, [90.0], spans=SPANS, search_limit=2.0, tolerance=1.0, simulate=False)
+    [lim] = rate_limits(small, [90.0], spans=SPANS, search_limit=2.0, tolerance=1.0, simulate=False, check_model=False)
     assert lim.spec.kind == "relative" and "frozen wing" in lim.spec.note
     assert "constant-rate segments only" in lim.statement("extension")
     assert "constant-rate segments only" in lim.spec.words()

@@ -47,6 +47,15 @@ def _family(args: argparse.Namespace):
     return partial(asapp, outboard_ea=ea, spring_gj=gj), ea, gj
 
 
+def _family_span(fam, flag: str, span: float, shown: Any = None) -> None:
+    """Build the family's wing at ``span`` so that a span it cannot have is an error naming the option."""
+    try:
+        fam(span)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(flag, span if shown is None else shown,
+                                    f"the span {span:g} m is not one the ASAPP wing can have: {exc.allowed}") from None
+
+
 def cmd_flutter(args: argparse.Namespace) -> int:
     from ..stability import PKOptions, divergence, flutter
 
@@ -220,6 +229,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..timedomain.maneuver import simulate_family
 
     fam, _, _ = _family(args)
+    if args.start == args.end:
+        raise InvalidParameterError("--end", args.end, f"it must differ from --start ({args.start:g} m): a maneuver "
+                                    "changes the span")
+    for flag, span in (("--start", args.start), ("--end", args.end)):
+        _family_span(fam, flag, span)
     sched = ramp(args.start, args.end, args.rate, smoothing=args.smoothing)
     res = simulate_family(fam, args.speed, sched, method="magnus4", step=args.step, t_end=args.t_end)
     cols = ["t", "span", "rate", *res.outputs, "energy", "action"]
@@ -246,7 +260,9 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     from ..lmi.quality import NOT_REPRESENTATIVE
     from ..studies.envelope import EnvelopeConfig, run_envelopes
 
-    _, ea, gj = _family(args)
+    fam, ea, gj = _family(args)
+    for span in args.spans:
+        _family_span(fam, "--spans", span, ":".join(f"{x:g}" for x in args.spans))
     if not args.tolerance < args.search_limit:
         raise InvalidParameterError("--tolerance", args.tolerance, f"it must be below --search-limit "
                                     f"({args.search_limit:g} m/s)")

@@ -240,16 +240,10 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
     """
-    quality = representative(model, check_model, "certify")            # the model-quality guard
-    if quality is not None and not quality.ok and performance is not None:
-        raise InvalidParameterError("model", NOT_REPRESENTATIVE, quality.message, "certify")
     if performance is not None:
-        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance)
+        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+                     check_model)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
-    if quality is not None and not quality.ok:
-        return Certificate("model_not_representative", quality.message, rates, spans, float(acceleration),
-                           float(decay), np.nan if gamma is None else float(gamma), initial_grid(model, spans), np.nan,
-                           {"model_quality": quality.as_dict()})
     refinements = integer(refinements, "refinements", "certify", low=0)
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
     dense_spans = integer(dense_spans, "dense_spans", "certify", low=2)
@@ -261,6 +255,11 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
                                                                          increasing=True, unit="m"))
     if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
         raise InvalidParameterError("grid", grid, "need >= 2 increasing spans covering the span range", "certify")
+    quality = representative(model, check_model, "certify")            # the model-quality guard
+    if quality is not None and not quality.ok:
+        return Certificate("model_not_representative", quality.message, rates, spans, float(acceleration),
+                           float(decay), np.nan if gamma is None else float(gamma), g, np.nan,
+                           {"model_quality": quality.as_dict()})
     total = 0.0
     cert = None
     for it in range(int(refinements) + 1):
@@ -293,7 +292,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
                  f"refinements (worst margin {cert.worst_margin:.3g} > 0): not a certificate")
 
 
-def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance):
+def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+          check_model=True):
     """``certify(..., performance=...)``: the L2-gain bound, refusing options that do not apply to it."""
     from .gain import l2_gain      # gain builds on this module
 
@@ -301,6 +301,9 @@ def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, ma
         raise InvalidParameterError("decay/gamma", (decay, gamma), "an L2-gain bound has no decay rate or amplitude "
                                     "bound: leave them at their defaults with performance=", "certify")
     choice(solver, "solver", SOLVERS, "certify")
+    quality = representative(model, check_model, "certify")            # the model-quality guard
+    if quality is not None and not quality.ok:
+        raise InvalidParameterError("model", NOT_REPRESENTATIVE, quality.message, "certify")
     return l2_gain(model, rates, performance, spans=spans, acceleration=acceleration, grid=grid,
                    refinements=refinements, margin=margin)
 

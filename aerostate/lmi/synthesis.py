@@ -103,6 +103,13 @@ class Synthesis:
         return self.closed_loop.feedback.K(span) if self.closed_loop is not None else np.nan * self.gains[0]
 
 
+def _refused(model: LPVModel, g: NDArray, cols, quality, rates, decay, gamma, acceleration) -> Synthesis:
+    """The result of a synthesis refused by the model-quality guard (:mod:`aerostate.lmi.quality`): nothing solved."""
+    return Synthesis(NOT_REPRESENTATIVE, quality.message, np.full((g.size, len(cols), model.size), np.nan), g,
+                     tuple(model.inputs[i] for i in cols), None, None, None, rates, decay, gamma, acceleration,
+                     {"model_quality": quality.as_dict()})
+
+
 def _certify_options(options: dict | None, check_model: bool) -> dict:
     """``certify_options``, checked before anything is solved: keywords of :func:`aerostate.certify` that the
     synthesis does not set itself (``check_model`` is passed on unless given)."""
@@ -189,9 +196,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     certify_options = _certify_options(certify_options, check_model)
     quality = representative(model, check_model, "synthesize")          # the model-quality guard
     if quality is not None and not quality.ok:
-        return Synthesis(NOT_REPRESENTATIVE, quality.message, np.full((g.size, len(cols), N), np.nan), g,
-                         tuple(model.inputs[i] for i in cols), None, None, None, rates, decay, gamma, acceleration,
-                         {"model_quality": quality.as_dict()})
+        return _refused(model, g, cols, quality, rates, decay, gamma, acceleration)
     su = _input_scale(model, cols, f)
     t0 = time.perf_counter()
     Y = [cp.Variable((f, f), symmetric=True) for _ in g]

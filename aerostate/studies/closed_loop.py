@@ -48,7 +48,7 @@ __all__ = ["CLOSED_LOOP_VERSION", "ClosedLoopConfig", "ClosedLoopRun", "run_clos
 log = logging.getLogger(__name__)
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-CLOSED_LOOP_VERSION = 1
+CLOSED_LOOP_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,8 @@ class ClosedLoopConfig:
     modes, lags, points : int
         LPV model size.
     solver : str
+    check_model : bool
+        The model-quality guard of the open loop at every airspeed (:mod:`aerostate.lmi.quality`).
     """
 
     wing: tuple[float, float] = (0.33, 1.0)
@@ -94,6 +96,7 @@ class ClosedLoopConfig:
     lags: int = 2
     points: int = 5
     solver: str = "structured"
+    check_model: bool = True
 
     def __post_init__(self) -> None:
         where = "ClosedLoopConfig"
@@ -116,13 +119,14 @@ class ClosedLoopConfig:
     def limit_options(self) -> dict:
         """The keyword arguments of :func:`aerostate.rate_limits` for this specification."""
         return {"decay": self.decay, "amplification": self.amplification, "ramp_time": self.ramp_time,
-                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver}
+                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver,
+                "check_model": self.check_model}
 
     def synthesis_options(self) -> dict:
         """The keyword arguments of :func:`aerostate.synthesize`: the specification at ``design_rate``."""
         return {"rates": (-self.design_rate, self.design_rate), "decay": self.decay,
                 "gamma": self.amplification ** 2, "input": self.input,
-                "acceleration": 0.5 * np.pi * self.design_rate / self.ramp_time}
+                "acceleration": 0.5 * np.pi * self.design_rate / self.ramp_time, "check_model": self.check_model}
 
     def lpv_options(self) -> dict:
         return {"spans": self.spans, "modes": self.modes, "lags": self.lags, "points": self.points}

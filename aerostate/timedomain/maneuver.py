@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
-from ..checks import choice, integer, real, density as check_density
+from ..checks import choice, history_memory, integer, real, density as check_density
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
 from ..schedule import Schedule
@@ -127,6 +127,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     N = poly.size
     loop = None if controller is None else closed_loop(fam, controller, N, controlled_input, measurements)
     Nt = N + (loop.order if loop is not None else 0)
+    _check_history(fam, method, T, step, t_end, Nt)
     y0 = np.zeros(Nt)
     if initial is None:
         y0[n + tracked_mode] = 1e-3
@@ -176,8 +177,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     span = np.asarray(schedule.span(t), dtype=float)
     rate = np.asarray(schedule.rate(t), dtype=float)
     acc = np.asarray(schedule.acceleration(t), dtype=float)
-    with np.errstate(over="ignore", invalid="ignore"):     # an overflow is found and cut just below
-        outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
+    outs, energy, action = _observe(fam, sol.y, span, rate, min(tracked_mode, n - 1))
     t, span, rate, acc, energy, action, outs = _cut_nonfinite(sol, t, span, rate, acc, energy, action, outs)
     states = poly.states
     if loop is not None:
@@ -270,8 +270,23 @@ def _checked(fam, speed, schedule, density, t_end, method, step, rtol, atol, lag
     return speed, density, t_end, step, rtol, atol, lags, tracked_mode
 
 
+def _check_history(fam: AeroFamily, method: str, T: float, step: float | None, t_end: float | None, Nt: int) -> None:
+    """A Magnus history is held in memory: refuse one that cannot fit, before allocating it."""
+    if method == "magnus4":
+        history_memory(np.ceil(T / step) + 1, Nt + len(fam.output_names) + 8, "t_end" if t_end is not None else "step",
+                       T if t_end is not None else step, "simulate")
+
+
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
-    """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution."""
+    """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution.
+
+    An overflow gives non-finite values without warnings: :func:`_cut_nonfinite` finds and cuts it.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _observed(fam, y, span, rate, j)
+
+
+def _observed(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
     n = fam.size
     st = fam.structure_stack(span)               # (nt, 7, n, n), one spline evaluation
     M, Ks, H1, R2 = st[:, 0], st[:, 2], st[:, 5], st[:, 6]
