@@ -22,6 +22,7 @@ import pytest
 import aerostate
 from aerostate.aero import rfa
 from aerostate.lmi import lpvmodel
+from aerostate.lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from aerostate.model import DEFAULT_MODES
 from aerostate.stability.result import DEFAULT_MAX_SPEED
 
@@ -182,6 +183,9 @@ CLI_RESOLVED = {
     ("rate-limits", "--modes"): lambda: (lpvmodel.DEFAULT_LPV_MODES,),
     ("rate-limits", "--lags"): lambda: (lpvmodel.DEFAULT_LPV_LAGS,),
     ("rate-limits", "--points"): lambda: (inspect.signature(aerostate.lpv).parameters["points"].default,),
+    ("rate-limits", "--decay-fraction"): lambda: (DEFAULT_DECAY_FRACTION,),   # cli/commands.cmd_rate_limits
+    ("rate-limits", "--gamma-factor"): lambda: (DEFAULT_GAMMA_FACTOR,),
+    ("flutter", "--rfa"): lambda: ("roger",),                                   # cli/commands.cmd_flutter
     ("study", "--spans"): lambda: (_study_default("spans"),),
     ("study", "--rates"): lambda: (float(len(_study_default("rates"))), -min(_study_default("rates")),
                                    max(_study_default("rates"))),

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import Interrupted, InvalidParameterError
+from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import build_model
 from ..wing import asapp
 from .options import clean, json_default, wing_from_args
@@ -68,9 +69,12 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
-        plot_opts.update(rfa=args.rfa, lags=args.lags)
+        plot_opts.update(rfa=args.rfa or "roger", lags=args.lags)
     elif args.lags is not None:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
+    elif args.rfa is not None:
+        raise InvalidParameterError("--rfa", args.rfa, "it applies to --method ss only (p-k uses exact Theodorsen "
+                                    "aerodynamics)")
     result = flutter(model, wing.density, max_speed=args.max_speed, flutter_mode=flutter_mode, method=args.method,
                      **plot_opts)
     full = build_model(wing, modes=None) if args.modes is not None else model
@@ -139,6 +143,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     kwargs: dict[str, Any] = {k: getattr(args, k) for k in ("spans", "rates", "outboard_ea", "spring_gj", "modes")
                               if getattr(args, k) is not None}
     cfg = StudyConfig(**kwargs)                                # validated before anything runs
+    say = _Say()               # a closed stdout (| true) must not stop the figures and summaries being written
+    if args.rates is not None and 0.0 not in args.rates:
+        say("study: rate 0 added to --rates (the frozen reference from which each flutter mode is followed)")
     td_cfg = None
     if args.time_domain:
         from ..studies.timedomain import TimeDomainConfig
@@ -168,18 +175,35 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         if client is not None:
             client.close()
-    print(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
-          f"in {result.wall_time:.1f} s -> {result.csv_path}", flush=True)
+    say(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
+        f"in {result.wall_time:.1f} s -> {result.csv_path}")
     if td is not None:
-        print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
-              f"{td.wall_time:.1f} s -> {td.csv_path}", flush=True)
+        say(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
+            f"{td.wall_time:.1f} s -> {td.csv_path}")
     paths = write_study_outputs(result, args.out)
     if td is not None:
         from ..report.outputs import write_time_domain_outputs
 
         paths += write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
-    print("figures and summaries: " + ", ".join(p.name for p in paths))
+    say("figures and summaries: " + ", ".join(p.name for p in paths))
+    if say.broken:
+        raise BrokenPipeError          # exit 141, after every file is written
     return EXIT_OK
+
+
+class _Say:
+    """``print`` that remembers a closed pipe instead of raising, so that the files are still written."""
+
+    def __init__(self) -> None:
+        self.broken = False
+
+    def __call__(self, text: str) -> None:
+        if self.broken:
+            return
+        try:
+            print(text, flush=True)
+        except BrokenPipeError:
+            self.broken = True
 
 
 _TD_ONLY = ("maneuver_rates", "local_rates", "round_trip_rates", "floquet_rates", "norms", "cycles", "aero_terms")
@@ -269,12 +293,19 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     if args.gamma is not None and args.amplification is not None:
         raise InvalidParameterError("--gamma", args.gamma, "give --amplification or --gamma, not both "
                                     "(gamma = amplification^2)")
+    if args.decay is not None and args.decay_fraction is not None:
+        raise InvalidParameterError("--decay-fraction", args.decay_fraction, "give --decay (absolute) or "
+                                    "--decay-fraction (relative), not both")
+    if args.gamma_factor is not None and (args.amplification is not None or args.gamma is not None):
+        raise InvalidParameterError("--gamma-factor", args.gamma_factor, "give --amplification / --gamma (absolute) "
+                                    "or --gamma-factor (relative), not both")
     if args.ramp_time is not None and args.acceleration:
         raise InvalidParameterError("--ramp-time", args.ramp_time, "give --ramp-time or --acceleration, not both")
     amp = args.amplification if args.gamma is None else math.sqrt(args.gamma)
     opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
     cfg = EnvelopeConfig(wings=((ea, gj),), speeds=args.speeds, spans=args.spans, decay=args.decay,
-                         amplification=amp, decay_fraction=args.decay_fraction, gamma_factor=args.gamma_factor,
+                         amplification=amp, decay_fraction=_or(args.decay_fraction, DEFAULT_DECAY_FRACTION),
+                         gamma_factor=_or(args.gamma_factor, DEFAULT_GAMMA_FACTOR),
                          acceleration=args.acceleration, ramp_time=args.ramp_time, search_limit=args.search_limit,
                          tolerance=args.tolerance, truth=args.truth, pk=not args.no_pk,
                          solver=args.solver, check_model=not args.no_model_check, **opts)  # validated before it runs
@@ -311,6 +342,10 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
     if any(r["status"] == NOT_REPRESENTATIVE for r in records):
         return EXIT_ACCURACY                   # the model-quality guard refused the LPV model (aerostate.lmi.quality)
     return EXIT_NO_ANSWER if any(r["status"] == "solver_failed" for r in records) else EXIT_OK
+
+
+def _or(value, default):
+    return default if value is None else value
 
 
 def _print_limits(records: list[dict], env, run) -> None:

@@ -140,7 +140,7 @@ def rate_range(flag: str) -> Callable[[str], tuple[float, ...]]:
 
 def speed_list(flag: str) -> Callable[[str], tuple[float, ...]]:
     """Airspeeds: ``LO:HI:N`` (``0 < LO <= HI``, ``N >= 1``) or a list of positive numbers."""
-    allowed = "use LO:HI:N (0 < LO <= HI, N >= 1) or a list of airspeeds > 0 (m/s), e.g. 100:120:5"
+    allowed = "use LO:HI:N (0 < LO < HI, N >= 2; or LO:LO:1) or a list of distinct airspeeds > 0 (m/s), e.g. 100:120:5"
 
     def convert(text: str) -> tuple[float, ...]:
         try:
@@ -149,11 +149,11 @@ def speed_list(flag: str) -> Callable[[str], tuple[float, ...]]:
                 if len(parts) != 3:
                     raise ValueError
                 lo, hi, n = _float(parts[0]), _float(parts[1]), int(parts[2])
-                if n < 1 or hi < lo or lo <= 0 or (n == 1 and hi != lo):
+                if n < 1 or hi < lo or lo <= 0 or (n == 1) != (hi == lo):      # 90:90:3 would repeat 90
                     raise ValueError
                 return tuple(float(x) for x in np.linspace(lo, hi, n))
             speeds = tuple(_float(x) for x in text.replace(",", " ").split())
-            if not speeds or min(speeds) <= 0:
+            if not speeds or min(speeds) <= 0 or len(set(speeds)) != len(speeds):      # "90 90": one row each
                 raise ValueError
             return speeds
         except ValueError:

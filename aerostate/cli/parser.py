@@ -86,8 +86,8 @@ def _add_flutter(sub) -> None:
                    help="frozen-time morphing rate (m/s), + extension; default 0")
     f.add_argument("--method", choices=("pk", "ss"), default="pk",
                    help="pk: exact Theodorsen p-k; ss: eigenvalues of the state-space A over speed; default pk")
-    f.add_argument("--rfa", choices=("roger", "minimum-state"), default="roger",
-                   help="aerodynamics of --method ss; default roger")
+    f.add_argument("--rfa", choices=("roger", "minimum-state"),
+                   help="aerodynamics of --method ss (refused with --method pk); default roger")
     f.add_argument("--lags", type=count("--lags", high=64), help="lag terms (roger, default 4) / aerodynamic "
                    "states (minimum-state, default 12) of --method ss")
     f.add_argument("--max-speed", type=number("--max-speed", low=0.0, low_open=True, unit="m/s"),
@@ -213,15 +213,15 @@ def _add_rate_limits(sub) -> None:
                     help="required decay rate alpha of |z| (1/s, absolute); default (relative) --decay-fraction times "
                     "the frozen wing's own decay rate")
     rl.add_argument("--decay-fraction", type=number("--decay-fraction", low=0.0, high=1.0),
-                    default=DEFAULT_DECAY_FRACTION, help=f"see --decay (default {DEFAULT_DECAY_FRACTION:g})")
+                    help=f"see --decay (default {DEFAULT_DECAY_FRACTION:g}; refused with --decay)")
     rl.add_argument("--amplification", type=number("--amplification", low=1.0),
                     help="bound on the transient growth |z(t)|/|z(0)| (absolute; = sqrt(gamma)); default (relative) "
                     "sqrt(--gamma-factor) times the frozen wing's own bound")
     rl.add_argument("--gamma", type=number("--gamma", low=1.0),
                     help="the same bound as gamma = amplification^2 (I <= P <= gamma I)")
-    rl.add_argument("--gamma-factor", type=number("--gamma-factor", low=1.0), default=DEFAULT_GAMMA_FACTOR,
+    rl.add_argument("--gamma-factor", type=number("--gamma-factor", low=1.0),
                     help=f"ratio of gamma to the frozen wing's bound when neither --amplification nor --gamma is "
-                    f"given (default {DEFAULT_GAMMA_FACTOR:g})")
+                    f"given (default {DEFAULT_GAMMA_FACTOR:g}; refused with them)")
     rl.add_argument("--ramp-time", type=number("--ramp-time", low=0.0, low_open=True, unit="s"),
                     help="time in which a maneuver reaches its rate r (s): certificates cover |a| <= (pi/2) r / "
                     "ramp-time (the half-sine ramp)")

@@ -84,6 +84,8 @@ def frozen_limits(model, spans: tuple[float, float] | None = None, decay: float 
                 out[f"{name}_status"] = "limited"
                 break
             prev_r, prev_w = r, w
+    if out["extension_status"] == out["retraction_status"] == BEYOND:
+        out["status"] = BEYOND                 # nothing limits either direction up to the search limit
     return out
 
 

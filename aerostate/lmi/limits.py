@@ -395,7 +395,9 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     worst_re = max(float(np.max(model.frozen_eigenvalues(L).real)) for L in np.linspace(lo_, hi_, 33))
     relative_decay = s["decay"] is None
     decay = max(0.0, -s["decay_fraction"] * worst_re) if relative_decay else s["decay"]
-    notes = [f"decay {s['decay_fraction']:g} x the frozen wing's {-worst_re:.3g} 1/s"] if relative_decay else []
+    own = (f"the frozen wing's {-worst_re:.3g} 1/s" if worst_re < 0 else
+           f"the frozen wing's, which grows at {worst_re:.3g} 1/s")
+    notes = [f"decay {s['decay_fraction']:g} x {own}"] if relative_decay else []
 
     def spec(gamma: float) -> Spec:
         kind = "relative" if notes else "absolute"

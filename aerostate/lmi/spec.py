@@ -88,7 +88,8 @@ class Spec:
         else:
             acc = "constant-rate segments only (acceleration 0)"
         head = (f"{self.kind} spec: spans {self.spans[0]:.4g}-{self.spans[1]:.4g} m, decay >= {self.decay:.3g} 1/s, "
-                f"transient growth <= {self.amplification:.3g}x, {acc}")
+                "transient growth " + (f"<= {self.amplification:.3g}x" if math.isfinite(self.amplification) else
+                                        "bound not resolved (the frozen wing fails the decay)") + f", {acc}")
         return head + (f" ({self.note})" if self.note else "")
 
 
