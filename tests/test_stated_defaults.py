@@ -21,8 +21,8 @@ import pytest
 
 import aerostate
 from aerostate.aero import rfa
-from aerostate.lmi import lpvmodel
-from aerostate.lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
+from aerostate.lpvmodel import model as lpvmodel
+from aerostate.envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from aerostate.model import DEFAULT_MODES
 from aerostate.stability.result import DEFAULT_MAX_SPEED
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import Interrupted, InvalidParameterError
-from ..lmi.limits import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
+from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import build_model
 from ..wing import asapp
 from .options import clean, json_default, wing_from_args

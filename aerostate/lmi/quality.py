@@ -14,7 +14,7 @@ wing flutters at 120-137 m/s and diverges at 202-252 m/s):
    And at the model's own airspeed the model may not be frozen-stable where p-k finds the
    wing unstable (flutter, a non-oscillatory crossing or any unstable range at that speed).
 2. **Interpolation between grid spans.** The mid-interval error of ``A`` measured on
-   construction (:attr:`~aerostate.lmi.lpvmodel.LPVModel.interpolation_error`, against the
+   construction (:attr:`~aerostate.lpvmodel.LPVModel.interpolation_error`, against the
    exact matrices) must stay below :data:`INTERPOLATION_TOLERANCE`, and the eigenvalue shift
    below :data:`EIGENVALUE_TOLERANCE`.
 
@@ -134,7 +134,7 @@ def _open_loop(model):
 
 def _key(model) -> tuple:
     basis = hashlib.sha256(np.ascontiguousarray(model.basis.vectors).tobytes()).hexdigest()
-    return (repr(model.family), tuple(float(x) for x in model.spans), basis, int(model.lags), float(model.density),
+    return (repr(model.family), tuple(float(x) for x in model.grid), basis, int(model.lags), float(model.density),
             float(model.speed), model.interpolation_error.get("A"))
 
 
@@ -170,7 +170,7 @@ def model_quality(model) -> ModelQuality:
     vmax = max(DEFAULT_MAX_SPEED, 1.05 * V)
     pk_v, lpv_v, problems = [], [], []
     worst = 0.0
-    for L in model.spans:
+    for L in model.grid:
         wing = model.family(float(L))
         pk = pk_flutter(build_model(wing), model.density, max_speed=vmax)
         ss = ss_flutter(model_on_basis(wing, model.basis), model.density, max_speed=vmax, lags=model.lags)
@@ -202,8 +202,8 @@ def model_quality(model) -> ModelQuality:
                         f"{100 * EIGENVALUE_TOLERANCE:g} %)")
     status = NOT_REPRESENTATIVE if problems else REPRESENTATIVE
     message = ("; ".join(problems) + " (use more modes or lags, or more grid spans)") if problems else \
-        f"checked at {len(model.spans)} grid spans"
-    q = ModelQuality(status, message, V, tuple(float(x) for x in model.spans), tuple(pk_v), tuple(lpv_v), float(worst),
+        f"checked at {len(model.grid)} grid spans"
+    q = ModelQuality(status, message, V, tuple(float(x) for x in model.grid), tuple(pk_v), tuple(lpv_v), float(worst),
                      err_A, err_eig, float(vmax))
     log.info("model quality at %.4g m/s: %s", V, q.words())
     if len(_CACHE) > 256:
