@@ -25,7 +25,8 @@ Exit statuses (each has one meaning; README "Exit statuses" lists the same, chec
 3     no definite answer: p-k tracking lost a mode before any flutter point, or an SDP
       solver failed (what was found is printed)
 4     accuracy guard: a result was refused because a numerical guard tripped (e.g. the
-      Magnus step is too large for how fast the matrices change); rerun with other settings
+      Magnus step is too large for how fast the matrices change, a simulated state
+      overflowed, or the LPV model does not represent the wing); rerun with other settings
 130   interrupted (Ctrl-C); finished work is kept and a rerun resumes
 141   output pipe closed: the reader went away (e.g. ``| head``); nothing more is printed
 ====  ===================================================================================
