@@ -251,10 +251,20 @@ REPORT_LPV = {"wings": ((0.33, 1.0), (0.13, 0.01)),
               "spans": (6.096, 7.62), "decay": 0.5, "amplification": 20.0, "ramp_time": 0.2, "search_limit": 10.0}
 
 
+def _model_cell(r: dict) -> str:
+    """The model-quality guard of a rate-limit record (aerostate.lmi.quality) in a few words."""
+    status = r.get("model_status", "not checked")
+    err = r.get("model_flutter_error")
+    if status == "not checked":
+        return status
+    return status + (f" ({100 * err:.2g} %)" if err is not None else " (flutter missing)")
+
+
 def _fmt_limit(x, status) -> str:
     """A limit for the tables: '>=' marks a lower bound (nothing limited up to the search limit), 'none' no rate."""
     if x is None:
-        return "none" if status in ("no stable rate", "frozen not certified") else "-"
+        return {"no stable rate": "none", "frozen not certified": "none",
+                "model does not represent the wing": "refused"}.get(status, "-")
     return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
 
@@ -288,13 +298,14 @@ def lpv_section(out: Path) -> list[str]:
         plot_envelope(env, lpv_dir / f"envelope_{tag}.png")
         lines += [f"### {env.label} (lowest frozen p-k flutter speed over the span range {vf:.2f} m/s)", "",
                   "| V (m/s) | V / V_f | certified ext / ret (m/s) | simulated transit ext / ret "
-                  "| frozen LPV ext / ret | frozen p-k ext / ret | solves | status |", "|---|---|---|---|---|---|---|---|"]
+                  "| frozen LPV ext / ret | frozen p-k ext / ret | solves | status | LPV model (flutter vs p-k) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for r in env.records():
             pair = [" / ".join(_fmt_limit(r.get(k.format(d)), r.get(s_.format(d))) for d in ("extension", "retraction"))
                     for k, s_ in (("{}_limit", "{}_status"), ("simulated_{}_limit", "simulated_{}_status"),
                                   ("frozen_ss_{}", "frozen_ss_{}_status"), ("frozen_pk_{}", "frozen_pk_{}_status"))]
             lines.append(f"| {r['speed']:.2f} | {r['speed'] / vf:.2f} | " + " | ".join(pair)
-                         + f" | {r['solves']} | {r['status']} |")
+                         + f" | {r['solves']} | {r['status']} | {_model_cell(r)} |")
         lines += ["", f"![envelope {env.label}](lpv/envelope_{tag}.png)", ""]
     return lines
 
