@@ -41,8 +41,8 @@ def test_a_bad_spec_is_one_line_naming_the_field(kwargs, field):
 
 def test_certify_with_a_spec_states_the_same_certificate_as_the_shortcuts(small):
     spec = Spec(spans=SPANS, rates=(0.0, 2.0), decay=0.2, amplification=30.0, ramp_time=0.5)
-    a = aerostate.certify(small, spec=spec)
-    b = aerostate.certify(small, (0.0, 2.0), SPANS, 0.2, 900.0, 0.5 * np.pi * 2.0 / 0.5)
+    a = aerostate.certify(small, spec=spec, check_model=False)
+    b = aerostate.certify(small, (0.0, 2.0), SPANS, 0.2, 900.0, 0.5 * np.pi * 2.0 / 0.5, check_model=False)
     assert a.status == b.status == "feasible"
     assert (a.rates, a.spans, a.acceleration) == (b.rates, b.spans, b.acceleration)
     assert a.acceleration == pytest.approx(aerostate.specification.ramp_acceleration(2.0, 0.5))
@@ -51,9 +51,9 @@ def test_certify_with_a_spec_states_the_same_certificate_as_the_shortcuts(small)
 
 def test_a_keyword_that_conflicts_with_the_spec_is_refused(small):
     spec = Spec(rates=(0.0, 2.0), decay=0.2, amplification=30.0)
-    for call, field in ((lambda: aerostate.certify(small, decay=0.5, spec=spec), "decay"),
-                        (lambda: aerostate.synthesize(small, gamma=10.0, spec=spec), "gamma"),
-                        (lambda: aerostate.rate_limits(small, [90.0], amplification=5.0, spec=spec), "amplification"),
+    for call, field in ((lambda: aerostate.certify(small, decay=0.5, spec=spec, check_model=False), "decay"),
+                        (lambda: aerostate.synthesize(small, gamma=10.0, spec=spec, check_model=False), "gamma"),
+                        (lambda: aerostate.rate_limits(small, [90.0], amplification=5.0, spec=spec, check_model=False), "amplification"),
                         (lambda: transit_limit(small, "extension", decay=1.0, spec=spec), "decay")):
         with pytest.raises(InvalidParameterError) as info:
             call()
@@ -62,15 +62,15 @@ def test_a_keyword_that_conflicts_with_the_spec_is_refused(small):
 
 def test_a_relative_spec_is_refused_where_a_certificate_needs_numbers(small):
     with pytest.raises(InvalidParameterError) as info:
-        aerostate.certify(small, spec=Spec(rates=(0.0, 1.0), decay=0.2))
+        aerostate.certify(small, spec=Spec(rates=(0.0, 1.0), decay=0.2), check_model=False)
     assert info.value.field == "spec" and "amplification" in str(info.value)
 
 
 def test_rate_limits_and_the_truth_take_the_spec(small):
     spec = Spec(spans=SPANS, decay=0.2, amplification=30.0)
     opts = dict(search_limit=2.0, tolerance=0.5, simulate=True)
-    [a] = aerostate.rate_limits(small, [90.0], spec=spec, **opts)
-    [b] = aerostate.rate_limits(small, [90.0], spans=SPANS, decay=0.2, amplification=30.0, **opts)
+    [a] = aerostate.rate_limits(small, [90.0], spec=spec, **opts, check_model=False)
+    [b] = aerostate.rate_limits(small, [90.0], spans=SPANS, decay=0.2, amplification=30.0, **opts, check_model=False)
     assert (a.extension_limit, a.retraction_limit, a.status) == (b.extension_limit, b.retraction_limit, b.status)
     assert a.spec.kind == "absolute" and a.spec.amplification == pytest.approx(30.0)
     assert a.simulated_extension_limit == b.simulated_extension_limit

@@ -138,13 +138,19 @@ def _key(model) -> tuple:
             float(model.speed), model.interpolation_error.get("A"))
 
 
+#: Relative margin past a p-k crossing before the wing counts as unstable there (at the crossing itself it is
+#: neutrally stable; an envelope airspeed of exactly 100 % of the flutter speed is not refused for round-off).
+_CROSSING_MARGIN = 1e-4
+
+
 def _pk_unstable_at(result, speed: float) -> bool:
     """Whether p-k finds the wing frozen-unstable at ``speed`` (flutter, divergence or any unstable range)."""
-    if result.flutter_speed is not None and speed >= result.flutter_speed:
+    past = speed / (1 + _CROSSING_MARGIN)
+    if result.flutter_speed is not None and past > result.flutter_speed:
         return True
-    if any(speed >= v for v in result.divergence_crossings):
+    if any(past > v for v in result.divergence_crossings):
         return True
-    return any(r.start <= speed and (speed <= r.end or not r.end_known) for r in result.unstable_ranges)
+    return any(r.start < past and (speed <= r.end or not r.end_known) for r in result.unstable_ranges)
 
 
 def model_quality(model) -> ModelQuality:
