@@ -87,7 +87,7 @@ def test_the_cli_refuses_it_with_exit_4_and_shows_the_guard(capsys):
     assert rec["status"] == NOT_REPRESENTATIVE and rec["extension_limit"] is None
     assert main(argv) == 4
     out = capsys.readouterr().out
-    assert "refused/refused" in out and "model at 1000.00 m/s: model does not represent the wing" in out
+    assert "refused/refused" in out and "model at 1000.00 m/s: does not represent the wing" in out
 
 
 def test_the_guard_is_shown_for_a_good_model_too(good):

@@ -364,7 +364,7 @@ def _print_limits(records: list[dict], env, run) -> None:
 
     def fmt(x, status: str | None) -> str:
         if x is None:
-            return {"no stable rate": "none", "frozen not certified": "none",
+            return {"no_stable_rate": "none", "frozen_not_certified": "none",
                     NOT_REPRESENTATIVE: "refused"}.get(status, "-")
         return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 

@@ -56,9 +56,9 @@ INTERPOLATION_TOLERANCE = 0.10
 #: grid spans at 100 m/s, where the wing is stable up to 119.7 m/s).
 EIGENVALUE_TOLERANCE = 0.5
 #: Status of a model that passes the guard.
-REPRESENTATIVE = "represents the wing"
-#: Status of a model that fails it (and of every certificate refused because of it).
-NOT_REPRESENTATIVE = "model does not represent the wing"
+REPRESENTATIVE = "model_representative"
+#: Status of a model that fails it (and of every certificate, rate limit and synthesis refused because of it).
+NOT_REPRESENTATIVE = "model_not_representative"
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,8 @@ class ModelQuality:
             return "/".join("none" if x is None else f"{x:.1f}" for x in xs)
 
         err = "inf" if not np.isfinite(self.flutter_error) else f"{100 * self.flutter_error:.2g} %"
-        return (f"{self.status}: frozen flutter {fl(self.model_flutter)} m/s (model) against "
+        verdict = "represents the wing" if self.ok else "does not represent the wing"
+        return (f"{verdict}: frozen flutter {fl(self.model_flutter)} m/s (model) against "
                 f"{fl(self.pk_flutter)} m/s (p-k) at the grid spans (difference {err}, allowed "
                 f"{100 * FLUTTER_TOLERANCE:g} %); mid-interval error of A {100 * self.interpolation_error:.2g} % "
                 f"(allowed {100 * INTERPOLATION_TOLERANCE:g} %), of the eigenvalues {100 * self.eigenvalue_error:.3g} % "

@@ -39,12 +39,11 @@ from numpy.typing import NDArray
 
 from ..checks import real
 from ..errors import InvalidParameterError
-from ..interpolation import piecewise_linear
+from ..lpvmodel import LPVModel
+from ..lpvmodel.feedback import PiecewiseLinearGain, input_columns
+from ..sdp import clarabel_solve
 from ..specification import Spec
 from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
-from ..lpvmodel import LPVModel
-from ..lpvmodel.feedback import input_columns
-from ..sdp import clarabel_solve
 from .formulation import rate_vertices, sample_points
 from .quality import NOT_REPRESENTATIVE, representative
 
@@ -61,10 +60,10 @@ class Synthesis:
     ----------
     status : str
         ``"certified"`` (the synthesis LMIs were feasible and the closed loop with the
-        interpolated gains passed :func:`aerostate.certify`), ``"not certified"`` (the
+        interpolated gains passed :func:`aerostate.certify`), ``"not_certified"`` (the
         synthesis was feasible, the closed-loop certificate was not: see ``certificate``),
         ``"infeasible"`` (no gain of this form meets the specification), ``"solver_failed"``, or
-        ``"model does not represent the wing"`` (not solved: :mod:`aerostate.lmi.quality`).
+        ``"model_not_representative"`` (not solved: :mod:`aerostate.lmi.quality`).
     message : str
     gains : ndarray (K, m, N)
         ``K`` at the grid spans (``u = -K z``, LPV coordinates; zeros on the gust-filter states).
@@ -150,7 +149,7 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
         The specification as one object (instead of the shortcuts).
     check_model : bool
         First check that the open loop represents the wing (:mod:`aerostate.lmi.quality`); a model
-        that fails is not solved: status ``"model does not represent the wing"``.
+        that fails is not solved: status ``"model_not_representative"``.
 
     Examples
     --------
@@ -284,10 +283,7 @@ def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info
     if g.size == model.grid.size and np.allclose(g, model.grid):
         closed = model.with_feedback(K, input=names)
     else:   # a sub-range of the model: gains on the synthesis grid, linear between (held outside)
-        def gain(L: float, K=K, g=g) -> NDArray:
-            return piecewise_linear(g, K, float(np.clip(L, g[0], g[-1])))
-
-        closed = model.with_feedback(gain, input=names)
+        closed = model.with_feedback(PiecewiseLinearGain(g, K), input=names)
     opts = dict(options)
     opts.setdefault("spans", (float(g[0]), float(g[-1])))
     cert = certify(closed, rates=spec["rates"], decay=spec["decay"], gamma=spec["gamma"],
@@ -295,7 +291,7 @@ def _certified(model: LPVModel, K: NDArray, g: NDArray, cols, bound: float, info
     if cert.feasible:
         st, msg = "certified", ""
     else:
-        st = "not certified"
+        st = "not_certified"
         msg = (f"the synthesis LMIs were feasible but the closed loop with the interpolated gains was not certified "
                f"({cert.status}: {cert.message}); refine the LPV grid (points=) or relax the specification")
     log.info("synthesis: %s, effort bound %.4g, %d LMIs", st, bound, info["lmis"])

@@ -263,8 +263,8 @@ def _model_cell(r: dict) -> str:
 def _fmt_limit(x, status) -> str:
     """A limit for the tables: '>=' marks a lower bound (nothing limited up to the search limit), 'none' no rate."""
     if x is None:
-        return {"no stable rate": "none", "frozen not certified": "none",
-                "model does not represent the wing": "refused"}.get(status, "-")
+        return {"no_stable_rate": "none", "frozen_not_certified": "none",
+                "model_not_representative": "refused"}.get(status, "-")
     return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
 
