@@ -39,10 +39,10 @@ def small():
 def test_renamed_attributes_and_results_warn_and_agree(small):
     with pytest.warns(DeprecationWarning, match="LPVModel.spans is deprecated"):
         assert np.array_equal(small.spans, small.grid)
-    c = aerostate.certify(small, (0.0, 1.0), decay=0.1, gamma=1e3)
+    c = aerostate.certify(small, (0.0, 1.0), decay=0.1, gamma=1e3, check_model=False)
     with pytest.warns(DeprecationWarning, match="Certificate.alpha is deprecated"):
         assert c.alpha == c.decay == 0.1
-    res = aerostate.lmi.decay_rate(small, (0.0, 1.0), gamma=1e3, tolerance=0.2)
+    res = aerostate.lmi.decay_rate(small, (0.0, 1.0), gamma=1e3, tolerance=0.2, check_model=False)
     with pytest.warns(DeprecationWarning, match="unpacking decay_rate"):
         decay, cert = res
     assert res.status == "certified" and decay == res.decay and cert is res.certificate

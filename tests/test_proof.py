@@ -99,7 +99,7 @@ def _dense(model, grid, P, rates, acceleration, decay, per_interval=400):
 
 
 def test_a_certificate_is_proven_and_its_bound_lies_above_a_dense_check(small):
-    c = certify(small, (-3.0, 0.0), decay=0.5, gamma=1e3, acceleration=20.0)
+    c = certify(small, (-3.0, 0.0), decay=0.5, gamma=1e3, acceleration=20.0, check_model=False)
     assert c.status == "feasible" and c.proof == "proven" and c.decay_proven == 0.5
     dense = _dense(small, c.grid, c.P, c.rates, c.acceleration, c.decay)
     assert dense <= c.worst_margin < 0
@@ -108,7 +108,7 @@ def test_a_certificate_is_proven_and_its_bound_lies_above_a_dense_check(small):
 def test_the_decay_stated_as_proven_holds_where_the_asked_one_does_not(small):
     """A P certified for decay 0.5 is asked for decay 5: the bound is positive, and the decay it
     says it proves makes the LMI negative at a dense check computed here."""
-    c = certify(small, (-3.0, 0.0), decay=0.5, gamma=1e3)
+    c = certify(small, (-3.0, 0.0), decay=0.5, gamma=1e3, check_model=False)
     p = prove(small, c.grid, c.P, c.rates, 0.0, 5.0, tight=True)
     assert p.status == "not_proven" and p.bound > 0
     assert p.decay_proven < 5.0                       # the closed form: rigorous, conservative
@@ -124,7 +124,7 @@ def test_the_certificate_found_violating_its_lmi_is_refused_or_reproven():
     was certified while its LMI was +0.0016 between the dense check's samples (found at 16 per
     interval). Now it is either refused, stating the decay it does prove, or proven everywhere."""
     m = aerostate.lpv(FAM, 100.0, points=17)
-    c = certify(m, (-39.8, 0.0), decay=2.0, gamma=1055.0)
+    c = certify(m, (-39.8, 0.0), decay=2.0, gamma=1055.0, check_model=False)
     if c.feasible:
         assert c.proof == "proven" and _dense(m, c.grid, c.P, c.rates, 0.0, 2.0, per_interval=64) < 0
     else:
