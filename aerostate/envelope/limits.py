@@ -301,7 +301,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     >>> from functools import partial
     >>> fam = partial(aerostate.asapp, outboard_ea=0.33)
     >>> [r] = rate_limits(fam, [90.0], spans=(6.096, 6.6), gamma=1e3, search_limit=2.0, tolerance=0.5,
-    ...                   modes=2, lags=1, points=3, simulate=False)
+    ...                   modes=2, lags=1, points=3, simulate=False, check_model=False)   # 2 modes: the model alone
     >>> r.status
     'certified_to_search_limit'
     """

@@ -237,12 +237,14 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     >>> from functools import partial
     >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 90.0, spans=(6.096, 6.858),
     ...                   modes=2, lags=1)
-    >>> c = certify(m, rates=(0.0, 2.0), gamma=1e3)
+    >>> certify(m, rates=(0.0, 2.0), gamma=1e3).status       # 2 modes never flutter: not the wing
+    'model_not_representative'
+    >>> c = certify(m, rates=(0.0, 2.0), gamma=1e3, check_model=False)      # a certificate of the model alone
     >>> c.status, c.worst_margin < 0, c.gamma_proven <= 1e3
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
     >>> s = aerostate.Spec(rates=(0.0, 2.0), decay=0.0, amplification=1e3 ** 0.5)
-    >>> certify(m, spec=s).status
+    >>> certify(m, spec=s, check_model=False).status
     'feasible'
     """
     rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,

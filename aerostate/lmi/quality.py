@@ -163,9 +163,9 @@ def model_quality(model) -> ModelQuality:
     >>> from functools import partial
     >>> fam = partial(aerostate.asapp, outboard_ea=0.33)
     >>> model_quality(aerostate.lpv(fam, 100.0)).status                  # 3 modes, 2 lags, 5 spans
-    'represents the wing'
+    'model_representative'
     >>> model_quality(aerostate.lpv(fam, 1000.0, modes=2, lags=1, points=2)).status
-    'model does not represent the wing'
+    'model_not_representative'
     """
     model = _open_loop(model)
     if not hasattr(model, "coefficients_grid") or getattr(model, "basis", None) is None:
