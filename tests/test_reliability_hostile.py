@@ -109,11 +109,11 @@ def test_a_huge_max_speed_finds_the_same_flutter_point(max_speed, capsys):
     assert abs(d["flutter_speed"] - 137.2) < 0.5
 
 
-def test_an_overflowing_simulation_stops_with_status_2_and_exit_4(capsys, tmp_path):
+def test_an_overflowing_simulation_stops_with_status_overflow_and_exit_4(capsys, tmp_path):
     """The issue's run was --t-end 6 at the default step; 4.5 s at 1 ms overflows the same way, faster."""
     out_csv = tmp_path / "overflow.csv"
     out, err = run(["simulate", "--speed", "400", "--t-end", "4.5", "--step", "1e-3", "--out", str(out_csv)], capsys, 4)
-    assert out.startswith("simulate: status 2 (the state overflowed") and err == ""   # no RuntimeWarning either
+    assert out.startswith("simulate: status overflow (the state overflowed") and err == ""   # no RuntimeWarning
     with out_csv.open() as fh:
         rows = list(csv.reader(fh))[1:]
     assert rows and all(math.isfinite(float(x)) for row in rows for x in row)      # 8302 nan/inf cells before
@@ -128,7 +128,7 @@ def test_a_growing_run_says_it_diverged():
     z = np.linalg.norm(sim.states, axis=0)
     grown = z > 1e6 * z[0]                                     # the stated bound, measured here independently
     assert grown.any() and sim.stats["diverged_at"] == pytest.approx(sim.t[np.argmax(grown)])
-    assert "diverged" in sim.message and sim.status == 0
+    assert "diverged" in sim.message and sim.status == "ok"
 
 
 def test_an_upper_case_extension_writes_the_file_named(capsys, tmp_path):

@@ -99,7 +99,7 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         print(f"flutter:    {result.message}")
         print(f"divergence: {div.message}")
         for rng in result.unstable_ranges:
-            print("  " + rng.describe(result.mode_labels[rng.mode]))
+            print("  " + rng.statement(result.mode_labels[rng.mode]))
     sys.stdout.flush()
     if args.plot:
         from ..report.plots import plot_vg
@@ -231,8 +231,8 @@ def cmd_statespace(args: argparse.Namespace) -> int:
             "states": np.array(sys_.state_labels), "inputs": np.array(sys_.input_labels),
             "outputs": np.array(sys_.output_labels), "speed": args.speed, "density": wing.density,
             "rate": args.rate, "coordinates": args.coordinates}
-    if sys_.aerostate["T"] is not None:
-        data["T"] = sys_.aerostate["T"]          # x = T z: the modal state from the file's state
+    if sys_.aerostate.T is not None:
+        data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
     with open(out, "wb") as fh:                  # a file object: numpy and scipy add no second extension (UP.NPZ)
         if out.suffix.lower() == ".npz":
@@ -274,7 +274,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status in (1, 2) else EXIT_NO_ANSWER      # step too large, or overflow
+    return EXIT_ACCURACY if res.status in ("step_too_large", "overflow") else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:

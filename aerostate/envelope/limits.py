@@ -80,7 +80,6 @@ class RateLimits:
     simulated_extension_status, simulated_retraction_status : str
     model_quality : ModelQuality or None
         The model-quality guard's verdict (:mod:`aerostate.lmi.quality`); None when not checked.
-        A model that fails it has every status ``"model_not_representative"`` and no limits.
     certificates : dict
         ``"extension"``/``"retraction"`` -> the certificate at the reported limit.
     solves : int
@@ -157,8 +156,7 @@ class RateLimits:
                "simulated_extension_status": self.simulated_extension_status,
                "simulated_retraction_status": self.simulated_retraction_status,
                "simulation_time": self.simulation_time}
-        out.update(self.model_quality.as_dict() if self.model_quality is not None else
-                   {"model_status": "not checked", "model_check": "not checked (check_model=False)"})
+        out.update(self.model_quality.as_dict() if self.model_quality else {"model_status": "not_checked"})
         return out
 
 
@@ -291,9 +289,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     spec : Spec, optional
         The specification as one object (instead of the shortcuts).
     check_model : bool
-        First check at each airspeed that the LPV model represents the wing (:mod:`aerostate.lmi.quality`);
-        a model that fails gets the status ``"model_not_representative"`` and no limits.
-        Every result carries the check (``model_quality``). False: limits of the model alone.
+        Refuse a model that does not represent the wing (:mod:`aerostate.lmi.quality`); False: the model alone.
 
     Examples
     --------
@@ -450,10 +446,8 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
                          s["acceleration"])[1]
     quality = representative(model, s.setdefault("check_model", True), "rate_limits")      # model-quality guard
     if quality is not None and not quality.ok:
-        return RateLimits(float(V), None, None, *(NOT_REPRESENTATIVE,) * 3, decay=np.nan, gamma=s["gamma"],
-                          acceleration=s["acceleration"], tolerance=s["tolerance"], search_limit=s["search_limit"],
-                          spans=spans, message=quality.message, model_quality=quality,
-                          wall_time=time.perf_counter() - t0)
+        return RateLimits(float(V), None, None, *(NOT_REPRESENTATIVE,) * 3, np.nan, s["gamma"], s["acceleration"],
+                          s["tolerance"], s["search_limit"], spans, message=quality.message, model_quality=quality)
     spec, worst_re, g0, frozen, why = _frozen_spec(model, spans, s, counter)
     common = {"decay": spec.decay, "acceleration": s["acceleration"], "ramp_time": s["ramp_time"],
               "tolerance": s["tolerance"], "search_limit": s["search_limit"], "spans": spans,
