@@ -31,7 +31,8 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["choice", "dense_memory", "integer", "interval", "is_number", "physical_memory", "real", "reals"]
+__all__ = ["MAX_DENSITY", "choice", "dense_memory", "density", "history_memory", "integer", "interval", "is_number", "physical_memory",
+           "real", "reals"]
 
 
 def is_number(value: object) -> bool:
@@ -72,6 +73,24 @@ def real(value: object, field: str, where: str = "", *, low: float | None = None
     if high is not None and (x > high or (high_open and x == high)):
         raise InvalidParameterError(field, value, desc, where)
     return x
+
+
+#: Densest fluid a density may be (kg/m^3): above mercury's 13 534; beyond it the products of density and
+#: speed squared overflow before any physics (``--density 1e308`` used to end in a LinAlgError).
+MAX_DENSITY = 2.0e4
+
+
+def density(value: object, field: str = "density", where: str = "") -> float:
+    """A fluid density in ``(0, MAX_DENSITY]`` (kg/m^3).
+
+    >>> density(1.225)
+    1.225
+    >>> density(1e308, where="flutter")
+    Traceback (most recent call last):
+    ...
+    aerostate.errors.InvalidParameterError: flutter: density = 1e+308 is not allowed; it must be a finite number > 0 and <= 20000 (kg/m^3)
+    """
+    return real(value, field, where, low=0.0, low_open=True, high=MAX_DENSITY, unit="kg/m^3")
 
 
 def integer(value: object, field: str, where: str = "", *, low: int | None = None, high: int | None = None,
@@ -144,6 +163,25 @@ def physical_memory() -> int | None:
 #: Dense ``n x n`` double matrices an assembly and eigen-solution of ``n`` DOF holds at once (measured
 #: order of magnitude: the structural rate polynomial, the aerodynamic groups and LAPACK workspace).
 DENSE_MATRICES = 40
+
+
+def history_memory(samples: float, values: int, field: str, value: object, where: str = "", copies: int = 4,
+                   fraction: float = 0.5) -> None:
+    """Refuse a time history of ``samples`` x ``values`` doubles (held ``copies`` times: states, outputs, the
+    observed quantities and the CSV rows) needing more than ``fraction`` of the memory, before it is allocated.
+
+    >>> history_memory(1e3, 30, "t_end", 0.5, "simulate")
+    >>> history_memory(2e12, 30, "t_end", 1e9, "simulate")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    aerostate.errors.InvalidParameterError: simulate: t_end = 1000000000.0 is not allowed; its 2e+12 time samples of 30 values need about ... TiB, more than 50 % of this machine's ... GiB; shorten the run or lengthen the step
+    """
+    need = float(copies) * float(samples) * float(values) * 8.0
+    have = physical_memory()
+    if have is not None and need > fraction * have:
+        raise InvalidParameterError(field, value, f"its {samples:.3g} time samples of {values} values need about "
+                                    f"{need / 2**40:.3g} TiB, more than {100 * fraction:g} % of this machine's "
+                                    f"{have / 2**30:.3g} GiB; shorten the run or lengthen the step", where)
 
 
 def dense_memory(n: int, field: str, value: object, where: str = "", matrices: int = DENSE_MATRICES,

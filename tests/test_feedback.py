@@ -116,8 +116,8 @@ def test_static_output_feedback_equals_the_state_feedback_it_implies(open_loop):
 
 def test_certify_takes_the_closed_loop(open_loop):
     cl = open_loop.with_feedback(np.zeros((1, open_loop.free_states)))
-    c_open = aerostate.certify(open_loop, rates=(0.0, 1.0), gamma=1e3)
-    c_cl = aerostate.certify(cl, rates=(0.0, 1.0), gamma=1e3)
+    c_open = aerostate.certify(open_loop, rates=(0.0, 1.0), gamma=1e3, check_model=False)
+    c_cl = aerostate.certify(cl, rates=(0.0, 1.0), gamma=1e3, check_model=False)
     # a zero gain changes nothing: the same certificate (feasible here), the same proven bound and P
     assert c_open.status == c_cl.status == "feasible", (c_open.message, c_cl.message)
     assert c_cl.gamma_proven == pytest.approx(c_open.gamma_proven, rel=1e-6)

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError
+from ..errors import Interrupted, InvalidParameterError
+from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import build_model
 from ..wing import asapp
 from .options import aero_from_args, clean, json_default, wing_from_args
@@ -47,6 +48,15 @@ def _family(args: argparse.Namespace):
     return partial(asapp, outboard_ea=ea, spring_gj=gj), ea, gj
 
 
+def _family_span(fam, flag: str, span: float, shown: Any = None) -> None:
+    """Build the family's wing at ``span`` so that a span it cannot have is an error naming the option."""
+    try:
+        fam(span)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(flag, span if shown is None else shown,
+                                    f"the span {span:g} m is not one the ASAPP wing can have: {exc.allowed}") from None
+
+
 def cmd_flutter(args: argparse.Namespace) -> int:
     from ..stability import PKOptions, divergence, flutter
 
@@ -60,9 +70,12 @@ def cmd_flutter(args: argparse.Namespace) -> int:
         model = model.at_rate(args.rate)
     plot_opts = {"continue_past": 0.3, "options": PKOptions(max_step_fraction=0.01)} if args.plot else {}
     if args.method == "ss":
-        plot_opts.update(rfa=args.rfa, lags=args.lags)
+        plot_opts.update(rfa=args.rfa or "roger", lags=args.lags)
     elif args.lags is not None:
         raise InvalidParameterError("--lags", args.lags, "it applies to --method ss only")
+    elif args.rfa is not None:
+        raise InvalidParameterError("--rfa", args.rfa, "it applies to --method ss only (p-k uses exact Theodorsen "
+                                    "aerodynamics)")
     result = flutter(model, wing.density, max_speed=args.max_speed, flutter_mode=flutter_mode, method=args.method,
                      **plot_opts)
     full = build_model(wing, modes=None, aero=aero) if args.modes is not None else model
@@ -140,6 +153,9 @@ def cmd_study(args: argparse.Namespace) -> int:
             raise InvalidParameterError("--time-domain", True, "it runs with strip theory only (not --aero dlm)")
         kwargs.update(aero="dlm", panels=aero.panels, mach=aero.mach)
     cfg = StudyConfig(**kwargs)                                # validated before anything runs
+    say = _Say()               # a closed stdout (| true) must not stop the figures and summaries being written
+    if args.rates is not None and 0.0 not in args.rates:
+        say("study: rate 0 added to --rates (the frozen reference from which each flutter mode is followed)")
     td_cfg = None
     if args.time_domain:
         from ..studies.timedomain import TimeDomainConfig
@@ -169,18 +185,35 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         if client is not None:
             client.close()
-    print(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
-          f"in {result.wall_time:.1f} s -> {result.csv_path}", flush=True)
+    say(f"study: {len(result.rows)} flutter points ({result.computed} groups computed, {result.reused} reused) "
+        f"in {result.wall_time:.1f} s -> {result.csv_path}")
     if td is not None:
-        print(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
-              f"{td.wall_time:.1f} s -> {td.csv_path}", flush=True)
+        say(f"time domain: {len(td.rows)} rows ({td.computed} cases computed, {td.reused} reused) in "
+            f"{td.wall_time:.1f} s -> {td.csv_path}")
     paths = write_study_outputs(result, args.out)
     if td is not None:
         from ..report.outputs import write_time_domain_outputs
 
         paths += write_time_domain_outputs(td, args.out, frozen_rows=result.rows)
-    print("figures and summaries: " + ", ".join(p.name for p in paths))
+    say("figures and summaries: " + ", ".join(p.name for p in paths))
+    if say.broken:
+        raise BrokenPipeError          # exit 141, after every file is written
     return EXIT_OK
+
+
+class _Say:
+    """``print`` that remembers a closed pipe instead of raising, so that the files are still written."""
+
+    def __init__(self) -> None:
+        self.broken = False
+
+    def __call__(self, text: str) -> None:
+        if self.broken:
+            return
+        try:
+            print(text, flush=True)
+        except BrokenPipeError:
+            self.broken = True
 
 
 _TD_ONLY = ("maneuver_rates", "local_rates", "round_trip_rates", "floquet_rates", "norms", "cycles", "aero_terms")
@@ -214,12 +247,13 @@ def cmd_statespace(args: argparse.Namespace) -> int:
     if sys_.aerostate.T is not None:
         data["T"] = sys_.aerostate.T          # x = T z: the modal state from the file's state
     out = Path(args.out)
-    if out.suffix.lower() == ".npz":
-        np.savez(out, **data)
-    else:
-        import scipy.io
+    with open(out, "wb") as fh:                  # a file object: numpy and scipy add no second extension (UP.NPZ)
+        if out.suffix.lower() == ".npz":
+            np.savez(fh, **data)
+        else:
+            import scipy.io
 
-        scipy.io.savemat(out, data)
+            scipy.io.savemat(fh, data)
     print(f"state-space model ({sys_.nstates} states in {args.coordinates} coordinates, inputs {sys_.input_labels}, "
           f"outputs {sys_.output_labels}) written to {out}")
     if sys_.aerostate.fit_error is not None:
@@ -236,6 +270,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..timedomain.maneuver import simulate_family
 
     fam, _, _ = _family(args)
+    if args.start == args.end:
+        raise InvalidParameterError("--end", args.end, f"it must differ from --start ({args.start:g} m): a maneuver "
+                                    "changes the span")
+    for flag, span in (("--start", args.start), ("--end", args.end)):
+        _family_span(fam, flag, span)
     sched = ramp(args.start, args.end, args.rate, smoothing=args.smoothing)
     aero = aero_from_args(args)
     if args.aero not in ("strip", "dlm"):
@@ -256,40 +295,60 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plot_simulation(res, args.plot)
     if res.success:
         return EXIT_OK
-    return EXIT_ACCURACY if res.status == "step_too_large" else EXIT_NO_ANSWER
+    return EXIT_ACCURACY if res.status in ("step_too_large", "overflow") else EXIT_NO_ANSWER
 
 
 def cmd_rate_limits(args: argparse.Namespace) -> int:
+    import shutil
     import tempfile
 
+    from ..lmi.quality import NOT_REPRESENTATIVE
     from ..studies.envelope import EnvelopeConfig, run_envelopes
 
-    _, ea, gj = _family(args)
+    fam, ea, gj = _family(args)
+    for span in args.spans:
+        _family_span(fam, "--spans", span, ":".join(f"{x:g}" for x in args.spans))
     if not args.tolerance < args.search_limit:
         raise InvalidParameterError("--tolerance", args.tolerance, f"it must be below --search-limit "
                                     f"({args.search_limit:g} m/s)")
     if args.gamma is not None and args.amplification is not None:
         raise InvalidParameterError("--gamma", args.gamma, "give --amplification or --gamma, not both "
                                     "(gamma = amplification^2)")
+    if args.decay is not None and args.decay_fraction is not None:
+        raise InvalidParameterError("--decay-fraction", args.decay_fraction, "give --decay (absolute) or "
+                                    "--decay-fraction (relative), not both")
+    if args.gamma_factor is not None and (args.amplification is not None or args.gamma is not None):
+        raise InvalidParameterError("--gamma-factor", args.gamma_factor, "give --amplification / --gamma (absolute) "
+                                    "or --gamma-factor (relative), not both")
     if args.ramp_time is not None and args.acceleration:
         raise InvalidParameterError("--ramp-time", args.ramp_time, "give --ramp-time or --acceleration, not both")
     amp = args.amplification if args.gamma is None else math.sqrt(args.gamma)
     opts = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
     cfg = EnvelopeConfig(wings=((ea, gj),), speeds=args.speeds, spans=args.spans, decay=args.decay,
-                         amplification=amp, decay_fraction=args.decay_fraction, gamma_factor=args.gamma_factor,
+                         amplification=amp, decay_fraction=_or(args.decay_fraction, DEFAULT_DECAY_FRACTION),
+                         gamma_factor=_or(args.gamma_factor, DEFAULT_GAMMA_FACTOR),
                          acceleration=args.acceleration, ramp_time=args.ramp_time, search_limit=args.search_limit,
                          tolerance=args.tolerance, truth=args.truth, pk=not args.no_pk,
-                         solver=args.solver, **opts)     # validated before anything runs
+                         solver=args.solver, check_model=not args.no_model_check, **opts)  # validated before it runs
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
     client = _client(args.scheduler) if args.scheduler else None
+    # without --out the finished airspeeds go to a temporary folder, removed after a complete run and kept
+    # (and named) after Ctrl-C, so that "saved; rerun to resume" is true
+    folder, keep = args.out or Path(tempfile.mkdtemp(prefix="aerostate-rate-limits-")), False
     try:
-        with tempfile.TemporaryDirectory() as tmp:
-            run = run_envelopes(args.out or tmp, cfg, executor=client.get_executor() if client else None,
-                                workers=args.workers, progress=False if args.quiet else None)
+        run = run_envelopes(folder, cfg, executor=client.get_executor() if client else None,
+                            workers=args.workers, progress=False if args.quiet else None)
+    except Interrupted as exc:
+        if args.out is None and exc.saved:
+            keep = True
+            raise Interrupted(exc.saved, exc.total, exc.what, str(folder)) from None
+        raise
     finally:
         if client is not None:
             client.close()
+        if args.out is None and not keep:
+            shutil.rmtree(folder, ignore_errors=True)
     [env] = run.envelopes
     records = env.records()
     if args.json:
@@ -301,11 +360,20 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
         from ..report.plots import plot_envelope
 
         plot_envelope(env, args.plot)
+    if any(r["status"] == NOT_REPRESENTATIVE for r in records):
+        return EXIT_ACCURACY                   # the model-quality guard refused the LPV model (aerostate.lmi.quality)
     return EXIT_NO_ANSWER if any(r["status"] == "solver_failed" for r in records) else EXIT_OK
 
 
+def _or(value, default):
+    return default if value is None else value
+
+
 def _print_limits(records: list[dict], env, run) -> None:
-    """The envelope as a table: every lower bound marked ">=", the specification in words above it."""
+    """The envelope as a table: every lower bound marked ">=", the specification in words above it, and the
+    model-quality guard of every airspeed below it."""
+    from ..lmi.quality import NOT_REPRESENTATIVE
+
     print(f"rate limits, {env.label}: {env.spec_words} (retraction as a positive rate; '>=': a lower bound, nothing "
           f"limits up to the search limit {env.search_limit:g} m/s)")
     print(f"{len(records)} airspeeds in {run.wall_time:.1f} s ({run.computed} computed, {run.reused} reused)")
@@ -317,7 +385,8 @@ def _print_limits(records: list[dict], env, run) -> None:
 
     def fmt(x, status: str | None) -> str:
         if x is None:
-            return "none" if status in ("no_stable_rate", "frozen_not_certified") else "-"
+            return {"no_stable_rate": "none", "frozen_not_certified": "none",
+                    NOT_REPRESENTATIVE: "refused"}.get(status, "-")
         return (">=" if status not in ("limited", None) else "") + f"{x:.2f}"
 
     def pair(r: dict, key: str) -> str:
@@ -331,6 +400,9 @@ def _print_limits(records: list[dict], env, run) -> None:
             line += (f" {fmt(r.get('floquet_limit'), r.get('floquet_status')):>12}" if k == "floquet" else
                      f" {pair(r, 'profile_{}_limit'):>17}")
         print(line + f" {pair(r, 'frozen_ss_{}'):>18} {pair(r, 'frozen_pk_{}'):>18}  {r['status']}")
+    for r in records:                           # the model-quality guard of every airspeed (aerostate.lmi.quality)
+        print(f"model at {r['speed']:.2f} m/s: {r.get('model_check', 'not checked')}"
+              + (f"; {r['model_message']}" if r.get("model_status") == NOT_REPRESENTATIVE else ""))
 
 
 def cmd_report(args: argparse.Namespace) -> int:

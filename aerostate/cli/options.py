@@ -202,7 +202,7 @@ def rate_range(flag: str) -> Callable[[str], tuple[float, ...]]:
 
 def speed_list(flag: str) -> Callable[[str], tuple[float, ...]]:
     """Airspeeds: ``LO:HI:N`` (``0 < LO <= HI``, ``N >= 1``) or a list of positive numbers."""
-    allowed = "use LO:HI:N (0 < LO <= HI, N >= 1) or a list of airspeeds > 0 (m/s), e.g. 100:120:5"
+    allowed = "use LO:HI:N (0 < LO < HI, N >= 2; or LO:LO:1) or a list of distinct airspeeds > 0 (m/s), e.g. 100:120:5"
 
     def convert(text: str) -> tuple[float, ...]:
         try:
@@ -211,11 +211,11 @@ def speed_list(flag: str) -> Callable[[str], tuple[float, ...]]:
                 if len(parts) != 3:
                     raise ValueError
                 lo, hi, n = _float(parts[0]), _float(parts[1]), int(parts[2])
-                if n < 1 or hi < lo or lo <= 0 or (n == 1 and hi != lo):
+                if n < 1 or hi < lo or lo <= 0 or (n == 1) != (hi == lo):      # 90:90:3 would repeat 90
                     raise ValueError
                 return tuple(float(x) for x in np.linspace(lo, hi, n))
             speeds = tuple(_float(x) for x in text.replace(",", " ").split())
-            if not speeds or min(speeds) <= 0:
+            if not speeds or min(speeds) <= 0 or len(set(speeds)) != len(speeds):      # "90 90": one row each
                 raise ValueError
             return speeds
         except ValueError:
@@ -249,8 +249,17 @@ def output_file(flag: str, suffixes: tuple[str, ...]) -> Callable[[str], Path]:
 
     def convert(text: str) -> Path:
         path = Path(text)
+        try:
+            return _checked_file(path)
+        except OSError as exc:                 # e.g. a name over 255 characters (ENAMETOOLONG) at parse time
+            raise _bad(flag, text, f"it cannot be a file name here: {exc.strerror or exc}") from None
+
+    def _checked_file(path: Path) -> Path:
+        text = str(path)
         if path.is_dir():
             raise _bad(flag, text, f"it is a directory; give a file name ending in {allowed_suffix}")
+        if path.name.lower() in suffixes:
+            raise _bad(flag, text, f"give a file name before the extension, e.g. out{path.name}")
         if path.suffix.lower() not in suffixes:
             raise _bad(flag, text, f"the file name must end in {allowed_suffix}")
         parent = path.parent if str(path.parent) else Path(".")
@@ -267,8 +276,11 @@ def output_dir(flag: str) -> Callable[[str], Path]:
         if not text.strip():
             raise _bad(flag, text, "give a folder name")
         path = Path(text)
-        if path.exists() and not path.is_dir():
-            raise _bad(flag, text, "it is an existing file; give a folder (created if missing)")
+        try:
+            if path.exists() and not path.is_dir():
+                raise _bad(flag, text, "it is an existing file; give a folder (created if missing)")
+        except OSError as exc:                 # e.g. a name over 255 characters (ENAMETOOLONG) at parse time
+            raise _bad(flag, text, f"it cannot be a folder name here: {exc.strerror or exc}") from None
         return path
 
     return convert

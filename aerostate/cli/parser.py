@@ -6,6 +6,7 @@ import argparse
 import sys
 from typing import NoReturn
 
+from ..checks import MAX_DENSITY
 from ..envelope import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR
 from ..model import DEFAULT_MODES
 from ..wing import PRESETS
@@ -54,7 +55,8 @@ def _wing_args(sp: argparse.ArgumentParser) -> None:
     """The options every single-wing command takes (the ASAPP ones apply with ``--wing asapp``)."""
     sp.add_argument("--wing", required=True, help=f"preset ({', '.join(sorted(PRESETS))}) or PATH.toml")
     sp.add_argument("--elements", type=count("--elements"), help="element count of a one-section wing")
-    sp.add_argument("--density", type=number("--density", low=0.0, low_open=True, unit="kg/m^3"),
+    sp.add_argument("--density", type=number("--density", low=0.0, low_open=True, high=MAX_DENSITY,
+                                                      unit="kg/m^3"),
                     help="air density (kg/m^3), default the wing's")
     sp.add_argument("--span", type=number("--span", low=0.0, low_open=True, unit="m"),
                     help="ASAPP half span (m), default 6.111")
@@ -94,8 +96,8 @@ def _add_flutter(sub) -> None:
                    help="frozen-time morphing rate (m/s), + extension; default 0")
     f.add_argument("--method", choices=("pk", "ss"), default="pk",
                    help="pk: exact Theodorsen p-k; ss: eigenvalues of the state-space A over speed; default pk")
-    f.add_argument("--rfa", choices=("roger", "minimum-state"), default="roger",
-                   help="aerodynamics of --method ss; default roger")
+    f.add_argument("--rfa", choices=("roger", "minimum-state"),
+                   help="aerodynamics of --method ss (refused with --method pk); default roger")
     f.add_argument("--lags", type=count("--lags", high=64), help="lag terms (roger, default 4) / aerodynamic "
                    "states (minimum-state, default 12) of --method ss")
     f.add_argument("--max-speed", type=number("--max-speed", low=0.0, low_open=True, unit="m/s"),
@@ -228,15 +230,15 @@ def _add_rate_limits(sub) -> None:
                     help="required decay rate alpha of |z| (1/s, absolute); default (relative) --decay-fraction times "
                     "the frozen wing's own decay rate")
     rl.add_argument("--decay-fraction", type=number("--decay-fraction", low=0.0, high=1.0),
-                    default=DEFAULT_DECAY_FRACTION, help=f"see --decay (default {DEFAULT_DECAY_FRACTION:g})")
+                    help=f"see --decay (default {DEFAULT_DECAY_FRACTION:g}; refused with --decay)")
     rl.add_argument("--amplification", type=number("--amplification", low=1.0),
                     help="bound on the transient growth |z(t)|/|z(0)| (absolute; = sqrt(gamma)); default (relative) "
                     "sqrt(--gamma-factor) times the frozen wing's own bound")
     rl.add_argument("--gamma", type=number("--gamma", low=1.0),
                     help="the same bound as gamma = amplification^2 (I <= P <= gamma I)")
-    rl.add_argument("--gamma-factor", type=number("--gamma-factor", low=1.0), default=DEFAULT_GAMMA_FACTOR,
+    rl.add_argument("--gamma-factor", type=number("--gamma-factor", low=1.0),
                     help=f"ratio of gamma to the frozen wing's bound when neither --amplification nor --gamma is "
-                    f"given (default {DEFAULT_GAMMA_FACTOR:g})")
+                    f"given (default {DEFAULT_GAMMA_FACTOR:g}; refused with them)")
     rl.add_argument("--ramp-time", type=number("--ramp-time", low=0.0, low_open=True, unit="s"),
                     help="time in which a maneuver reaches its rate r (s): certificates cover |a| <= (pi/2) r / "
                     "ramp-time (the half-sine ramp)")
@@ -263,6 +265,10 @@ def _add_rate_limits(sub) -> None:
                     help="folder caching every finished airspeed (reruns resume); default a temporary folder")
     rl.add_argument("--quiet", action="store_true", help="no progress bar")
     rl.add_argument("--no-pk", action="store_true", help="skip the frozen-time p-k limits")
+    rl.add_argument("--no-model-check", action="store_true",
+                    help="skip the model-quality guard (LPV frozen flutter against p-k at the grid spans, mid-interval "
+                    "error): the limits are then the LPV model's only; by default a model that fails is refused "
+                    "(exit 4)")
     rl.add_argument("--json", action="store_true", help="JSON list of records")
     rl.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of the morphing envelope")
     rl.set_defaults(func=cmd_rate_limits)

@@ -15,12 +15,14 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..checks import choice, interval, is_number, real, reals
 from ..errors import InvalidParameterError
 from ..lmi.certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
+from ..lmi.quality import NOT_REPRESENTATIVE, representative
 from ..lmi.solver import SOLVERS
 from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts
 
@@ -76,6 +78,8 @@ class RateLimits:
         :func:`aerostate.lpvmodel.transit_limit`); the search limit with status
         ``"meets_spec_to_search_limit"``; None when not computed.
     simulated_extension_status, simulated_retraction_status : str
+    model_quality : ModelQuality or None
+        The model-quality guard's verdict (:mod:`aerostate.lmi.quality`); None when not checked.
     certificates : dict
         ``"extension"``/``"retraction"`` -> the certificate at the reported limit.
     solves : int
@@ -111,6 +115,7 @@ class RateLimits:
     simulated_extension_status: str = "not_computed"
     simulated_retraction_status: str = "not_computed"
     simulation_time: float = 0.0
+    model_quality: Any = field(default=None, repr=False)
 
     @property
     def amplification(self) -> float | None:
@@ -151,6 +156,7 @@ class RateLimits:
                "simulated_extension_status": self.simulated_extension_status,
                "simulated_retraction_status": self.simulated_retraction_status,
                "simulation_time": self.simulation_time}
+        out.update(self.model_quality.as_dict() if self.model_quality else {"model_status": "not_checked"})
         return out
 
 
@@ -182,7 +188,8 @@ def _limit(model, sign: int, spec: Spec, tolerance, search_limit, counter, froze
         counter[0] += 1
         box = (0.0, x) if sign > 0 else (-x, 0.0)
         c = certify(model, box, spec.spans, spec.decay, spec.gamma, spec.acceleration_at(x),
-                    solver=options.get("solver", "structured"), early=options.get("early", True))
+                    solver=options.get("solver", "structured"), early=options.get("early", True),
+                    check_model=options.get("check_model", True))
         if c.status == "solver_failed":  # not certified; the search goes on below it (counted, reported)
             failures.append(f"{x:.3g} m/s: {c.message}")
         return c
@@ -218,7 +225,8 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                 tolerance: float = 0.25, search_limit: float = 10.0, decay_box: tuple[float, float] | None = None,
                 executor=None, *, amplification: float | None = None, ramp_time: float | None = None,
                 models=None, solver: str = "structured", early: bool = True, search: str = "bisection",
-                simulate: bool = True, spec: Spec | None = None, **lpv_options) -> list[RateLimits]:
+                simulate: bool = True, spec: Spec | None = None, check_model: bool = True,
+                **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
     The specification is one :class:`~aerostate.Spec` (``spec=``) or its keyword shortcuts
@@ -280,6 +288,8 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         Also the simulated one-way transit limits (``simulated_extension_limit``, ...).
     spec : Spec, optional
         The specification as one object (instead of the shortcuts).
+    check_model : bool
+        Refuse a model that does not represent the wing (:mod:`aerostate.lmi.quality`); False: the model alone.
 
     Examples
     --------
@@ -287,7 +297,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     >>> from functools import partial
     >>> fam = partial(aerostate.asapp, outboard_ea=0.33)
     >>> [r] = rate_limits(fam, [90.0], spans=(6.096, 6.6), gamma=1e3, search_limit=2.0, tolerance=0.5,
-    ...                   modes=2, lags=1, points=3, simulate=False)
+    ...                   modes=2, lags=1, points=3, simulate=False, check_model=False)   # 2 modes: the model alone
     >>> r.status
     'certified_to_search_limit'
     """
@@ -304,6 +314,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                      grid_hint="for an LPV grid pass points= or grid= (lpv options)")
     settings = _settings(decay, decay_fraction, gamma, gamma_factor, amplification, acceleration, ramp_time,
                          tolerance, search_limit, solver, early, search, simulate)
+    settings["check_model"] = check_model
     if (models is None) == (model_or_family is None):
         raise InvalidParameterError("models", models, "give either an LPV model / wing family or models= "
                                     "(a callable speed -> LPVModel)", where)
@@ -386,7 +397,9 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     worst_re = max(float(np.max(model.frozen_eigenvalues(L).real)) for L in np.linspace(lo_, hi_, 33))
     relative_decay = s["decay"] is None
     decay = max(0.0, -s["decay_fraction"] * worst_re) if relative_decay else s["decay"]
-    notes = [f"decay {s['decay_fraction']:g} x the frozen wing's {-worst_re:.3g} 1/s"] if relative_decay else []
+    own = (f"the frozen wing's {-worst_re:.3g} 1/s" if worst_re < 0 else
+           f"the frozen wing's, which grows at {worst_re:.3g} 1/s")
+    notes = [f"decay {s['decay_fraction']:g} x {own}"] if relative_decay else []
 
     def spec(gamma: float) -> Spec:
         amp = float(np.sqrt(gamma)) if np.isfinite(gamma) else None
@@ -406,7 +419,8 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
         g0 = c0.solver.get("gamma_min")
         if c0.status == "solver_failed" or g0 is None:
             counter[0] += 1  # classify with the (always feasible) margin form at a generous bound
-            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"])
+            big = certify(model, (0.0, 0.0), spans, decay, _GAMMA_CAP, s["acceleration"], solver=s["solver"],
+                          check_model=s["check_model"])
             if not big.feasible:
                 st = "solver_failed" if big.status == "solver_failed" else "frozen_not_certified"
                 return spec(np.nan), worst_re, None, big, st
@@ -416,7 +430,8 @@ def _frozen_spec(model, spans, s: dict, counter) -> tuple[Spec | None, float, fl
     else:
         gamma = s["gamma"]
     counter[0] += 1
-    frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"])
+    frozen = certify(model, (0.0, 0.0), spans, decay, gamma, s["acceleration"], solver=s["solver"], early=s["early"],
+                     check_model=s["check_model"])
     if not frozen.feasible:
         return spec(gamma), worst_re, g0, frozen, "solver_failed" if frozen.status == "solver_failed" else \
             "frozen_not_certified"
@@ -429,10 +444,14 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     counter = [0]
     spans = validate_box(model, (0.0, 0.0), spans, 0.0 if s["decay"] is None else s["decay"], 1.0,
                          s["acceleration"])[1]
+    quality = representative(model, s.setdefault("check_model", True), "rate_limits")      # model-quality guard
+    if quality is not None and not quality.ok:
+        return RateLimits(float(V), None, None, *(NOT_REPRESENTATIVE,) * 3, np.nan, s["gamma"], s["acceleration"],
+                          s["tolerance"], s["search_limit"], spans, message=quality.message, model_quality=quality)
     spec, worst_re, g0, frozen, why = _frozen_spec(model, spans, s, counter)
     common = {"decay": spec.decay, "acceleration": s["acceleration"], "ramp_time": s["ramp_time"],
               "tolerance": s["tolerance"], "search_limit": s["search_limit"], "spans": spans,
-              "frozen_growth": worst_re, "spec": spec, "gamma_frozen": g0}
+              "frozen_growth": worst_re, "spec": spec, "gamma_frozen": g0, "model_quality": quality}
     gamma = None if not np.isfinite(spec.gamma) else spec.gamma
     if why:
         msg = (f"a frozen eigenvalue reaches Re = {worst_re:.4g} 1/s >= -{spec.decay:.3g} somewhere in "
@@ -454,7 +473,8 @@ def limits_at(model, V: float, spans, s: dict, decay_box=None, executor=None) ->
     status = "certified_to_search_limit" if {ext_st, ret_st} == {"certified_to_search_limit"} else "limited"
     cd = None
     if decay_box is not None:
-        cd = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box)))).decay
+        cd = decay_rate(model, decay_box, spans, spec.gamma, spec.acceleration_at(max(map(abs, decay_box))),
+                        check_model=s["check_model"]).decay
     log.info("V = %.2f m/s: extension %s (%s), retraction %s (%s), %d solves", V, ext, ext_st, ret, ret_st,
              counter[0])
     msg = f"{len(failures)} solve(s) failed, counted as not certified: " + "; ".join(failures) if failures else ""

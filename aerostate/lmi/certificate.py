@@ -51,6 +51,7 @@ from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
 from .proof import Proof, prove, proven_decay
 from .solver import SOLVERS, SDPSolution, solve_sdp
+from .quality import NOT_REPRESENTATIVE, representative
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "certificate_of", "certify",
            "check_certificate", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",
@@ -73,7 +74,9 @@ class Certificate:
     status : str
         ``"feasible"`` (a verified certificate), ``"infeasible"`` (no piecewise-affine ``P``
         on the grid proves it, or one that satisfied the grid conditions failed the dense
-        re-check after the last refinement: see ``message``) or ``"solver_failed"``.
+        re-check after the last refinement: see ``message``), ``"solver_failed"``, or
+        ``"model_not_representative"`` (not solved: the LPV model fails the model-quality guard of
+        :mod:`aerostate.lmi.quality`; ``message`` says where, ``solver["model_quality"]`` the numbers).
     message : str
     rates, spans : (float, float)
         The certified rate box (m/s) and span range (m).
@@ -170,7 +173,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
             early: bool = True, performance: tuple | None = None, *,
-            spec: Spec | None = None) -> Certificate | GainCertificate:
+            spec: Spec | None = None, check_model: bool = True) -> Certificate | GainCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
 
     The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``: its
@@ -224,6 +227,10 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         certified). The returned ``P`` is then that iterate, not the optimum.
     spec : Spec, optional
         The specification as one object (instead of the shortcuts).
+    check_model : bool
+        First check that the model represents the wing (:mod:`aerostate.lmi.quality`: frozen flutter
+        against p-k at the grid spans, mid-interval error); a model that fails is not solved and the
+        certificate has status ``"model_not_representative"``. False: certify the model alone.
 
     Examples
     --------
@@ -231,18 +238,21 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     >>> from functools import partial
     >>> m = aerostate.lpv(partial(aerostate.asapp, outboard_ea=0.33), 90.0, spans=(6.096, 6.858),
     ...                   modes=2, lags=1)
-    >>> c = certify(m, rates=(0.0, 2.0), gamma=1e3)
+    >>> certify(m, rates=(0.0, 2.0), gamma=1e3).status       # 2 modes never flutter: not the wing
+    'model_not_representative'
+    >>> c = certify(m, rates=(0.0, 2.0), gamma=1e3, check_model=False)      # a certificate of the model alone
     >>> c.status, c.worst_margin < 0, c.gamma_proven <= 1e3
     ('feasible', True, True)
     >>> P, dP_dspan = c.lyapunov(6.5)
     >>> s = aerostate.Spec(rates=(0.0, 2.0), decay=0.0, amplification=1e3 ** 0.5)
-    >>> certify(m, spec=s).status
+    >>> certify(m, spec=s, check_model=False).status
     'feasible'
     """
     rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,
                                                               acceleration)
     if performance is not None:
-        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance)
+        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+                     check_model)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
     refinements = integer(refinements, "refinements", "certify", low=0)
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
@@ -255,6 +265,11 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
                                                                          increasing=True, unit="m"))
     if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
         raise InvalidParameterError("grid", grid, "need >= 2 increasing spans covering the span range", "certify")
+    quality = representative(model, check_model, "certify")            # the model-quality guard
+    if quality is not None and not quality.ok:
+        return Certificate("model_not_representative", quality.message, rates, spans, float(acceleration),
+                           float(decay), np.nan if gamma is None else float(gamma), g, np.nan,
+                           {"model_quality": quality.as_dict()})
     total = 0.0
     cert = None
     for it in range(int(refinements) + 1):
@@ -340,12 +355,17 @@ def spec_shortcuts(spec: Spec | None, where: str, rates, spans, decay, gamma, ac
     return kw["rates"], kw["spans"], kw["decay"], kw["gamma"], kw["acceleration"]
 
 
-def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance):
+def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+          check_model=True):
     """``certify(..., performance=...)``: the L2-gain bound, refusing options that do not apply to it."""
     if decay != DEFAULT_DECAY or gamma != DEFAULT_GAMMA:
         raise InvalidParameterError("decay/gamma", (decay, gamma), "an L2-gain bound has no decay rate or amplitude "
                                     "bound: leave them at their defaults with performance=", "certify")
     choice(solver, "solver", SOLVERS, "certify")
+    quality = representative(model, check_model, "certify")            # the model-quality guard
+    if quality is not None and not quality.ok:
+        raise InvalidParameterError("model", NOT_REPRESENTATIVE, "it does not represent the wing: " + quality.message,
+                                    "certify")
     return l2_gain(model, rates, performance, spans=spans, acceleration=acceleration, grid=grid,
                    refinements=refinements, margin=margin)
 
@@ -458,13 +478,13 @@ class DecayRate(LegacyTuple):
 
 def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                gamma: float = DEFAULT_GAMMA, acceleration: float = 0.0, tolerance: float = 0.02,
-               upper: float | None = None) -> DecayRate:
+               upper: float | None = None, check_model: bool = True) -> DecayRate:
     """Largest certified decay rate ``alpha`` (1/s) for a rate box, by bisection.
 
     ``tolerance`` is relative to ``upper`` (default: the largest frozen ``-Re(lambda)`` bound,
     ``min over spans of -max Re`` of the frozen eigenvalues).
     """
-    c0 = certify(model, rates, spans, 0.0, gamma, acceleration)
+    c0 = certify(model, rates, spans, 0.0, gamma, acceleration, check_model=check_model)
     if not c0.feasible:
         return DecayRate("not_certified", None, c0)
     if upper is None:
@@ -474,7 +494,7 @@ def decay_rate(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     lo, hi, best = 0.0, float(upper), c0
     while hi - lo > tolerance * upper:
         mid = 0.5 * (lo + hi)
-        c = certify(model, rates, spans, mid, gamma, acceleration)
+        c = certify(model, rates, spans, mid, gamma, acceleration, check_model=check_model)
         if c.feasible:
             lo, best = mid, c
         else:

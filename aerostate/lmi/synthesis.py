@@ -46,6 +46,7 @@ from ..sdp import clarabel_solve
 from ..specification import Spec
 from .certificate import Certificate, certify, initial_grid, spec_shortcuts, validate_box
 from .formulation import rate_vertices, sample_points
+from .quality import NOT_REPRESENTATIVE, representative
 
 __all__ = ["Synthesis", "synthesize"]
 
@@ -62,7 +63,8 @@ class Synthesis:
         ``"certified"`` (the synthesis LMIs were feasible and the closed loop with the
         interpolated gains passed :func:`aerostate.certify`), ``"not_certified"`` (the
         synthesis was feasible, the closed-loop certificate was not: see ``certificate``),
-        ``"infeasible"`` (no gain of this form meets the specification) or ``"solver_failed"``.
+        ``"infeasible"`` (no gain of this form meets the specification), ``"solver_failed"``, or
+        ``"model_not_representative"`` (not solved: :mod:`aerostate.lmi.quality`).
     message : str
     gains : ndarray (K, m, N)
         ``K`` at the grid spans (``u = -K z``, LPV coordinates; zeros on the gust-filter states).
@@ -125,7 +127,8 @@ def _input_scale(model: LPVModel, cols: tuple[int, ...], f: int) -> NDArray[np.f
 def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tuple[float, float] | None = None,
                decay: float = 0.0, gamma: float = 1000.0, input: str | tuple[str, ...] = "torque",
                effort: float | None = None, acceleration: float = 0.0, margin: float = 1e-6,
-               certify_options: dict | None = None, *, spec: Spec | None = None) -> Synthesis:
+               certify_options: dict | None = None, *, spec: Spec | None = None,
+               check_model: bool = True) -> Synthesis:
     """Gain-scheduled state feedback ``u = -K(L) z`` proven for every maneuver in the rate box.
 
     The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``) or the
@@ -157,6 +160,9 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
         Passed to the closed-loop :func:`aerostate.certify` (checked before the synthesis solve).
     spec : Spec, optional
         The specification as one object (instead of the shortcuts).
+    check_model : bool
+        First check that the open loop represents the wing (:mod:`aerostate.lmi.quality`); a model
+        that fails is not solved: status ``"model_not_representative"``.
 
     Examples
     --------
@@ -178,12 +184,15 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
     gamma = real(gamma, "gamma", where, low=1.0)
     if effort is not None:
         effort = real(effort, "effort", where, low=0.0, low_open=True)
-    options = _certify_options(certify_options)
+    options = {"check_model": check_model, **_certify_options(certify_options)}
     if model.feedback is not None:
         raise InvalidParameterError("model", "a closed loop", "synthesise on the open-loop model", where)
     cols = input_columns(model, input, where)
     f, N = model.free_states, model.size
     g = initial_grid(model, spans)
+    quality = representative(model, check_model, where)                # the model-quality guard
+    if quality is not None and not quality.ok:
+        return _refused(model, g, cols, quality, rates, decay, gamma, acceleration)
     su = _input_scale(model, cols, f)
     t0 = time.perf_counter()
     prob, Y, W, c, count = _problem(model, rates, g, cols, su, decay, gamma, acceleration, margin)
@@ -213,6 +222,13 @@ def synthesize(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: 
                         f"specification ({bound:.6g} per 1 J of initial energy); allowed: effort >= {bound:.6g}, or "
                         f"relax the decay, the rate box or gamma")
     return _certified(model, K, g, cols, bound, info, spec_used, options)
+
+
+def _refused(model: LPVModel, g: NDArray, cols, quality, rates, decay, gamma, acceleration) -> Synthesis:
+    """The result of a synthesis refused by the model-quality guard (:mod:`aerostate.lmi.quality`): nothing solved."""
+    return Synthesis(NOT_REPRESENTATIVE, quality.message, np.full((g.size, len(cols), model.size), np.nan), g,
+                     tuple(model.inputs[i] for i in cols), None, None, None, rates, decay, gamma, acceleration,
+                     {"model_quality": quality.as_dict()})
 
 
 def _certify_options(options: dict | None) -> dict:

@@ -79,6 +79,8 @@ class ClosedLoopConfig:
     modes, lags, points : int
         LPV model size.
     solver : str
+    check_model : bool
+        The model-quality guard of the open loop at every airspeed (:mod:`aerostate.lmi.quality`).
     """
 
     wing: tuple[float, float] = (0.33, 1.0)
@@ -96,6 +98,7 @@ class ClosedLoopConfig:
     lags: int = 2
     points: int = 5
     solver: str = "structured"
+    check_model: bool = True
 
     def __post_init__(self) -> None:
         where = "ClosedLoopConfig"
@@ -118,13 +121,14 @@ class ClosedLoopConfig:
     def limit_options(self) -> dict:
         """The keyword arguments of :func:`aerostate.rate_limits` for this specification."""
         return {"decay": self.decay, "amplification": self.amplification, "ramp_time": self.ramp_time,
-                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver}
+                "search_limit": self.search_limit, "tolerance": self.tolerance, "solver": self.solver,
+                "check_model": self.check_model}
 
     def synthesis_options(self) -> dict:
         """The keyword arguments of :func:`aerostate.synthesize`: the specification at ``design_rate``."""
         return {"rates": (-self.design_rate, self.design_rate), "decay": self.decay,
                 "gamma": self.amplification ** 2, "input": self.input,
-                "acceleration": 0.5 * np.pi * self.design_rate / self.ramp_time}
+                "acceleration": 0.5 * np.pi * self.design_rate / self.ramp_time, "check_model": self.check_model}
 
     def lpv_options(self) -> dict:
         return {"spans": self.spans, "modes": self.modes, "lags": self.lags, "points": self.points}

@@ -26,7 +26,7 @@ __all__ = ["INTEGRATION_STATUSES", "MAGNUS_COMMUTATOR_LIMIT", "MagnusSolution", 
 #: Magnus guard) each replaced: ``"ok"`` reached the end; ``"step_too_large"`` the Magnus
 #: commutator guard tripped (reduce the step); ``"solver_failed"`` ``solve_ivp`` gave up (a step
 #: failed); ``"terminated"`` a termination event stopped it.
-INTEGRATION_STATUSES = {"ok": 0, "step_too_large": 1, "solver_failed": -1, "terminated": 1}
+INTEGRATION_STATUSES = {"ok": 0, "step_too_large": 1, "solver_failed": -1, "terminated": 1, "overflow": 2}
 
 
 def integration_status(sol: object) -> Status:
@@ -108,8 +108,13 @@ def magnus4(system: Callable[[float], NDArray], y0: NDArray, T: float, step: flo
     s3 = np.sqrt(3) / 12 * h * h
     for k, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
         comm = s3 * (A2 @ A1 - A1 @ A2)
-        worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
+        with np.errstate(over="ignore", invalid="ignore"):    # a growing state is cut when it overflows
+            worst = max(worst, float(np.linalg.norm(comm @ y) / max(np.linalg.norm(y), 1e-300)))
         y = expm(0.5 * h * (A1 + A2) + comm) @ y
+        if not np.all(np.isfinite(y)):          # overflow: stop here ("overflow"), never write inf/nan on
+            return MagnusSolution(ts[:k + 1], ys[:, :k + 1], 2 * (k + 1), Status("overflow", 2),
+                                  f"magnus4: the state overflowed (non-finite) after t = {ts[k]:.6g} s; the run "
+                                  "stopped there", worst)
         ys[:, k + 1] = y
     if worst > MAGNUS_COMMUTATOR_LIMIT:
         return MagnusSolution(ts, ys, 2 * nsteps, Status("step_too_large", 1),

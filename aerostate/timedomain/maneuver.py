@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
 from ..aero.rfa import DEFAULT_K_MAX, DEFAULT_LAGS, fit_theodorsen
-from ..checks import choice, integer, real
+from ..checks import choice, history_memory, integer, real, density as check_density
 from ..compat import Status, renamed_parameter
 from ..errors import InvalidParameterError
 from ..model import DEFAULT_MODES
@@ -48,7 +48,10 @@ class Simulation:
     ----------
     status : str
         ``"ok"`` (reached the end), ``"step_too_large"`` (the Magnus guard tripped),
-        ``"solver_failed"`` or ``"terminated"`` (:data:`~aerostate.timedomain.integrators.INTEGRATION_STATUSES`).
+        ``"solver_failed"``, ``"terminated"``, or ``"overflow"`` (the state, its outputs or its energy
+        became non-finite: the run stopped before the first such sample)
+        (:data:`~aerostate.timedomain.integrators.INTEGRATION_STATUSES`). A run whose state grew past
+        :data:`DIVERGENCE_GROWTH` times its initial norm says so in ``message`` and ``stats["diverged_at"]``.
     message : str
     t : ndarray (nt,)
     states : ndarray (N, nt)
@@ -195,8 +198,9 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     """
     opt = _options(options, keywords)
     speed = real(speed, "speed", "simulate", low=0.0, low_open=True, unit="m/s")
-    density = real(density, "density", "simulate", low=0.0, low_open=True, unit="kg/m^3")
+    density = check_density(density, "density", "simulate")
     _check_against(fam, schedule, opt)
+    _check_history(fam, schedule, opt)
     tf = fit_theodorsen(opt.lags, opt.k_max)
     poly = fam.system(speed, density, theodorsen_fit=tf)
     loop = (None if opt.controller is None
@@ -208,6 +212,7 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
     rate = np.asarray(schedule.rate(t), dtype=float)
     acc = np.asarray(schedule.acceleration(t), dtype=float)
     outs, energy, action = _observe(fam, sol.y, span, rate, min(opt.tracked_mode, fam.size - 1))
+    t, span, rate, acc, energy, action, outs = _cut_nonfinite(sol, t, span, rate, acc, energy, action, outs)
     states = poly.states
     if loop is not None:
         u = np.array([loop.command(sol.y[:, i], span[i]) for i in range(t.size)]).T
@@ -218,8 +223,52 @@ def simulate(fam: AeroFamily, speed: float, schedule: Schedule, density: float =
              "speed": float(speed), "density": float(density), "lags": int(opt.lags), "k_max": float(opt.k_max),
              "inputs": tuple(k for k in ("gust", "torque") if getattr(opt, k) is not None),
              "controller": None if loop is None else {"input": loop.names, "states": loop.order}}
-    return Simulation(integration_status(sol), str(sol.message), t, sol.y, states, outs, span, rate, acc, energy,
-                      action, stats)
+    message, stats["diverged_at"] = _divergence_note(str(sol.message), t, sol.y)
+    return Simulation(integration_status(sol), message, t, sol.y, states, outs, span, rate, acc, energy, action,
+                      stats)
+
+
+#: A run whose state norm grows past this factor of its initial norm is reported as diverged (in its message
+#: and ``stats["diverged_at"]``); a state that overflows stops the run (status ``"overflow"``).
+DIVERGENCE_GROWTH = 1.0e6
+
+
+def _check_history(fam: AeroFamily, schedule: Schedule, opt: SimulationOptions) -> None:
+    """A Magnus history is held in memory: refuse one that cannot fit, before allocating it."""
+    if opt.method == "magnus4":
+        T = schedule.duration if opt.t_end is None else float(opt.t_end)
+        history_memory(np.ceil(T / opt.step) + 1, (2 + opt.lags) * fam.size + len(fam.output_names) + 8,
+                       "t_end" if opt.t_end is not None else "step", T if opt.t_end is not None else opt.step,
+                       "simulate")
+
+
+def _cut_nonfinite(sol, t, span, rate, acc, energy, action, outs):
+    """Cut the run before its first sample with a non-finite state, output or energy (status ``"overflow"``).
+
+    The energy is quadratic in the state, so it overflows first (``|x| > 1e154``).
+    """
+    bad = ~(np.all(np.isfinite(sol.y), axis=0) & np.isfinite(energy) & np.isfinite(action)
+            & np.all([np.isfinite(v) for v in outs.values()], axis=0))
+    if not bad.any():
+        return t, span, rate, acc, energy, action, outs
+    k = int(np.argmax(bad))
+    sol.status, sol.message = Status("overflow", 2), (f"the state overflowed (non-finite state, outputs or energy) at "
+                                                      f"t = {t[k]:.6g} s; the run stopped before it")
+    sol.y = sol.y[:, :k]
+    return t[:k], span[:k], rate[:k], acc[:k], energy[:k], action[:k], {key: v[:k] for key, v in outs.items()}
+
+
+def _divergence_note(message: str, t: NDArray, y: NDArray) -> tuple[str, float | None]:
+    """The message, with where the state norm first exceeded :data:`DIVERGENCE_GROWTH` times its initial norm."""
+    if t.size == 0:
+        return message, None
+    norms = np.linalg.norm(y, axis=0)
+    grown = norms > DIVERGENCE_GROWTH * max(float(norms[0]), 1e-300)
+    if not grown.any():
+        return message, None
+    at = float(t[int(np.argmax(grown))])
+    return (f"{message}; diverged: the state norm grew past {DIVERGENCE_GROWTH:.0e} times its initial value at "
+            f"t = {at:.4g} s"), at
 
 
 def _options(options: SimulationOptions | None, keywords: dict) -> SimulationOptions:
@@ -309,7 +358,15 @@ def _run(poly: SystemSplines, loop: Any, schedule: Schedule, y0: NDArray, opt: S
 
 
 def _observe(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
-    """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution."""
+    """Named outputs, structural energy (material rates) and action ``E / omega_j(L)`` along a solution.
+
+    An overflow gives non-finite values without warnings: :func:`_cut_nonfinite` finds and cuts it.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _observed(fam, y, span, rate, j)
+
+
+def _observed(fam: AeroFamily, y: NDArray, span: NDArray, rate: NDArray, j: int) -> tuple[dict, NDArray, NDArray]:
     n = fam.size
     st = StructuralCoefficients.from_stack(fam.structure_stack(span))   # (nt, n, n) each, one spline evaluation
     M, Ks = st.mass, st.stiffness
