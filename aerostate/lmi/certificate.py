@@ -49,12 +49,12 @@ from ..specification import Spec, describe_maneuvers, from_spec
 from .box import initial_grid, validate_box
 from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
-from .proof import Proof, prove, proven_decay
-from .solver import SOLVERS, SDPSolution, solve_sdp
+from .proof import proven_decay
 from .quality import NOT_REPRESENTATIVE, representative
+from .solver import SOLVERS, SDPSolution, solve_sdp
+from .verify import Verifier
 
-__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "certificate_of", "certify",
-           "check_certificate", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",
+__all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "certificate_of", "certify", "decay_rate", "initial_grid", "spec_shortcuts", "rate_vertices", "solve_grid",
            "validate_box"]
 
 log = logging.getLogger(__name__)
@@ -274,7 +274,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     cert = None
     for it in range(int(refinements) + 1):
         t0 = time.perf_counter()
-        check = _Verifier(model, g, rates, acceleration, decay, dense_spans, dense_rates)
+        check = Verifier(model, g, rates, acceleration, decay, dense_spans, dense_rates)
         accept = None
         if early and gamma is not None and solver == "structured":
             def accept(P: NDArray, check=check) -> bool:   # the dense sample only: the proof follows the solve
@@ -315,32 +315,6 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
                  message=f"the grid conditions were feasible but the LMI is not proven between the samples after "
                  f"{refinements} refinements (bound {tight.bound:.3g} > 0; largest sampled {tight.sampled:.3g}): "
                  f"not a certificate of the specification; {words}")
-
-
-class _Verifier:
-    """The certificate's check on one grid: the dense sample (:class:`DenseCheck`) first, then the
-    proof between samples (:func:`aerostate.lmi.proof.prove`) when the model's span dependence is a
-    known polynomial. Returns ``(bound, failing intervals)`` like :class:`DenseCheck`."""
-
-    def __init__(self, model, g, rates, acceleration, decay, dense_spans, dense_rates) -> None:
-        self.dense = DenseCheck(model, g, rates, acceleration, decay, dense_spans, dense_rates)
-        self.args = (model, g, rates, acceleration, decay)
-        self.proof_status = "none"
-
-    def __call__(self, P: NDArray) -> tuple[float, list[int]]:
-        worst, bad = self.dense(P)
-        if worst >= 0:
-            self.proof_status = "not_proven"
-            return worst, bad
-        proof = prove(*self.args[:2], P, *self.args[2:])
-        self.proof_status = "sampled_only" if proof.status == "unknown_form" else proof.status
-        if proof.status == "unknown_form":
-            return worst, bad
-        return proof.bound, list(proof.failing)
-
-    def tight(self, P: NDArray) -> Proof:
-        """The tight bound of ``P`` (every piece refined) for the decay it proves."""
-        return prove(*self.args[:2], P, *self.args[2:], tight=True)
 
 
 def spec_shortcuts(spec: Spec | None, where: str, rates, spans, decay, gamma, acceleration) -> tuple:
@@ -388,65 +362,6 @@ def certificate_of(sol: SDPSolution, rates, g: NDArray, decay: float, accelerati
     gamma = np.nan if sol.gamma is None else sol.gamma
     return Certificate(sol.status, sol.message, rates, span, acceleration, decay, gamma, g, sol.grid_margin,
                        sol.info, sol.P)
-
-
-class DenseCheck:
-    """The dense eigenvalue re-check of a piecewise-affine ``P`` on a grid, independent of the solver.
-
-    On ``dense_spans`` points per grid interval (ends included), ``dense_rates`` rates in the
-    box and the acceleration bounds: the largest eigenvalue of ``(A'P + PA + r dP/dL + 2 alpha
-    P) / omega_ref`` (with ``P`` and ``dP/dL`` of the interval), and that ``P > 0`` (infinite
-    margin if not). The model's matrices are evaluated once; calling the check with a stack of
-    grid matrices ``P`` (g, f, f) returns ``(worst margin, failing intervals)`` (``< 0``: verified).
-    """
-
-    def __init__(self, model: LPVModel, grid: NDArray, rates, acceleration: float, alpha: float,
-                 dense_spans: int = 8, dense_rates: int = 11) -> None:
-        f, g = model.free_states, np.asarray(grid, dtype=float)
-        s = np.linspace(0.0, 1.0, max(int(dense_spans), 2))
-        rs = np.linspace(rates[0], rates[1], max(int(dense_rates), 2))
-        accs = np.array([0.0] if acceleration == 0 else [-acceleration, acceleration])
-        k = np.repeat(np.arange(g.size - 1), s.size)
-        t = np.tile(s, g.size - 1)
-        c = np.asarray([model.rate_polynomial(L)[:, :f, :f] for L in g[k] + t * (g[k + 1] - g[k])])
-        A = (c[:, None, None, 0] + rs[None, :, None, None, None] * c[:, None, None, 1]
-             + (rs ** 2)[None, :, None, None, None] * c[:, None, None, 2]
-             + accs[None, None, :, None, None] * c[:, None, None, 3])
-        self.n_points, self.per_point = k.size, rs.size * accs.size
-        self.A = A.reshape(-1, f, f)
-        self.r = np.repeat(np.repeat(rs, accs.size)[None, :], k.size, axis=0).ravel()
-        self.k, self.t, self.h = k, t, np.diff(g)
-        self.alpha, self.w, self.intervals = float(alpha), float(model.omega_ref), g.size - 1
-
-    def __call__(self, P: NDArray) -> tuple[float, list[int]]:
-        k, t = self.k, self.t[:, None, None]
-        Pk = (1 - t) * P[k] + t * P[k + 1]
-        S = (P[k + 1] - P[k]) / self.h[k][:, None, None]
-        positive = np.linalg.eigvalsh(Pk)[:, 0] > 0
-        Pr = np.repeat(Pk, self.per_point, axis=0)
-        Sr = np.repeat(S, self.per_point, axis=0)
-        AP = np.swapaxes(self.A, 1, 2) @ Pr
-        M = AP + np.swapaxes(AP, 1, 2) + self.r[:, None, None] * Sr + 2 * self.alpha * Pr
-        lam = np.linalg.eigvalsh(M / self.w)[:, -1].reshape(self.n_points, self.per_point).max(axis=1)
-        lam = np.where(positive, lam, np.inf)
-        per_interval = np.full(self.intervals, -np.inf)
-        np.maximum.at(per_interval, k, lam)
-        return float(per_interval.max()), [int(i) for i in np.flatnonzero(per_interval >= 0)]
-
-
-def check_certificate(model: LPVModel, cert: Certificate, dense_spans: int = 8, dense_rates: int = 11,
-                      _raw: bool = False):
-    """Re-check a certificate by eigenvalues, independently of the solver (:class:`DenseCheck`).
-
-    Returns the worst margin (``< 0``: verified), and with ``_raw`` also the indices of the
-    failing intervals. The amplification bound proven is :attr:`Certificate.gamma_proven`.
-    """
-    if cert.P is None:
-        raise InvalidParameterError("certificate", cert.status, "only a solved certificate can be checked",
-                                    "check_certificate")
-    worst, bad = DenseCheck(model, cert.grid, cert.rates, cert.acceleration, cert.decay, dense_spans,
-                            dense_rates)(cert.P)
-    return (worst, bad) if _raw else worst
 
 
 @dataclass(frozen=True)
