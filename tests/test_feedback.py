@@ -137,3 +137,15 @@ def test_bad_controllers_are_refused(open_loop):
         m.with_feedback(control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
     with pytest.raises(InvalidParameterError, match="closed loop"):
         m.with_feedback(np.zeros((1, m.free_states))).with_feedback(np.zeros((1, m.free_states)))
+
+
+def test_a_frozen_lpv_model_says_where_it_came_from_and_keeps_it_when_sliced(open_loop):
+    L = float(0.5 * (open_loop.grid[0] + open_loop.grid[1]))
+    sys = open_loop.at(L, 2.0)
+    info = sys.aerostate
+    assert (info.span, info.rate, info.closed_loop, info.coordinates) == (L, 2.0, False, "lpv_energy")
+    assert np.allclose(sys.A, open_loop.A(L, 2.0))
+    sub = sys["tip_twist", "torque"]
+    assert sub.aerostate is info and sub.state_labels == sys.state_labels
+    K = np.zeros((1, open_loop.free_states))
+    assert open_loop.with_feedback(K).at(L).aerostate.closed_loop

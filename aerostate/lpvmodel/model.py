@@ -47,6 +47,7 @@ from scipy.interpolate import CubicSpline
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear
 from ..lti.basis import ModalBasis
+from ..lti.described import SystemInfo, described
 from ..wing import Wing
 from .feedback import with_feedback
 
@@ -275,16 +276,15 @@ class LPVModel:
         return self.C(span)
 
     def at(self, span: float, rate: float = 0.0, acceleration: float = 0.0):
-        """Frozen-time ``control.StateSpace`` at ``(span, rate)``, named signals, LPV coordinates."""
-        import control
-
-        sys = control.StateSpace(self.A(span, rate, acceleration), self.B(span), self.C(span), self.D,
-                                 inputs=list(self.inputs), outputs=list(self.outputs), states=list(self.states),
-                                 name="lpv" if self.feedback is None else "lpv_closed_loop")
-        sys.aerostate = {"span": float(span), "rate": float(rate), "acceleration": float(acceleration),
-                         "speed": self.speed, "density": self.density, "wing": self.family(float(span)).name,
-                         "coordinates": "LPV energy coordinates", "closed_loop": self.feedback is not None}
-        return sys
+        """Frozen-time ``control.StateSpace`` at ``(span, rate)``, named signals, LPV coordinates; its
+        ``.aerostate`` is a :class:`~aerostate.lti.described.SystemInfo` (kept when it is sliced)."""
+        info = SystemInfo(wing=self.family(float(span)).name, speed=self.speed, density=self.density,
+                          rate=float(rate), acceleration=float(acceleration), rfa=self.rfa, lags=self.lags,
+                          modes=int(self.basis.size), coordinates="lpv_energy", T=self.transform_matrix,
+                          span=float(span), closed_loop=self.feedback is not None)
+        return described(self.A(span, rate, acceleration), self.B(span), self.C(span), self.D, info,
+                         inputs=list(self.inputs), outputs=list(self.outputs), states=list(self.states),
+                         name="lpv" if self.feedback is None else "lpv_closed_loop")
 
     def polynomial(self) -> tuple[NDArray[np.float64], int | None]:
         """``(knots, degree)``: between knots, ``A(L, r, a)`` is a polynomial in the span of at most

@@ -46,6 +46,9 @@ class SystemInfo(LegacyMapping):
         ``"modal"`` or ``"energy"``.
     T : ndarray or None
         ``x_modal = T z`` for energy coordinates, None for modal ones.
+    span, closed_loop : float or None, bool
+        Of a frozen LPV model (:meth:`aerostate.LPVModel.at`): the span it was frozen at and whether
+        it is a closed loop (None and False otherwise).
     aero : str
         ``"strip"`` or the source of tabulated aerodynamics (docs/dlm.md).
     aero_states, fit_error, fit_entry_errors, fit_rms_error, gust_fit_error, fit_focus, fit_status
@@ -73,6 +76,8 @@ class SystemInfo(LegacyMapping):
     gust_fit_error: float | None = None
     fit_focus: float | None = None
     fit_status: str | None = None
+    span: float | None = None
+    closed_loop: bool = False
 
 
 @functools.cache
