@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear
-from ..lti.closed_loop import output_feedback, state_feedback
+from ..lti.closed_loop import measurement_rows, output_feedback, state_feedback
 
 __all__ = ["DynamicFeedback", "OpenLoop", "PiecewiseLinearGain", "StateFeedback", "input_columns", "merge_knots",
            "with_feedback"]
@@ -318,13 +318,7 @@ def with_feedback(model: Any, controller: Any, input: str | Sequence[str] = "tor
     is_dynamic = isinstance(controller, control.StateSpace) or (
         isinstance(controller, (list, tuple)) and controller and isinstance(controller[0], control.StateSpace))
     if is_dynamic:
-        if not measurements:
-            raise InvalidParameterError("measurements", measurements, f"name the outputs the controller reads, from "
-                                        f"{list(model.outputs)}", "with_feedback")
-        bad = [y for y in measurements if y not in model.outputs]
-        if bad:
-            raise InvalidParameterError("measurements", bad, f"choose from {list(model.outputs)}", "with_feedback")
-        rows = tuple(model.outputs.index(y) for y in measurements)
+        rows = measurement_rows(model.outputs, measurements, "with_feedback")
         mats, nc, desc, degree = _dynamic(model, controller, m, len(rows))
         fb = DynamicFeedback(model, cols, rows, mats, nc, desc, degree)
         states = tuple(model.states[:model.free_states]) + tuple(f"xc{i + 1}" for i in range(nc)) + \

@@ -24,7 +24,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["output_feedback", "state_feedback"]
+from ..errors import InvalidParameterError
+
+__all__ = ["measurement_rows", "output_feedback", "state_feedback"]
 
 
 def state_feedback(A: NDArray, Bu: NDArray, K: NDArray) -> NDArray[np.float64]:
@@ -42,3 +44,14 @@ def output_feedback(A: NDArray, Bu: NDArray, Cy: NDArray, Ac: NDArray, Bc: NDArr
     out[N:, :N] = Bc @ Cy
     out[N:, N:] = Ac
     return out
+
+
+def measurement_rows(outputs, measurements, where: str) -> tuple[int, ...]:
+    """The rows of ``outputs`` a dynamic controller reads (``measurements``, named and present), validated."""
+    if not measurements:
+        raise InvalidParameterError("measurements", measurements, f"name the outputs the controller reads, from "
+                                    f"{list(outputs)}", where)
+    bad = [y for y in measurements if y not in outputs]
+    if bad:
+        raise InvalidParameterError("measurements", bad, f"choose from {list(outputs)}", where)
+    return tuple(list(outputs).index(y) for y in measurements)

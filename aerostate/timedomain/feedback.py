@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidParameterError
-from ..lti.closed_loop import output_feedback, state_feedback
+from ..lti.closed_loop import measurement_rows, output_feedback, state_feedback
 
 __all__ = ["Loop", "closed_loop"]
 
@@ -70,12 +70,7 @@ def closed_loop(fam: Any, controller: Any, N: int, controlled_input: str | Seque
     cols = tuple(INPUTS.index(x) for x in names)
     m = len(cols)
     if isinstance(controller, control.StateSpace):
-        if not measurements:
-            raise InvalidParameterError("measurements", measurements, f"name the outputs the controller reads, "
-                                        f"from {list(fam.output_names)}", "simulate")
-        miss = [y for y in measurements if y not in fam.output_names]
-        if miss:
-            raise InvalidParameterError("measurements", miss, f"choose from {list(fam.output_names)}", "simulate")
+        measurement_rows(fam.output_names, measurements, "simulate")   # validated (names, present)
         if controller.isdtime(strict=True) or (controller.ninputs, controller.noutputs) != (len(measurements), m):
             raise InvalidParameterError("controller", f"{controller.ninputs} in, {controller.noutputs} out",
                                         f"a continuous-time controller from the {len(measurements)} measurements to "
