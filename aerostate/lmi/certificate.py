@@ -306,8 +306,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         g = np.sort(np.concatenate([g, mids[np.asarray(bad, dtype=int)]]))
         log.info("certificate not proven between its samples (bound %.3g); refining to %d spans", worst, g.size)
     tight = check.tight(cert.P)
-    decay_proven = proven_decay(model, g, cert.P, rates, acceleration, decay) if check.proof_status != "sampled_only" \
-        else np.nan
+    decay_proven = proven_decay(model, g, cert.P, rates, acceleration, decay, at=tight) \
+        if check.proof_status != "sampled_only" else np.nan
     cert = _with(cert, decay_proven=decay_proven)
     words = (f"it proves decay {decay_proven:.4g} 1/s only (asked {decay:g})" if decay_proven >= 0 else
              "it proves no decay" if np.isfinite(decay_proven) or decay_proven < 0 else "")

@@ -226,15 +226,17 @@ def prove(model, grid: NDArray, P: NDArray, rates, acceleration: float, decay: f
 
 
 def proven_decay(model, grid: NDArray, P: NDArray, rates, acceleration: float, decay: float,
-                 relative_tolerance: float = 0.02) -> float:
+                 relative_tolerance: float = 0.02, at: Proof | None = None) -> float:
     """The largest decay rate (1/s, to ``relative_tolerance`` of ``decay``) that ``P`` proves over
     the box, by bisection on :func:`prove` (each step a proof). Below ``decay`` when the proof at
     ``decay`` does not close; ``-inf`` when not even decay 0 is proven.
 
     The closed-form start ``alpha - beta omega_ref / (2 min lambda_min(P))`` is rigorous but
-    assumes the worst ``P`` direction everywhere; the bisection tightens it.
+    assumes the worst ``P`` direction everywhere; the bisection tightens it. ``at``: the tight
+    proof at ``decay`` when the caller already has it (``prove(..., tight=True)``).
     """
-    at = prove(model, grid, P, rates, acceleration, decay, tight=True)
+    if at is None:
+        at = prove(model, grid, P, rates, acceleration, decay, tight=True)
     if at.proven:
         return float(decay)
     lo = max(at.decay_proven, 0.0)
