@@ -34,10 +34,10 @@ aerostate.errors.InvalidParameterError: Spec: decay = -1.0 is not allowed; it mu
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, fields, replace
 
 from .checks import interval, real
+from .compat import warn_deprecated
 from .errors import InvalidParameterError
 
 __all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "SPEC_FIELDS", "Spec", "describe_maneuvers", "from_spec",
@@ -167,12 +167,12 @@ class Spec:
 
     def describe(self, rates: tuple[float, float] | None = None) -> str:
         """Deprecated: :meth:`statement` (one spelling of "in words")."""
-        warnings.warn("Spec.describe is deprecated; use Spec.statement(rates)", DeprecationWarning, stacklevel=2)
+        warn_deprecated("Spec.describe", "Spec.statement(rates)")
         return self.statement(rates)
 
     def words(self) -> str:
         """Deprecated: :meth:`statement` without a box."""
-        warnings.warn("Spec.words is deprecated; use Spec.statement()", DeprecationWarning, stacklevel=2)
+        warn_deprecated("Spec.words", "Spec.statement()")
         return self._without_rate()
 
     def _without_rate(self) -> str:

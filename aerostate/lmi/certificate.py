@@ -34,14 +34,13 @@ from __future__ import annotations
 
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..checks import choice, integer, real, reals
-from ..compat import LegacyTuple
+from ..compat import LegacyTuple, warn_deprecated
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear, piecewise_linear_slope
 from ..lpvmodel import LPVModel
@@ -135,7 +134,7 @@ class Certificate:
     @property
     def alpha(self) -> float:
         """Deprecated name of :attr:`decay`."""
-        warnings.warn("Certificate.alpha is deprecated; use Certificate.decay", DeprecationWarning, stacklevel=2)
+        warn_deprecated("Certificate.alpha", "Certificate.decay")
         return self.decay
 
     @property

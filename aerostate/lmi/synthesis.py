@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..checks import real
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..lpvmodel import LPVModel
 from ..lpvmodel.feedback import PiecewiseLinearGain, input_columns
@@ -108,7 +108,7 @@ class Synthesis:
     @property
     def spans(self) -> NDArray[np.float64]:
         """Deprecated name of :attr:`grid` (``spans`` means a (lo, hi) range everywhere else)."""
-        warnings.warn("Synthesis.spans is deprecated; use Synthesis.grid", DeprecationWarning, stacklevel=2)
+        warn_deprecated("Synthesis.spans", "Synthesis.grid")
         return self.grid
 
     def gain(self, span: float) -> NDArray[np.float64]:

@@ -34,7 +34,6 @@ the span (mid-point error of A 7.7 % against 0.06 %; docs/lpv.md).
 from __future__ import annotations
 
 import logging
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -44,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..interpolation import piecewise_linear
 from ..lti.basis import ModalBasis
@@ -182,8 +182,7 @@ class LPVModel:
     @property
     def spans(self) -> NDArray[np.float64]:
         """Deprecated name of :attr:`grid` (``spans`` means a (lo, hi) range everywhere else)."""
-        warnings.warn("LPVModel.spans is deprecated; use LPVModel.grid (the grid spans) or LPVModel.span_range",
-                      DeprecationWarning, stacklevel=2)
+        warn_deprecated("LPVModel.spans", "LPVModel.grid (the grid spans) or LPVModel.span_range")
         return self.grid
 
     @property

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import logging
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +32,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from ..checks import integer, real
+from ..compat import warn_deprecated
 from ..errors import InvalidParameterError
 from ..specification import Spec, from_spec
 from ..threads import blas_threads
@@ -189,8 +189,7 @@ def direction_sign(direction, where: str) -> int:
     if isinstance(direction, str) and direction in DIRECTIONS:
         return DIRECTIONS[direction]
     if not isinstance(direction, bool) and direction in (1, -1):
-        warnings.warn(f"{where}: direction={direction} is deprecated; say direction=\"extension\" or \"retraction\"",
-                      DeprecationWarning, stacklevel=3)
+        warn_deprecated(f"{where}: direction={direction}", 'direction="extension" or "retraction"', stacklevel=4)
         return int(direction)
     raise InvalidParameterError("direction", direction, '"extension" or "retraction"', where)
 
@@ -328,8 +327,7 @@ def floquet_multipliers(model, rate: float, spans=None, step: float | None = Non
 
 def floquet(model, rate: float, spans=None, step: float | None = None) -> tuple[NDArray[np.complex128], float]:
     """Deprecated: :func:`floquet_multipliers` (a result object; ``aerostate.floquet`` is another function)."""
-    warnings.warn("aerostate.lmi.floquet is deprecated; use aerostate.lpvmodel.floquet_multipliers (it returns a "
-                  "Multipliers result)", DeprecationWarning, stacklevel=2)
+    warn_deprecated("aerostate.lmi.floquet", "aerostate.lpvmodel.floquet_multipliers (it returns a Multipliers result)")
     res = floquet_multipliers(model, rate, spans, step)
     return res.multipliers, res.period
 
