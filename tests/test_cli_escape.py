@@ -28,6 +28,17 @@ def test_escape_prints_the_statement_and_its_fields_as_json(capsys):
     assert {ev["kind"] for ev in rec["evaluations"]} == {"certified", "simulated"}
 
 
+def test_an_extension_escape_where_the_flutter_speed_rises_with_span(capsys):
+    """EA 0.45c over 3.2-3.6 m: its frozen flutter speed rises with span (tests/test_escape_rate.py checks it by p-k)."""
+    argv = [x if x != "6.858:7.62" else "3.2:3.6" for x in FAST] + [
+        "--outboard-ea", "0.45", "--speeds", "130", "--escape-from", "3.2", "--escape-direction", "extension", "--json"]
+    assert main(argv) == 0
+    [rec] = json.loads(capsys.readouterr().out)
+    assert rec["status"] == "certified" and rec["direction"] == "extension" and rec["start"] == 3.2
+    assert 3.2 < rec["stable_span"] < 3.6 and rec["simulated"] <= rec["certified"] <= 30.0         # soundness
+    assert "extending at any rate between" in rec["statement"]
+
+
 def test_escape_from_a_stable_span_says_so(capsys):
     assert main(FAST + ["--speeds", "125", "--escape-from", "6.9"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
@@ -43,8 +54,12 @@ def test_escape_from_a_stable_span_says_so(capsys):
     (["--speeds", "125", "--escape-from", "7.62", "--escape-amplification", "1"], "--escape-amplification"),
     (["--speeds", "125", "--escape-from", "-1"], "--escape-from"),
     (["--speeds", "125", "--escape-from", "7.62", "--search-limit", "1"], "--tolerance"),
+    (["--speeds", "125", "--escape-direction", "extension"], "--escape-direction"),        # no --escape-from
+    (["--speeds", "125", "--escape-from", "7.62", "--escape-direction", "extension"], "--escape-direction"),
 ])
 def test_escape_bad_input_is_one_line_with_status_2(extra, flag, capsys):
     assert main(FAST + extra) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and flag in err and err.startswith("aerostate rate-limits: error:")
+    if "extension" in extra and "--escape-from" in extra:      # unstable beyond the start: names the airspeed too
+        assert "--speeds = 125" in err and "unstable on the whole way" in err

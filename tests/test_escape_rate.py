@@ -1,10 +1,13 @@
-"""Escape past flutter (issue 23, section 3): the minimum retraction rate into the stable spans.
+"""Escape past flutter (issue 23, section 3): the minimum retraction (or extension) rate into the stable spans.
 
 References: soundness against an independent simulation (the constant-rate transit at the certified
 rate lies in the certified box, so its growth, integrated here by DOP853 on the model's own A(L, r),
 stays below B and below the proven amplification, and the simulated minimum is at most the
 certified one); the stable span against the frozen eigenvalues on either side of it; a start that
-is already stable says so; bad input is one line naming the argument.
+is already stable says so; bad input is one line naming the argument. Extension: on a wing whose
+frozen p-k flutter speed rises with span (EA 0.45c over 3.2-3.6 m, checked by p-k here) the same
+soundness; on the report's EA 0.33c wing, whose flutter speed falls with span, ``stable_band``
+says no stable span where ``escape_rate`` raises, checked against the frozen eigenvalues on the way.
 """
 
 from __future__ import annotations
@@ -17,11 +20,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import aerostate
-from aerostate.envelope.escape import escape_rate
+from aerostate.envelope import pk_flutter_table
+from aerostate.envelope.escape import escape_rate, stable_band
 from aerostate.errors import InvalidParameterError
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
 SPANS = (6.858, 7.62)
+#: EA 0.45c, spring 100 % GJ: on 3.2-3.6 m its frozen p-k flutter speed rises with span (126.7 to 147.8 m/s).
+RISING = partial(aerostate.asapp, outboard_ea=0.45, spring_gj=1.0)
+RISING_SPANS = (3.2, 3.6)
 
 
 @pytest.fixture(scope="module")
@@ -76,3 +83,49 @@ def test_bad_input(small):
     assert math.isfinite(float(np.max(fast.frozen_eigenvalues(SPANS[0]).real)))
     with pytest.raises(InvalidParameterError, match="speed"):
         escape_rate(fast, amplification=5.0, check_model=False)
+
+
+def _worst(model, L: float) -> float:
+    return float(np.max(model.frozen_eigenvalues(float(L)).real))
+
+
+def test_an_extension_escape_where_the_flutter_speed_rises_with_span():
+    vf = pk_flutter_table(RISING, np.array(RISING_SPANS), np.array([0.0]))[:, 0]
+    assert vf[0] < 130.0 < vf[1]                                # p-k: unstable at 3.2 m, stable at 3.6 m
+    m = aerostate.lpv(RISING, 130.0, spans=RISING_SPANS, modes=3, lags=1, points=3)
+    e = escape_rate(m, start=3.2, direction="extension", amplification=5.0, tolerance=1.0, check_model=False)
+    assert e.status == "certified" and e.direction == "extension" and e.start == 3.2
+    assert _worst(m, e.stable_span - 1e-3) > 0 > _worst(m, e.stable_span + 1e-3)   # the frozen eigenvalues
+    assert all(_worst(m, L) > 0 for L in np.linspace(3.2, e.stable_span - 1e-3, 9))  # unstable on the way
+    assert e.simulated is not None and e.simulated <= e.certified + 1e-9            # soundness
+    g = transit_dop853(m, e.start, e.stable_span, e.certified)                       # a second method
+    assert g == pytest.approx(e.simulated_growth, rel=0.02) and g <= e.certified_amplification * 1.001 <= 5.0 * 1.001
+    assert "from 3.2 m: extending at any rate between" in e.statement()
+    b = stable_band(m, start=3.2, direction="extension")
+    assert b.status == "stable_band" and b.exists and b.stable_span == pytest.approx(e.stable_span, abs=1e-4)
+    with pytest.raises(InvalidParameterError, match="speed"):      # the other way: the short end is unstable
+        escape_rate(m, start=3.2, direction="retraction", check_model=False)
+    assert stable_band(m, start=3.2).status == "no_stable_span"
+
+
+def test_no_extension_band_on_a_wing_whose_flutter_speed_falls_with_span(small):
+    vf = pk_flutter_table(FAM, np.array(SPANS), np.array([0.0]))[:, 0]
+    assert vf[0] > 125.0 > vf[1]                                # p-k: stable at the short end only
+    assert all(_worst(small, L) > 0 for L in np.linspace(7.55, SPANS[1], 8))   # unstable from 7.55 m to the end
+    b = stable_band(small, start=7.55, direction="extension")
+    assert b.status == "no_stable_span" and not b.exists and math.isnan(b.stable_span) and b.end == SPANS[1]
+    assert b.start_max_real == pytest.approx(_worst(small, 7.55)) and b.end_max_real > 0
+    assert "no escape by extension" in b.statement()
+    with pytest.raises(InvalidParameterError, match="speed") as exc:
+        escape_rate(small, start=7.55, direction="extension", check_model=False)
+    assert "by extension" in exc.value.allowed
+    assert _worst(small, 7.0) < 0
+    e = escape_rate(small, start=7.0, direction="extension", check_model=False)     # a stable start
+    assert e.status == "start_stable" and e.certified == 0.0 and stable_band(small, start=7.0).status == "start_stable"
+    b = stable_band(small, direction="retraction")                                   # default start: the long end
+    assert b.status == "stable_band" and b.start == SPANS[1] and b.end == SPANS[0]
+    assert _worst(small, b.stable_span - 1e-3) < 0 < _worst(small, b.stable_span + 1e-3)
+    with pytest.raises(InvalidParameterError, match="points"):
+        stable_band(small, points=1)
+    with pytest.raises(InvalidParameterError, match="direction"):
+        stable_band(small, direction="up")

@@ -314,6 +314,9 @@ def cmd_rate_limits(args: argparse.Namespace) -> int:
         _family_span(fam, "--spans", span, ":".join(f"{x:g}" for x in args.spans))
     if args.escape_from is not None:
         return _rate_escape(args, fam)
+    if args.escape_direction is not None:
+        raise InvalidParameterError("--escape-direction", args.escape_direction, "it applies to an escape: give "
+                                    "--escape-from SPAN with it")
     args.search_limit = 10.0 if args.search_limit is None else args.search_limit
     if not args.tolerance < args.search_limit:
         raise InvalidParameterError("--tolerance", args.tolerance, f"it must be below --search-limit "

@@ -1,11 +1,12 @@
-"""``aerostate rate-limits --escape-from SPAN``: the minimum retraction rate past flutter (docs/lpv.md section 4).
+"""``aerostate rate-limits --escape-from SPAN``: the minimum escape rate past flutter (docs/lpv.md section 4).
 
 What enters: the parsed arguments of ``rate-limits`` and the wing family. What leaves: one
 :class:`~aerostate.envelope.EscapeRate` per airspeed of ``--speeds`` (:func:`escape_results`) and
 their JSON records (:func:`escape_record`); the command prints them. The rate-limit search's
 options that mean something else here are refused (one line naming the option), and what
 :func:`aerostate.escape_rate` refuses (a start outside the span range, an airspeed where no span
-is stable) is said with the option of the command line.
+is stable) is said with the option of the command line. ``--escape-direction`` (default
+retraction) is passed on; an extension where no span beyond the start is stable names it.
 """
 
 from __future__ import annotations
@@ -61,14 +62,21 @@ def escape_results(args: argparse.Namespace, family, aero: object = "strip") -> 
     lpv = {k: getattr(args, k) for k in ("modes", "lags", "points") if getattr(args, k) is not None}
     if aero != "strip":
         lpv["aero"] = aero
+    direction = args.escape_direction or "retraction"
     out = []
     for V in args.speeds:
         try:
             out.append(escape_rate(family, float(V), start=start, amplification=args.escape_amplification,
-                                   max_rate=max_rate, tolerance=args.tolerance,
+                                   direction=direction, max_rate=max_rate, tolerance=args.tolerance,
                                    decay=0.0 if args.decay is None else args.decay, spans=(lo, hi),
                                    check_model=not args.no_model_check, **lpv))
         except InvalidParameterError as exc:
+            if exc.field == "speed" and direction == "extension":   # no stable band at longer spans
+                raise InvalidParameterError("--speeds", float(V), f"with --escape-direction extension no span between "
+                                            f"--escape-from {start:g} m and the long end {hi:g} m is stable at this "
+                                            "airspeed (the frozen wing is unstable on the whole way): an extension "
+                                            "reaches a stable band only where the frozen flutter speed rises with "
+                                            "span; a retraction is --escape-direction retraction") from None
             if exc.field == "speed":          # no span is stable there: say it with the option and the airspeed
                 raise InvalidParameterError("--speeds", float(V), exc.allowed) from None
             if exc.field == "start":

@@ -299,7 +299,8 @@ def _add_rate_limits(sub) -> None:
     rl.add_argument("--json", action="store_true", help="JSON list of records")
     rl.add_argument("--plot", type=output_file("--plot", FIGURES), help="figure of the morphing envelope")
     rl.add_argument("--escape-from", type=number("--escape-from", low=0.0, low_open=True, unit="m"), metavar="SPAN",
-                    help="instead of the rate limits: the minimum retraction rate from SPAN (m) into the spans where "
+                    help="instead of the rate limits: the minimum retraction (or --escape-direction extension) rate "
+                    "from SPAN (m) into the spans where "
                     "the frozen wing is stable, certified and simulated, at each of --speeds (aerostate.escape_rate; "
                     "uses --spans, --decay, --tolerance, --search-limit as the largest rate, --modes, --lags, --points, "
                     "--aero, --no-model-check; --workers, --grid-budget, --no-pk have no effect)")
@@ -307,6 +308,10 @@ def _add_rate_limits(sub) -> None:
                     default=DEFAULT_ESCAPE_AMPLIFICATION, metavar="B",
                     help="with --escape-from: bound on |z(t)|/|z(0)| until the stable spans are reached, default "
                     f"{DEFAULT_ESCAPE_AMPLIFICATION:g}")
+    rl.add_argument("--escape-direction", choices=("retraction", "extension"), metavar="{retraction,extension}",
+                    help="with --escape-from: the direction of the escape, default retraction (towards the short "
+                    "end); extension goes towards the long end and exists only where the frozen wing is stable at "
+                    "longer spans than SPAN (its flutter speed rises with span)")
     rl.set_defaults(func=cmd_rate_limits)
 
 

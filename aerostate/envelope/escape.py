@@ -22,6 +22,12 @@ bound or a few larger ones (as :func:`aerostate.amplification_curve`), and ``r_m
 by bisection to ``tolerance``. The simulated minimum is bracketed the same way on the transit's
 growth. Soundness: the constant-rate transit at the certified ``r_min`` lies in the certified box,
 so the simulated minimum is at most the certified one.
+
+Extension: the same with the box ``(r_min, max_rate)`` towards the long end; it exists only where
+the frozen wing is stable at longer spans than ``start``, i.e. where the frozen flutter speed
+rises with span. Whether a direction has a stable band at an airspeed, without an escape and
+without an exception: :func:`stable_band` (status ``"no_stable_span"`` where :func:`escape_rate`
+raises).
 """
 
 from __future__ import annotations
@@ -39,7 +45,8 @@ from ..lmi.box import initial_grid
 from ..lmi.quality import representative
 from .curve import proven_amplification
 
-__all__ = ["DEFAULT_ESCAPE_AMPLIFICATION", "DEFAULT_ESCAPE_MAX_RATE", "EscapeRate", "escape_rate"]
+__all__ = ["DEFAULT_ESCAPE_AMPLIFICATION", "DEFAULT_ESCAPE_MAX_RATE", "EscapeRate", "StableBand", "escape_rate",
+           "stable_band"]
 
 log = logging.getLogger(__name__)
 
@@ -105,35 +112,84 @@ class EscapeRate:
     def statement(self) -> str:
         """The result in words."""
         verb = "retracting" if self.direction == "retraction" else "extending"
+        side = "<=" if self.direction == "retraction" else ">="
         where = f"at {self.speed:g} m/s from {self.start:.4g} m"
         if self.status == "start_stable":
-            return (f"{where} the frozen wing is stable (it is stable up to {self.stable_span:.4g} m "
-                    f"in this direction's sense): no escape rate is needed")
+            return f"{where} the frozen wing is stable: no escape rate is needed"
         sim = (f"simulated constant-rate transits need >= {self.simulated:.3g} m/s" if self.simulated is not None
                else f"no simulated transit up to {self.max_rate:g} m/s stays within {self.amplification:g}x")
         if self.status != "certified":
-            return (f"{where}: no rate up to {self.max_rate:g} m/s is proven to reach the stable spans "
-                    f"(<= {self.stable_span:.4g} m) within {self.amplification:g}x growth; {sim}")
+            return (f"{where}: no {self.direction} rate up to {self.max_rate:g} m/s is proven to reach the stable "
+                    f"spans ({side} {self.stable_span:.4g} m) within {self.amplification:g}x growth; {sim}")
         return (f"{where}: {verb} at any rate between {self.certified:.3g} and {self.max_rate:g} m/s reaches the "
                 f"stable spans ({self.stable_span:.4g} m) with at most {self.certified_amplification:.3g}x "
                 f"(<= {self.amplification:g}x) growth, constant-rate segments only (acceleration 0); {sim}")
 
 
-def _stable_span(model, sign: int, start: float, lo: float, hi: float, points: int) -> tuple[float, bool]:
-    """``(span where max Re lambda(L, 0) crosses 0 on the way from start, start is stable)``."""
+@dataclass(frozen=True)
+class StableBand:
+    """Result of :func:`stable_band`: where, going from ``start`` in ``direction``, the frozen wing is stable.
+
+    Attributes
+    ----------
+    status : str
+        ``"start_stable"`` (the frozen wing is stable at ``start``), ``"stable_band"`` (unstable at
+        ``start``, stable from ``stable_span`` on the way to ``end``) or ``"no_stable_span"`` (unstable on
+        the whole way: no escape in this direction at this airspeed).
+    direction : str
+    speed, start, end : float
+        Airspeed (m/s), start span and the far end in this direction (m).
+    stable_span : float
+        ``start`` when it is stable, the first span where ``max Re lambda(L, 0)`` crosses 0 on the way
+        (m), NaN when none.
+    start_max_real, end_max_real : float
+        ``max Re lambda(L, 0)`` of the frozen model at ``start`` and at ``end`` (1/s).
+    """
+
+    status: str
+    direction: str
+    speed: float
+    start: float
+    end: float
+    stable_span: float
+    start_max_real: float
+    end_max_real: float
+
+    @property
+    def exists(self) -> bool:
+        """A stable span is reached (or the start is stable)."""
+        return self.status != "no_stable_span"
+
+    def statement(self) -> str:
+        """The result in words."""
+        where = f"at {self.speed:g} m/s from {self.start:.4g} m"
+        if self.status == "start_stable":
+            return f"{where} the frozen wing is stable: no escape is needed"
+        if self.status == "stable_band":
+            return (f"{where}: the frozen wing is unstable there and stable from {self.stable_span:.4g} m on the way "
+                    f"to {self.end:.4g} m: an escape by {self.direction} exists")
+        return (f"{where}: the frozen wing is unstable at every span on the way to {self.end:.4g} m (max Re lambda "
+                f"{self.start_max_real:.3g} 1/s at the start, {self.end_max_real:.3g} 1/s at the end): no escape by "
+                f"{self.direction} at this airspeed")
+
+
+def _stable_span(model, sign: int, start: float, lo: float, hi: float, points: int) -> tuple[float, bool, float, float]:
+    """``(span where max Re lambda(L, 0) crosses 0 on the way from start (NaN: none), start is stable,
+    max Re lambda at start, at the far end)``."""
     def worst(L: float) -> float:
         return float(np.max(model.frozen_eigenvalues(float(L)).real))
 
     end = lo if sign < 0 else hi
-    if worst(start) < 0:
-        return start, True
+    w0 = worst(start)
+    if w0 < 0:
+        return start, True, w0, worst(end)
     path = np.linspace(start, end, points)
-    vals = np.array([worst(L) for L in path])
+    vals = np.array([w0] + [worst(L) for L in path[1:]])
     k = np.flatnonzero(vals < 0)
     if k.size == 0:
-        return np.nan, False
+        return np.nan, False, w0, float(vals[-1])
     i = int(k[0])
-    return float(brentq(worst, path[i - 1], path[i], xtol=1e-5)), False
+    return float(brentq(worst, path[i - 1], path[i], xtol=1e-5)), False, w0, float(vals[-1])
 
 
 def _model(model_or_family, speed, spans, lpv_options: dict, where: str):
@@ -152,6 +208,38 @@ def _model(model_or_family, speed, spans, lpv_options: dict, where: str):
     speed = float(getattr(model_or_family, "speed", np.nan)) if speed is None else real(
         speed, "speed", where, low=0.0, low_open=True, unit="m/s")
     return model_or_family, speed
+
+
+def _model_start(model_or_family, speed, start, sign: int, spans, lpv_options: dict, where: str):
+    """``(model, airspeed, start, lo, hi)``: the model (:func:`_model`), its span range and the start checked in it
+    (default the far end from the stable spans: the long end for a retraction, the short end for an extension)."""
+    model, speed = _model(model_or_family, speed, spans, lpv_options, where)
+    lo, hi = (float(model.grid[0]), float(model.grid[-1])) if spans is None else (float(spans[0]), float(spans[1]))
+    if start is None:
+        start = hi if sign < 0 else lo
+    start = real(start, "start", where, low=lo, high=hi, unit="m",
+                 allowed=f"it must be a span inside the span range [{lo:g}, {hi:g}] m")
+    return model, speed, start, lo, hi
+
+
+def stable_band(model_or_family, speed: float | None = None, start: float | None = None,
+                direction: str = "retraction", spans: tuple[float, float] | None = None, points: int = 65,
+                **lpv_options) -> StableBand:
+    """Whether the frozen wing, going from ``start`` in ``direction``, reaches a span where it is stable at this
+    airspeed: the question :func:`escape_rate` asks first, answered by a status instead of an exception.
+
+    ``max Re lambda(L, 0)`` of the frozen LPV model on ``points`` equally spaced spans from ``start`` to the far
+    end, the first crossing of 0 refined by Brent's method (``model_or_family``, ``speed``, ``start``, ``spans``
+    and ``lpv_options`` as for :func:`escape_rate`; no model-quality guard: the answer is the model's).
+    """
+    where = "stable_band"
+    direction = choice(direction, "direction", ("retraction", "extension"), where)
+    sign = -1 if direction == "retraction" else 1
+    points = integer(points, "points", where, low=2)
+    model, speed, start, lo, hi = _model_start(model_or_family, speed, start, sign, spans, lpv_options, where)
+    stable, start_stable, w0, w1 = _stable_span(model, sign, start, lo, hi, points)
+    status = "start_stable" if start_stable else "stable_band" if np.isfinite(stable) else "no_stable_span"
+    return StableBand(status, direction, float(speed), float(start), lo if sign < 0 else hi, float(stable), w0, w1)
 
 
 def _smallest_passing(passes, max_rate: float, tolerance: float) -> float | None:
@@ -230,19 +318,14 @@ def escape_rate(model_or_family, speed: float | None = None, start: float | None
     for flag, v in (("simulate", simulate), ("check_model", check_model)):
         if not isinstance(v, (bool, np.bool_)):
             raise InvalidParameterError(flag, v, "it must be True or False", where)
-    model, speed = _model(model_or_family, speed, spans, lpv_options, where)
-    lo, hi = (float(model.grid[0]), float(model.grid[-1])) if spans is None else (float(spans[0]), float(spans[1]))
-    if start is None:
-        start = hi if sign < 0 else lo
-    start = real(start, "start", where, low=lo, high=hi, unit="m",
-                 allowed=f"it must be a span inside the span range [{lo:g}, {hi:g}] m")
+    model, speed, start, lo, hi = _model_start(model_or_family, speed, start, sign, spans, lpv_options, where)
     if grid is not None:
         grid = integer(grid, "grid", where, low=2)
     quality = representative(model, check_model, where)
     if quality is not None and not quality.ok:
         raise InvalidParameterError("model", "not representative", "it does not represent the wing: "
                                     + quality.message, where)
-    stable, start_stable = _stable_span(model, sign, start, lo, hi, 65)
+    stable, start_stable, _, _ = _stable_span(model, sign, start, lo, hi, 65)
     common = {"direction": direction, "speed": float(speed), "start": float(start), "amplification": amplification,
               "max_rate": max_rate, "tolerance": tolerance, "decay": decay}
     if start_stable:
@@ -252,7 +335,8 @@ def escape_rate(model_or_family, speed: float | None = None, start: float | None
         end = lo if sign < 0 else hi
         raise InvalidParameterError("speed", speed, f"no span between the start {start:g} m and {end:g} m is "
                                     "stable at this airspeed (the frozen wing is unstable on the whole way): "
-                                    "an escape needs an airspeed below the far end's flutter speed", where)
+                                    f"an escape by {direction} needs an airspeed below the far end's flutter speed "
+                                    "(stable_band says so without an exception)", where)
     travelled = (min(stable, start), max(stable, start))
     g = (initial_grid(model, travelled) if grid is None else np.linspace(*travelled, grid))
     evals: list[tuple[str, float, float]] = []
