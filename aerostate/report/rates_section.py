@@ -3,7 +3,8 @@
 The numbers come from :mod:`aerostate.studies.rates` (cached per case in ``out/rates/cases``), the
 figures from :mod:`.rate_plots`; this module writes the tables and the words, every number from the
 records. A record without a number (no span stable, nothing certified, the model refused) is said in
-words in its cell, never as a number.
+words in its cell, never as a number. Whether an extension escape exists is said per wing from its
+cached p-k scan (:func:`extension_lines`).
 """
 
 from __future__ import annotations
@@ -12,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..studies.rates import RatesConfig, RatesRun, run_rates
+from ..studies.rates import RatesConfig, RatesRun, extension_band, run_rates
 from . import rate_plots
 
-__all__ = ["GOALS", "curve_table", "escape_cells", "escape_table", "goal_lines", "rates_section", "soundness_lines"]
+__all__ = ["GOALS", "curve_table", "escape_cells", "escape_table", "extension_lines", "goal_lines", "rates_section",
+           "soundness_lines"]
 
 #: The issue's goals: at this fraction of the flutter speed, certified / simulated <= bound at every rate up to 10 m/s.
 GOALS = ((0.85, 1.5, 10.0), (0.98, 2.0, 10.0))
@@ -100,14 +102,43 @@ def escape_cells(e: dict) -> tuple[str, str, str, str, str]:
 
 
 def escape_table(run: RatesRun, labels: dict) -> list[str]:
-    """Per wing and airspeed the certified and simulated minimum escape rate."""
+    """Per wing, direction and airspeed the certified and simulated minimum escape rate."""
     lines = ["| wing | V (m/s) | stable from (m) | certified minimum rate (m/s) | proven amplification "
-             "| simulated minimum rate (m/s) | transit growth at the certified rate | status |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| simulated minimum rate (m/s) | transit growth at the certified rate | status | direction, start (m) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for e in run.escapes:
         cells = escape_cells(e)
-        lines.append(f"| {labels[(e['ea'], e['gj'])]} | {e['speed']:.2f} | " + " | ".join(cells) + f" | {e['status']} |")
+        where = f"{e.get('direction', 'retraction')}, {e.get('start', run.config.escape_start):.4g}"
+        lines.append(f"| {labels[(e['ea'], e['gj'])]} | {e['speed']:.2f} | " + " | ".join(cells)
+                     + f" | {e['status']} | {where} |")
     return lines
+
+
+def extension_lines(run: RatesRun, labels: dict) -> list[str]:
+    """Per wing, whether an extension escape exists: from its p-k scan (:func:`aerostate.studies.rates.extension_band`)."""
+    out = []
+    for w, lab in labels.items():
+        band = extension_band(run.flutter[w])
+        rows = [r for r in run.flutter[w]["rows"] if r["flutter_speed"] is not None]
+        missing = (f" (no flutter found below the search limit at {', '.join(f'{x:g}' for x in band['no_flutter'])} "
+                   "m: left out)") if band["no_flutter"] else ""
+        if len(rows) < 2:
+            out.append(f"- {lab}: fewer than two scanned spans with a flutter speed{missing}: not decided.")
+            continue
+        a, b = rows[0], rows[-1]
+        if band["start"] is None:
+            out.append(f"- {lab}: the frozen p-k flutter speed falls with span at every one of the {len(rows)} spans "
+                       f"checked ({a['flutter_speed']:.1f} m/s at {a['span']:g} m to {b['flutter_speed']:.1f} m/s at "
+                       f"{b['span']:g} m){missing}, so no extension from an unstable span reaches a stable one; the "
+                       "escape past flutter is a retraction.")
+            continue
+        n = sum(e.get("direction") == "extension" and (e["ea"], e["gj"]) == w for e in run.escapes)
+        bands = ", ".join(f"{x[0]:g}-{x[1]:g} m ({x[2]:.1f} to {x[3]:.1f} m/s)" for x in band["rising"])
+        out.append(f"- {lab}: of the {len(rows)} spans checked{missing}, the frozen p-k flutter speed rises with span "
+                   f"on {bands}, so an extension escape exists: from {band['start']:g} m "
+                   f"({band['start_speed']:.1f} m/s) towards {band['top']:g} m ({band['top_speed']:.1f} m/s) at "
+                   f"airspeeds between these; {n} extension escapes in the table.")
+    return out
 
 
 def soundness_lines(run: RatesRun) -> list[str]:
@@ -136,7 +167,8 @@ def rates_section(out: Path, config: RatesConfig | None = None, workers: int = 2
     rate_plots.plot_amplification_curves(list(run.curves), d / "amplification.png",
                                          f"ASAPP EA {ea:g}c, spring {100 * gj:g}% GJ; decay {cfg.decay_fraction:g} x "
                                          f"the frozen wing's own; P on {cfg.grid} spans")
-    rate_plots.plot_escape_rates(list(run.escapes), labels, d / "escape.png",
+    rate_plots.plot_escape_rates([e for e in run.escapes if e.get("direction", "retraction") == "retraction"],
+                                 labels, d / "escape.png",
                                  f"escape from {cfg.escape_start:g} m within {cfg.escape_amplification:g}x growth")
     lines = ["## The cost of a rate and the escape past flutter", "",
              (f"{len(run.curves)} curves and {len(run.escapes)} escapes in {run.wall_time:.1f} s ({run.computed} cases "
@@ -175,6 +207,9 @@ def rates_section(out: Path, config: RatesConfig | None = None, workers: int = 2
         lines += ["", f"- {lab}: frozen p-k flutter speed " + ", ".join(
             f"{r['flutter_speed']:.2f} m/s at {r['span']:g} m" if r["flutter_speed"] is not None else
             f"none at {r['span']:g} m" for r in (rows[0], rows[-1]))]
+    lines += ["", (f"Extension: an escape by extension from an unstable span reaches a stable one only where the "
+                   f"frozen flutter speed rises with span. From each wing's p-k scan ({cfg.pk_spans} spans, the same "
+                   "records as above):"), ""] + extension_lines(run, labels)
     lines += [""] + escape_table(run, labels) + [""]
     lines += [f"- {labels[(e['ea'], e['gj'])]} at {e['speed']:.2f} m/s: the model-quality guard refused the LPV model: "
               + e.get("message", "").removeprefix("it does not represent the wing: ")

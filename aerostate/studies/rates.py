@@ -4,11 +4,15 @@ What enters: a :class:`RatesConfig` (the wing of the amplification curves and th
 its lowest frozen p-k flutter speed, the rates, the decay as a fraction of the frozen wing's own, the
 wings of the escape and how many airspeeds between the long and the short span's frozen flutter
 speeds, the LPV model size). What leaves: a :class:`RatesRun`: one record per curve (airspeed and
-direction: :func:`aerostate.amplification_curve`) and per escape (wing and airspeed:
+direction: :func:`aerostate.amplification_curve`) and per escape (wing, direction and airspeed:
 :func:`aerostate.escape_rate`), each cached as ``DIR/cases/<key>.json`` by
 :func:`aerostate.studies.runner.run_cached` (an interrupted run resumes, a rerun reuses every case),
 beside the p-k flutter speeds the airspeeds are scaled by (cached the same way). Where the model-quality
 guard refuses a model or no span is stable, the record says so (status) and holds no number.
+
+Extension: the p-k scan of each escape wing (``pk_spans`` spans) says where an extension escape
+exists (:func:`extension_band`: the flutter speed rising with span between two scanned spans); only
+there are extension escapes computed, from the span with the largest rise beyond it.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass
 from functools import partial
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -30,10 +35,10 @@ from ..wing import asapp
 from ..workers import sdp_pool
 from .runner import Task, identity_key, json_plain, owned_executor, run_cached
 
-__all__ = ["RATES_VERSION", "RatesConfig", "RatesRun", "escape_speeds", "run_rates"]
+__all__ = ["RATES_VERSION", "RatesConfig", "RatesRun", "escape_speeds", "extension_band", "run_rates"]
 
 #: Format version of the cached records: bump when the computation changes so stale ones are recomputed.
-RATES_VERSION = 1
+RATES_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -59,14 +64,16 @@ class RatesConfig:
         (:func:`aerostate.lpvmodel.switching.worst_switching`; minutes per rate on the 12-state model).
     escape_wings : tuple of (float, float)
     escape_points : int
-        Airspeeds of the escape strictly between the start span's and the other end's frozen p-k flutter speeds.
+        Airspeeds of the escape strictly between the start span's and the other end's frozen p-k flutter speeds
+        (an extension escape, where one exists: between its start's and the highest beyond it).
     escape_start, escape_amplification, escape_max_rate, escape_tolerance : float
         Options of :func:`aerostate.escape_rate` (start span in m; bound B; m/s).
     spans : (float, float)
     modes, lags, points : int
         LPV model size.
     pk_spans : int
-        Spans of the p-k flutter speeds (rate 0) over the span range.
+        Spans of the p-k flutter speeds (rate 0) over the span range; also the scan that says whether the flutter
+        speed rises with span anywhere, i.e. whether an extension escape exists (:func:`extension_band`).
     check_model : bool
         The model-quality guard on every model (:mod:`aerostate.lmi.quality`).
     """
@@ -87,7 +94,7 @@ class RatesConfig:
     modes: int = 3
     lags: int = 2
     points: int = 5
-    pk_spans: int = 5
+    pk_spans: int = 13
     check_model: bool = True
 
     def __post_init__(self) -> None:
@@ -123,7 +130,8 @@ class RatesConfig:
 class RatesRun:
     """Result of :func:`run_rates`.
 
-    ``curves``: one record per (airspeed, direction); ``escapes``: one per (wing, airspeed);
+    ``curves``: one record per (airspeed, direction); ``escapes``: one per (wing, direction, airspeed), retraction
+    first;
     ``flutter``: per wing ``(ea, gj)`` the p-k flutter speeds at rate 0 (``spans``, ``speeds``, ``lowest``).
     """
 
@@ -167,13 +175,17 @@ def _curve_task(ea: float, gj: float, fraction: float, speed: float, direction: 
     return {"rows": [rec]}
 
 
-def _escape_task(ea: float, gj: float, speed: float, cfg: dict) -> dict:
-    """One escape (module level: picklable); no stable span or a refused model is a record without numbers."""
+def _escape_task(ea: float, gj: float, speed: float, cfg: dict, direction: str = "retraction",
+                 start: float | None = None) -> dict:
+    """One escape (module level: picklable); no stable span or a refused model is a record without numbers.
+    ``start`` default the configuration's ``escape_start``."""
     c = RatesConfig(**cfg)
-    rec: dict = {"ea": ea, "gj": gj, "speed": speed, "start": c.escape_start, "amplification": c.escape_amplification}
+    start = c.escape_start if start is None else float(start)
+    rec: dict = {"ea": ea, "gj": gj, "speed": speed, "direction": direction, "start": start,
+                 "amplification": c.escape_amplification}
     t0 = time.perf_counter()
     try:
-        e = escape_rate(partial(asapp, outboard_ea=ea, spring_gj=gj), speed, start=c.escape_start,
+        e = escape_rate(partial(asapp, outboard_ea=ea, spring_gj=gj), speed, start=start, direction=direction,
                         amplification=c.escape_amplification, max_rate=c.escape_max_rate,
                         tolerance=c.escape_tolerance, check_model=c.check_model, **c.lpv_options())
     except InvalidParameterError as exc:
@@ -196,8 +208,42 @@ def escape_speeds(flutter: dict, start: float, points: int) -> tuple[float, ...]
     far = max(rows, key=lambda r: abs(r["span"] - start))
     if near["flutter_speed"] is None or far["flutter_speed"] is None:
         return ()
-    a, b = near["flutter_speed"], far["flutter_speed"]
+    return _between(near["flutter_speed"], far["flutter_speed"], points)
+
+
+def _between(a: float, b: float, points: int) -> tuple[float, ...]:
+    """``points`` airspeeds equally spaced strictly between ``a`` and ``b`` (rounded to 0.01 m/s)."""
     return tuple(round(a + (b - a) * k / (points + 1), 2) for k in range(1, points + 1))
+
+
+def extension_band(flutter: dict) -> dict:
+    """Whether an extension escape exists on one wing's p-k scan (``flutter``: ``{"rows": [{"span",
+    "flutter_speed"}, ...]}`` by increasing span, as :class:`RatesRun` holds it).
+
+    An extension from span ``s`` at airspeed ``V`` reaches a stable span only if the frozen wing flutters at ``s``
+    (``V_f(s) <= V``) and not at some longer span (``V < V_f(L)`` for an ``L > s``): only where the flutter
+    speed rises with span. Returns ``rising`` (``[span_a, span_b, V_a, V_b]`` of every pair of neighbouring scanned
+    spans where it rises), ``start`` / ``start_speed`` and ``top`` / ``top_speed`` (the scanned span with the
+    largest rise to a longer one, and that longer span's flutter speed; None when nothing rises), ``spans``
+    (scanned spans with a flutter speed) and ``no_flutter`` (scanned spans without one: left out, none found
+    below the search limit).
+    """
+    rows = [r for r in flutter["rows"] if r["flutter_speed"] is not None]
+    rising = [[a["span"], b["span"], a["flutter_speed"], b["flutter_speed"]] for a, b in pairwise(rows)
+              if b["flutter_speed"] > a["flutter_speed"]]
+    best = None
+    for i, a in enumerate(rows[:-1]):
+        top = max(rows[i + 1:], key=lambda r: r["flutter_speed"])
+        gain = top["flutter_speed"] - a["flutter_speed"]
+        if gain > 0 and (best is None or gain > best[0]):
+            best = (gain, a, top)
+    out = {"rising": rising, "spans": [r["span"] for r in rows],
+           "no_flutter": [r["span"] for r in flutter["rows"] if r["flutter_speed"] is None],
+           "start": None, "start_speed": None, "top": None, "top_speed": None}
+    if best is not None:
+        out.update(start=best[1]["span"], start_speed=best[1]["flutter_speed"], top=best[2]["span"],
+                   top_speed=best[2]["flutter_speed"])
+    return out
 
 
 def run_rates(out: str | Path, config: RatesConfig | None = None, executor: Executor | None = None,
@@ -257,10 +303,16 @@ def _case_tasks(cfg: RatesConfig, plain: dict, flutter: dict) -> tuple[list[Task
             kinds.append("curve")
     escape_keys = ("escape_start", "escape_amplification", "escape_max_rate", "escape_tolerance", "spans", "modes",
                    "lags", "points", "check_model")
-    for w in cfg.escape_wings:
-        for V in escape_speeds(flutter[tuple(w)], cfg.escape_start, cfg.escape_points):
-            ident = {"v": RATES_VERSION, "kind": "escape", "ea": w[0], "gj": w[1], "speed": V,
-                     **{k: plain[k] for k in escape_keys}}
-            tasks.append(Task(identity_key(ident), ("escape", w[0], w[1], V, plain), ident, 1))
-            kinds.append("escape")
+    cases = [(w, "retraction", cfg.escape_start, V) for w in cfg.escape_wings
+             for V in escape_speeds(flutter[tuple(w)], cfg.escape_start, cfg.escape_points)]
+    for w in cfg.escape_wings:                      # an extension only where the flutter speed rises with span
+        band = extension_band(flutter[tuple(w)])
+        if band["start"] is not None:
+            cases += [(w, "extension", band["start"], V)
+                      for V in _between(band["start_speed"], band["top_speed"], cfg.escape_points)]
+    for w, d, start, V in cases:
+        ident = {"v": RATES_VERSION, "kind": "escape", "ea": w[0], "gj": w[1], "speed": V, "direction": d,
+                 "start": start, **{k: plain[k] for k in escape_keys}}
+        tasks.append(Task(identity_key(ident), ("escape", w[0], w[1], V, plain, d, start), ident, 1))
+        kinds.append("escape")
     return tasks, kinds
