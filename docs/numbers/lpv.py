@@ -471,8 +471,10 @@ def rates_report() -> dict:
         run = run_rates(Path(tempfile.gettempdir()) / "aerostate-docs-numbers" / "lpv-rates-cases", cfg, workers=2)
         return {"curves": list(run.curves), "escapes": list(run.escapes),
                 "flutter": {f"{ea:g},{gj:g}": v for (ea, gj), v in run.flutter.items()}}
-    return _cache("rates-report", {"f": RATES_FRACTIONS, "r": RATES_RATES, "w": RATES_WINGS, "n": RATES_ESCAPES},
-                  compute)
+    from aerostate.studies.rates import RATES_VERSION
+
+    return _cache("rates-report", {"f": RATES_FRACTIONS, "r": RATES_RATES, "w": RATES_WINGS, "n": RATES_ESCAPES,
+                                   "rv": RATES_VERSION}, compute)
 
 
 def _rates_run():
@@ -504,7 +506,8 @@ def _rates_escape_text(w: int, i: int, what: str) -> str:
     from aerostate.report.rates_section import escape_cells
 
     ea, gj = RATES_WINGS[w]
-    e = [x for x in _rates_run().escapes if (x["ea"], x["gj"]) == (ea, gj)][i]
+    e = [x for x in _rates_run().escapes if (x["ea"], x["gj"]) == (ea, gj)
+         and x.get("direction", "retraction") == "retraction"][i]
     if what == "speed":
         return f"{e['speed']:.2f}"
     stable, cert, _, sim, _ = escape_cells(e)
@@ -526,3 +529,37 @@ for _w in range(len(RATES_WINGS)):
         for _what in ("speed", "rates"):
             number(f"lpv.rates.escape.{_w}.{_i}.{_what}", fmt="{}", slow=True)(
                 lambda w=_w, i=_i, what=_what: _rates_escape_text(w, i, what))
+
+
+
+# ---------------------------------------------------------------------------------------------
+# the escape by extension: whether the report's wings have one (the section's sentence, from the same
+# p-k scan as the report: fast), and the extension escape on a wing whose flutter speed rises with span
+# ---------------------------------------------------------------------------------------------
+
+@lru_cache(maxsize=None)
+def _extension_text(w: int) -> str:
+    from aerostate.report.rates_section import extension_lines
+    from aerostate.studies.rates import RatesConfig, RatesRun, _pk_task
+
+    cfg = RatesConfig(escape_wings=RATES_WINGS, spans=SPANS)
+    wing = tuple(RATES_WINGS[w])
+    run = RatesRun(cfg, (), (), {wing: _pk_task(*wing, cfg.spans, cfg.pk_spans)}, 0, 0, 0.0)
+    [line] = extension_lines(run, {wing: "x"})
+    return line.removeprefix("- x: ")
+
+
+for _w in range(len(RATES_WINGS)):
+    number(f"lpv.rates.extension.{_w}", fmt="{}")(lambda w=_w: _extension_text(w))
+
+
+@number("lpv.escape.extension.statement", fmt="{}", slow=True)
+def _():
+    """``aerostate rate-limits --outboard-ea 0.45 --spans 3.2:3.6 --speeds 130 --escape-from 3.2
+    --escape-direction extension --modes 3 --lags 1 --points 3 --tolerance 2 --escape-amplification 5
+    --no-model-check`` (a few seconds)."""
+    from aerostate.envelope.escape import escape_rate
+
+    fam = partial(aerostate.asapp, outboard_ea=0.45, spring_gj=1.0)
+    return escape_rate(fam, 130.0, start=3.2, direction="extension", amplification=5.0, tolerance=2.0,
+                       spans=(3.2, 3.6), modes=3, lags=1, points=3, check_model=False).statement()
