@@ -26,14 +26,15 @@ from .formulation import build_problem, rate_vertices, sample_points
 from .full_order import FullOrderCheck, check_controller, default_check_model
 from .gain import GainCertificate, l2_gain
 from .proof import Proof, prove
+from .rate_lyapunov import RateCertificate, RateProof, certify_rate_dependent, prove_rate_dependent
 from .solver import SDPSolution, solve_sdp
 from .speed import SpeedSynthesis, certify_vertices, frozen_speed_check, synthesize_speed
 from .synthesis import Synthesis, synthesize
 from .verify import DenseCheck, check_certificate
 
 __all__ = ["DEFAULT_DECAY", "DEFAULT_GAMMA", "Certificate", "DecayRate", "DenseCheck", "FullOrderCheck", "GainCertificate",
-           "Proof", "SDPSolution", "Spec", "SpeedSynthesis", "Synthesis", "build_problem", "certify", "certify_vertices", "check_certificate", "check_controller",
-           "default_check_model", "decay_rate", "frozen_speed_check", "l2_gain", "prove", "ramp_acceleration",
+           "Proof", "RateCertificate", "RateProof", "SDPSolution", "Spec", "SpeedSynthesis", "Synthesis", "build_problem", "certify", "certify_vertices", "certify_rate_dependent", "check_certificate", "check_controller",
+           "default_check_model", "decay_rate", "frozen_speed_check", "l2_gain", "prove", "prove_rate_dependent", "ramp_acceleration",
            "rate_vertices", "sample_points", "solve_sdp", "synthesize", "synthesize_speed"]
 
 #: Names moved out of ``aerostate.lmi``: old name -> (module, new name).

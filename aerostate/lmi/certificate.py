@@ -50,6 +50,7 @@ from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
 from .proof import proven_decay
 from .quality import NOT_REPRESENTATIVE, representative
+from .rate_lyapunov import RateCertificate, certify_rate_dependent
 from .solver import SOLVERS, SDPSolution, solve_sdp
 from .verify import Verifier
 
@@ -172,7 +173,8 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
             grid: NDArray | None = None, refinements: int = 2, margin: float = 1e-6,
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
             early: bool = True, performance: tuple | None = None, *,
-            spec: Spec | None = None, check_model: bool = True) -> Certificate | GainCertificate:
+            spec: Spec | None = None, check_model: bool = True,
+            lyapunov: str = "span") -> Certificate | GainCertificate | RateCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
 
     The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``: its
@@ -230,6 +232,12 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         First check that the model represents the wing (:mod:`aerostate.lmi.quality`: frozen flutter
         against p-k at the grid spans, mid-interval error); a model that fails is not solved and the
         certificate has status ``"model_not_representative"``. False: certify the model alone.
+    lyapunov : {"span", "span_rate"}
+        ``"span"``: ``P(L)`` (this function's certificate). ``"span_rate"``: ``P(L, r)``, affine in the
+        rate, for a box ``r_lo < r_hi`` with ``acceleration > 0``
+        (:func:`aerostate.lmi.certify_rate_dependent`, a :class:`~aerostate.lmi.RateCertificate`; solved
+        by Clarabel whatever ``solver`` says, and ``solver["solver"]`` says so; ``refinements`` and
+        ``margin`` are passed on, the dense-check options do not apply).
 
     Examples
     --------
@@ -249,6 +257,13 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     """
     rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,
                                                               acceleration)
+    choice(lyapunov, "lyapunov", ("span", "span_rate"), "certify")
+    if lyapunov == "span_rate":
+        if performance is not None:
+            raise InvalidParameterError("lyapunov", lyapunov, "an L2-gain bound uses P(L): leave lyapunov='span' "
+                                        "with performance=", "certify")
+        return certify_rate_dependent(model, rates, acceleration, decay, gamma, spans, grid,
+                                      refinements=max(int(refinements), 0), margin=margin, check_model=check_model)
     if performance is not None:
         return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
                      check_model)
