@@ -92,7 +92,7 @@ class _Search:
             n = max(1, int(math.ceil(T / self.sample - 1e-9)))
             h = T / n
             for j in range(n):
-                tr = transition_matrix(lambda s, j=j: system(j * h + s), h, min(h, 1e-3))
+                tr = transition_matrix(lambda s, j=j: system(j * h + s), h, min(h, 1e-3), norms=False)
                 Phi = tr.matrix @ Phi
                 t += h
                 times.append(t)
@@ -156,9 +156,22 @@ class _Search:
         return best
 
     def _peak(self, stack: NDArray, times: NDArray, best: tuple[float, float]) -> tuple[float, float]:
-        g = np.linalg.norm(stack, 2, axis=(1, 2)) * np.exp(self.decay * times)
-        k = int(np.argmax(g))
-        return (float(g[k]), float(times[k])) if g[k] > best[0] else best
+        """The larger of ``best`` and ``max |Phi| e^{alpha t}`` over the stack. The Frobenius norm bounds the
+        spectral one from above: the matrices are taken in decreasing order of that bound, a few at a time,
+        and the search stops once the bound of the rest is below the best (the same maximum, fewer SVDs)."""
+        e = np.exp(self.decay * times)
+        upper = np.sqrt(np.einsum("kij,kij->k", stack, stack)) * e
+        order = np.argsort(-upper)
+        for i in range(0, order.size, 16):
+            idx = order[i:i + 16]
+            idx = idx[upper[idx] > best[0]]
+            if idx.size == 0:
+                break
+            g = np.linalg.norm(stack[idx], 2, axis=(1, 2)) * e[idx]
+            k = int(np.argmax(g))
+            if g[k] > best[0]:
+                best = (float(g[k]), float(times[idx[k]]))
+        return best
 
 
 def worst_profile(model, direction: str, rate: float, spans=None, decay: float = 0.0, acceleration: float = 0.0,

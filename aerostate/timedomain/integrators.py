@@ -212,15 +212,36 @@ def transition_matrix(system: Callable[[float], NDArray], T: float, step: float,
     Wi = None if W is None else np.linalg.inv(W)
     hist = np.full(nsteps + 1, np.nan)
     hist[0] = 1.0
-    worst = 0.0
     s3 = np.sqrt(3) / 12 * h * h
-    for k, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
+    # the matrices whose norms are wanted are kept and their norms taken per chunk of steps, in one batched
+    # call (the same values as one call per step; the per-call overhead was most of a transit's time)
+    o = 2 if norms else "fro"   # spectral norms; Frobenius (no SVD) when the history is not wanted
+    chunk = max(1, min(nsteps, 256))
+    before = np.empty((chunk, N, N))          # Phi at the start of each step of the chunk
+    corrected = np.empty((chunk, N, N))       # the commutator correction applied to it
+    worst, first, n = 0.0, 0, 0
+
+    def flush(after_last: NDArray) -> float:
+        ratio = (np.linalg.norm(corrected[:n], o, axis=(1, 2))
+                 / np.maximum(np.linalg.norm(before[:n], o, axis=(1, 2)), 1e-300))
+        if norms:
+            after = np.concatenate([before[1:n], after_last[None]])
+            hist[first + 1:first + n + 1] = np.linalg.norm(after if W is None else W @ after @ Wi, 2, axis=(1, 2))
+        return float(ratio.max())
+
+    for _, A1, A2 in _gauss_matrices(system, many, ts, h, 128):
         comm = s3 * (A2 @ A1 - A1 @ A2)
-        o = 2 if norms else None   # spectral norms; Frobenius (no SVD) when the history is not wanted
-        worst = max(worst, float(np.linalg.norm(comm @ Phi, o) / max(np.linalg.norm(Phi, o), 1e-300)))
+        before[n] = Phi
+        corrected[n] = comm @ Phi
+        n += 1
         Phi = expm(0.5 * h * (A1 + A2) + comm) @ Phi
-        if norms or k == nsteps - 1:
-            hist[k + 1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
+        if n == chunk:
+            worst = max(worst, flush(Phi))
+            first, n = first + chunk, 0
+    if n:
+        worst = max(worst, flush(Phi))
+    if not norms:
+        hist[-1] = np.linalg.norm(Phi if W is None else W @ Phi @ Wi, 2)
     if worst > MAGNUS_COMMUTATOR_LIMIT:
         return Transition(Status("step_too_large", 1),
                           f"transition_matrix: step {h:.3g} s too large for the rate of change of the "
