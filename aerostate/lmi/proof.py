@@ -20,9 +20,12 @@ How the bound is made
   the cubic spline). On each piece the polynomial is recovered exactly from ``degree + 1`` samples
   (checked at one more point); with ``P`` affine the LMI matrix is then an exact matrix polynomial
   ``M(s)`` of one degree more, with its cancellations (``A'P + PA``) done in the coefficients. About
-  each of ``n`` cell centres its Taylor expansion is exact, so by Weyl's inequality ``lambda_max`` in
-  the cell is at most its value at the centre plus ``sum_m |T_m| delta^m`` (``T_m`` the Taylor
-  coefficients, ``delta`` the half-width). ``n`` is doubled on the pieces where that does not close,
+  each of ``n`` cell centres its Taylor expansion ``sum_m T_m x^m`` is exact (``delta`` the
+  half-width). The affine part ``T_0 + x T_1`` has a convex ``lambda_max``, largest at an end
+  ``x = +-delta`` (two eigenvalue problems, exact); by Weyl's inequality the rest adds at most
+  ``sum_{m>=2} |T_m| delta^m``. (Bounding the first-order term by ``|T_1| delta`` as well, as before
+  2026-12-22, proved the same boxes with more samples: one amplification curve of 7 rates took 14.8 s
+  against 11.0 s, and at 7.5 m/s it proved 9.84 against 9.99.) ``n`` is doubled on the pieces where that does not close,
   up to ``max_samples``. (A global Lipschitz bound from ``|A| |P|`` was tried first: on the 14-state
   model at 100 m/s it was 4 orders of magnitude too loose to close at any sampling.)
 - **Decay proven.** If the bound ``beta`` is not negative, ``A'P + PA + r dP/dL + 2 alpha' P <= 0``
@@ -145,8 +148,8 @@ def _piece_bound(M: NDArray, w: float, start: int, max_samples: int, tight: bool
     """``(bound, sampled max, samples)`` of the scaled ``lambda_max`` of the polynomial ``M`` on ``s in [0, 1]``.
 
     Around each of ``n`` cell centres ``s_j`` (half-width ``delta = 1 / (2n)``) the Taylor expansion
-    ``M(s) = sum_m T_m (s - s_j)^m`` is exact, so ``lambda_max(M(s)) <= lambda_max(T_0) + sum_{m>=1}
-    |T_m|_2 delta^m`` (Weyl); ``n`` grows (to the count at which the first-order tail fits under the margin, at least doubling)
+    ``M(s) = sum_m T_m (s - s_j)^m`` is exact, so ``lambda_max(M(s)) <= max_{+-} lambda_max(T_0 +- delta T_1)
+    + sum_{m>=2} |T_m|_F delta^m`` (convexity of the affine part, then Weyl); ``n`` grows (to the count at which the first-order tail fits under the margin, at least doubling)
     until the bound is negative, a sample itself violates the LMI, or ``max_samples`` is reached.
     """
     M = M / w
@@ -165,8 +168,11 @@ def _piece_bound(M: NDArray, w: float, start: int, max_samples: int, tight: bool
         lam = ev[:, :, 0, -1]
         norm1 = np.abs(ev[:, :, 1]).max(axis=-1)                   # spectral norm of T_1
         higher = np.linalg.norm(T[:, :, 2:], axis=(-2, -1))        # Frobenius (>= spectral) of T_2 ..
-        tail = norm1 * delta + (higher * delta ** np.arange(2, deg + 1)).sum(axis=-1)
-        bound = float((lam + tail).max())
+        tail = (higher * delta ** np.arange(2, deg + 1)).sum(axis=-1)
+        # lambda_max of the affine part T_0 + x T_1 is convex in x: largest at x = +-delta (exact)
+        ends = np.maximum(np.linalg.eigvalsh(T[:, :, 0] - delta * T[:, :, 1])[..., -1],
+                          np.linalg.eigvalsh(T[:, :, 0] + delta * T[:, :, 1])[..., -1])
+        bound = float((ends + tail).max())
         violated = lam.max() >= 0 and not tight
         if bound < 0 or violated or n >= max_samples:   # proven, violated at a sample, or out of budget
             return bound, float(lam.max()), n
