@@ -20,7 +20,12 @@ from scipy.integrate import solve_ivp
 
 import aerostate
 from aerostate.errors import InvalidParameterError
-from aerostate.lmi import RateCertificate, certify, certify_rate_dependent, prove_rate_dependent
+from aerostate.lmi import (
+    RateCertificate,
+    certify,
+    certify_rate_dependent,
+    prove_rate_dependent,
+)
 from aerostate.lmi.certificate import solve_grid
 from aerostate.lmi.proof import _pieces, _polynomial
 from aerostate.lmi.rate_lyapunov import _bivariate, _solve

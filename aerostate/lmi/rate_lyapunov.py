@@ -27,9 +27,12 @@ part), so the triangle of :func:`aerostate.lmi.rate_vertices` no longer contains
   times ``rate_samples`` rates of the box times ``+-a_max``.
 - **Proof.** On each polynomial piece of the model the LMI matrix is an exact bivariate matrix
   polynomial ``M(s, u)`` (degree of the model plus one in the span, 3 in ``u``). On cells
-  ``[s_c +- ds] x [u_c +- du]`` its Taylor expansion about the centre is exact, so by Weyl's inequality
-  ``lambda_max <= lambda_max(T_00) + sum |T_mn| ds^m du^n`` (spectral norm for the first-order terms,
-  Frobenius for the rest). Cells that do not close are halved along the direction whose first-order
+  ``[s_c +- ds] x [u_c +- du]`` its Taylor expansion about the centre is exact. Its affine part
+  ``T_00 + x T_10 + y T_01`` has a convex ``lambda_max``, largest at a corner of the cell (four
+  eigenvalue problems, exact); by Weyl's inequality the rest adds at most ``sum_{m+n>=2} |T_mn|_F
+  ds^m du^n``. (With the first-order terms bounded by their norms instead, as
+  :mod:`aerostate.lmi.proof` does in one variable, the bound did not close on 20 000 cells where a
+  centre value was -0.09.) Cells that do not close are halved along the direction whose first-order
   term dominates, until every cell closes, a centre violates the LMI, or the cell budget is spent.
   Where it does not close the rate samples and the grid are refined and the SDP solved again.
 
@@ -258,42 +261,46 @@ def _taylor(M: NDArray, sc: NDArray, uc: NDArray) -> NDArray:
 
 def _piece_cells(M: NDArray, max_cells: int) -> tuple[float, float, int, bool]:
     """``(bound, largest centre value, cells, a failing cell is rate-limited)`` of ``lambda_max(M(s, u))``
-    over ``[0, 1]^2`` by adaptive Taylor cells (module docstring)."""
+    over ``[0, 1]^2`` by adaptive Taylor cells.
+
+    On a cell ``M = T_00 + x T_10 + y T_01 + R(x, y)`` (``|x| <= ds``, ``|y| <= du``). The affine part's
+    ``lambda_max`` is convex in ``(x, y)``, so it is largest at one of the four corners: those are
+    evaluated exactly. By Weyl's inequality the remainder adds at most ``sum_{m+n>=2} |T_mn|_F ds^m du^n``.
+    Cells that do not close are halved along the direction whose first-order term is larger.
+    """
     ds1, du1 = M.shape[1], M.shape[2]
     cells = np.array([[0.5, 0.5, 0.5, 0.5]])          # centre s, centre u, half-width s, half-width u
-    worst, sampled, used, rate_limited = -np.inf, -np.inf, 0, False
+    powers_m = np.arange(ds1)[None, :, None]
+    powers_n = np.arange(du1)[None, None, :]
+    second = (powers_m + powers_n) >= 2
+    worst, sampled, used = -np.inf, -np.inf, 0
     while cells.size:
         used += cells.shape[0]
         T = _taylor(M, cells[:, 0], cells[:, 1])      # (c, v, m, n, f, f)
-        lam = np.linalg.eigvalsh(T[:, :, 0, 0])[..., -1].max(axis=1)
-        n10 = np.abs(np.linalg.eigvalsh(T[:, :, 1, 0])).max(axis=-1).max(axis=1)
-        n01 = np.abs(np.linalg.eigvalsh(T[:, :, 0, 1])).max(axis=-1).max(axis=1)
+        ds, du = cells[:, 2, None, None, None], cells[:, 3, None, None, None]
+        centre = np.linalg.eigvalsh(T[:, :, 0, 0])[..., -1].max(axis=1)
+        corner = np.max([np.linalg.eigvalsh(T[:, :, 0, 0] + a * ds * T[:, :, 1, 0] + b * du * T[:, :, 0, 1])[..., -1]
+                         for a in (-1.0, 1.0) for b in (-1.0, 1.0)], axis=0).max(axis=1)
         fro = np.linalg.norm(T, axis=(-2, -1)).max(axis=1)       # (c, m, n)
-        powers = (cells[:, 2, None, None] ** np.arange(ds1)[None, :, None]
-                  * cells[:, 3, None, None] ** np.arange(du1)[None, None, :])
-        fro[:, 0, 0] = 0.0
-        fro[:, 1, 0] = n10
-        fro[:, 0, 1] = n01
-        tail = (fro * powers).sum(axis=(1, 2))
-        bound = lam + tail
-        sampled = max(sampled, float(lam.max()))
+        powers = cells[:, 2, None, None] ** powers_m * cells[:, 3, None, None] ** powers_n
+        bound = corner + (fro * powers * second).sum(axis=(1, 2))
+        sampled = max(sampled, float(centre.max()))
         open_ = bound >= 0
+        if (~open_).any():
+            worst = max(worst, float(bound[~open_].max()))
         if not open_.any():
-            worst = max(worst, float(bound.max()))
             break
-        worst = max(worst, float(bound[~open_].max()) if (~open_).any() else -np.inf)
-        if lam.max() >= 0 or used + 2 * int(open_.sum()) > max_cells:   # violated at a centre, or out of budget
-            rate_limited = bool(np.any((n01 * cells[:, 3] > n10 * cells[:, 2])[open_]))
-            return max(worst, float(bound[open_].max())), sampled, used, rate_limited
-        c = cells[open_]
-        by_rate = n01[open_] * c[:, 3] > n10[open_] * c[:, 2]
+        by_rate = fro[:, 0, 1] * cells[:, 3] > fro[:, 1, 0] * cells[:, 2]
+        if centre.max() >= 0 or used + 2 * int(open_.sum()) > max_cells:   # violated at a centre, or out of budget
+            return max(worst, float(bound[open_].max())), sampled, used, bool(np.any(by_rate[open_]))
+        c, br = cells[open_], by_rate[open_]
         halves = []
         for sign in (-1.0, 1.0):
             h = c.copy()
-            h[by_rate, 3] *= 0.5
-            h[by_rate, 1] += sign * h[by_rate, 3]
-            h[~by_rate, 2] *= 0.5
-            h[~by_rate, 0] += sign * h[~by_rate, 2]
+            h[br, 3] *= 0.5
+            h[br, 1] += sign * h[br, 3]
+            h[~br, 2] *= 0.5
+            h[~br, 0] += sign * h[~br, 2]
             halves.append(h)
         cells = np.concatenate(halves)
     return worst, sampled, used, False
@@ -515,8 +522,9 @@ def certify_rate_dependent(model, rates: tuple[float, float], acceleration: floa
     return cert
 
 
-#: Factors on the minimised bound at which ``gamma=None`` tries to prove a certificate.
-RELAX = (1.02, 1.1, 1.3)
+#: Factors on the minimised bound at which ``gamma=None`` tries to prove a certificate (those of
+#: :func:`aerostate.amplification_curve` for P(L)).
+RELAX = (1.02, 1.05, 1.15, 1.4, 2.0)
 
 
 def _refined(model, rates, spans, acceleration: float, decay: float, rate_samples: int, refinements: int,
