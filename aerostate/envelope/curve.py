@@ -113,7 +113,7 @@ def proven_amplification(model, box, spans, decay: float, acceleration: float, g
     c = None
     for factor in _RELAX:
         c = certify(model, box, spans, decay, float(max(gmin, 1.0) * factor), acceleration, grid=grid,
-                    check_model=False)
+                    check_model=False, state_decay=factor == _RELAX[-1])   # the decay proven: only of the last
         if c.feasible:
             return float(np.sqrt(c.gamma_proven)), c
     return np.nan, c

@@ -174,7 +174,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
             dense_spans: int = 8, dense_rates: int = 11, solver: str = "structured",
             early: bool = True, performance: tuple | None = None, *,
             spec: Spec | None = None, check_model: bool = True,
-            lyapunov: str = "span") -> Certificate | GainCertificate | RateCertificate:
+            lyapunov: str = "span", state_decay: bool = True) -> Certificate | GainCertificate | RateCertificate:
     """Search a piecewise-affine Lyapunov matrix proving decay ``decay`` and bound ``gamma``.
 
     The specification is one :class:`~aerostate.Spec` with absolute numbers (``spec=``: its
@@ -238,6 +238,10 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         (:func:`aerostate.lmi.certify_rate_dependent`, a :class:`~aerostate.lmi.RateCertificate`; solved
         by Clarabel whatever ``solver`` says, and ``solver["solver"]`` says so; ``refinements`` and
         ``margin`` are passed on, the dense-check options do not apply).
+    state_decay : bool
+        When the grid conditions are feasible but the proof does not close, find the decay rate the
+        Lyapunov matrix still proves (a tight proof and a bisection on it: ``decay_proven`` and the
+        message). False: skip that (``decay_proven`` NaN), for a search that tries another bound next.
 
     Examples
     --------
@@ -273,8 +277,9 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     dense_spans = integer(dense_spans, "dense_spans", "certify", low=2)
     dense_rates = integer(dense_rates, "dense_rates", "certify", low=2)
     choice(solver, "solver", SOLVERS, "certify")
-    if not isinstance(early, (bool, np.bool_)):
-        raise InvalidParameterError("early", early, "it must be True or False", "certify")
+    for flag, v in (("early", early), ("state_decay", state_decay)):
+        if not isinstance(v, (bool, np.bool_)):
+            raise InvalidParameterError(flag, v, "it must be True or False", "certify")
     g = initial_grid(model, spans) if grid is None else np.asarray(reals(grid, "grid", "certify", min_size=2,
                                                                          increasing=True, unit="m"))
     if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0) or g[0] < spans[0] - 1e-9 or g[-1] > spans[1] + 1e-9:
@@ -319,6 +324,11 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
         mids = 0.5 * (g[1:] + g[:-1])
         g = np.sort(np.concatenate([g, mids[np.asarray(bad, dtype=int)]]))
         log.info("certificate not proven between its samples (bound %.3g); refining to %d spans", worst, g.size)
+    if not state_decay:
+        return _with(cert, status="infeasible", decay_proven=np.nan,
+                     message=f"the grid conditions were feasible but the LMI is not proven between the samples after "
+                     f"{refinements} refinements (bound {cert.worst_margin:.3g} > 0): not a certificate of the "
+                     "specification (the decay it proves was not sought)")
     tight = check.tight(cert.P)
     decay_proven = proven_decay(model, g, cert.P, rates, acceleration, decay, at=tight) \
         if check.proof_status != "sampled_only" else np.nan
