@@ -409,7 +409,23 @@ def bench_rates(family, opts: dict, t_eig: float) -> dict:
             "amplification_curve_7_simulated": [float(x) for x in c.simulated],
             "escape_rate_s": t_e, "escape_rate_ratio": t_e / t_eig, "escape_rate_target_s": 10.0,
             "escape_rate": [e.status, e.certified, e.simulated, e.stable_span], "escape_rate_evaluations":
-            len(e.evaluations)}
+            len(e.evaluations), **bench_rate_dependent(m100, t_eig)}
+
+
+def bench_rate_dependent(model, t_eig: float) -> dict:
+    """P(L, r) against P(L): extension box (0, 5) at 100 m/s, decay 0.1, a 0.2 s ramp's acceleration, P on
+    9 spans, the smallest proven amplification of each (docs/lpv.md section 4). No target: the cost of the
+    rate-dependent certificate, as a ratio to the P(L) one and to the same-run eigvals."""
+    from aerostate.envelope.curve import proven_amplification
+    from aerostate.specification import ramp_acceleration
+
+    g = np.linspace(model.grid[0], model.grid[-1], 9)
+    spans, acc = (float(g[0]), float(g[-1])), ramp_acceleration(5.0, 0.2)
+    t_s, (a_s, _) = median_time(lambda: proven_amplification(model, (0.0, 5.0), spans, 0.1, acc, g), 1)
+    t_r, c = median_time(lambda: aerostate.certify(model, rates=(0.0, 5.0), decay=0.1, gamma=None, acceleration=acc,
+                                                   grid=g, lyapunov="span_rate", check_model=False), 1)
+    return {"rate_dependent_s": t_r, "rate_dependent_ratio": t_r / t_eig, "rate_dependent_vs_span_only": t_r / t_s,
+            "rate_dependent_amplification": [float(a_s), float(c.amplification)]}
 
 
 def bench_dlm(quick: bool) -> dict:

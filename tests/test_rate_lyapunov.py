@@ -186,3 +186,36 @@ def test_bad_input_is_one_line_naming_the_argument(model, cert):
         certify(model, rates=BOX, acceleration=ACC, lyapunov="rate", check_model=False)
     with pytest.raises(InvalidParameterError, match="rate"):
         cert.lyapunov(7.0, 3.0)
+
+
+def test_rate_limits_with_p_of_l_and_r_needs_an_acceleration_bound(model):
+    with pytest.raises(InvalidParameterError, match="lyapunov"):
+        aerostate.rate_limits(model, [100.0], spans=(6.858, 7.62), decay=0.1, amplification=8.4, lyapunov="span_rate",
+                              simulate=False, check_model=False)
+    with pytest.raises(InvalidParameterError, match="lyapunov"):
+        aerostate.rate_limits(model, [100.0], spans=(6.858, 7.62), lyapunov="rate", simulate=False, check_model=False)
+
+
+@pytest.mark.slow
+def test_rate_limits_with_p_of_l_and_r_raise_the_p_of_l_limit():
+    """100 m/s, decay 0.1, 8.4x, a 0.02 s ramp, the model's grid: P(L) proves 3.1 m/s of extension, P(L, r) the
+    search limit (5 m/s); the certificate at that limit is a proven RateCertificate, rechecked here densely."""
+    m = aerostate.lpv(FAM, 100.0, spans=(6.096, 7.62), modes=3, lags=1, points=5)
+    kw = dict(spans=(6.096, 7.62), decay=0.1, amplification=8.4, ramp_time=0.02, search_limit=5.0, tolerance=0.5,
+              simulate=False, check_model=False, grid_budget=None)
+    [span_only] = aerostate.rate_limits(m, [100.0], **kw)
+    [both] = aerostate.rate_limits(m, [100.0], lyapunov="span_rate", **kw)
+    assert span_only.extension_limit < 5.0
+    assert both.extension_limit >= span_only.extension_limit and both.retraction_limit >= span_only.retraction_limit
+    assert both.extension_limit == 5.0
+    c = both.certificates["extension"]
+    assert isinstance(c, RateCertificate) and c.feasible and c.proof == "proven"
+    assert c.amplification <= 8.4 * (1 + 1e-9) and "P(L, r)" in both.statement("extension")
+    f, acc, worst = m.free_states, c.acceleration, -np.inf
+    for L in np.linspace(c.grid[0], c.grid[-1], 41):
+        for r in np.linspace(*c.rates, 9):
+            P, dL, dr = c.lyapunov(L, r)
+            for a in (-acc, acc):
+                A = m.A(L, r, a)[:f, :f]
+                worst = max(worst, float(np.linalg.eigvalsh(A.T @ P + P @ A + r * dL + a * dr + 2 * 0.1 * P)[-1]))
+    assert worst < 0

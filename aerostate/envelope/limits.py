@@ -23,6 +23,7 @@ from ..checks import choice, integer, interval, is_number, real, reals
 from ..errors import InvalidParameterError
 from ..lmi.certificate import Certificate, certify, decay_rate, initial_grid, solve_grid, validate_box
 from ..lmi.quality import NOT_REPRESENTATIVE, representative
+from ..lmi.rate_lyapunov import RateCertificate
 from ..lmi.solver import SOLVERS
 from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts
 from .search import DEFAULT_GRID_BUDGET, DirectionLimit, converged_limit
@@ -157,7 +158,9 @@ class RateLimits:
         if not getattr(self, f"{direction}_converged"):
             text = (f"{direction} not converged at {spans} spans ({lim:.3g} m/s so far, a proven lower bound; "
                     "raise grid_budget): ")
-        return text + self.spec.statement(box)
+        how = (" (proven with a rate-dependent Lyapunov function P(L, r); the rate must be continuous)"
+               if isinstance(self.certificates.get(direction), RateCertificate) else "")
+        return text + self.spec.statement(box) + how
 
     def as_dict(self) -> dict:
         """The JSON record of ``aerostate rate-limits``."""
@@ -194,7 +197,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                 models=None, solver: str = "structured", early: bool = True, search: str = "bisection",
                 simulate: bool = True, spec: Spec | None = None, check_model: bool = True,
                 grid_budget: int | None = DEFAULT_GRID_BUDGET, grid_tolerance: float | None = None,
-                **lpv_options) -> list[RateLimits]:
+                lyapunov: str = "span", **lpv_options) -> list[RateLimits]:
     """Certified extension and retraction rate limits at each airspeed.
 
     The specification is one :class:`~aerostate.Spec` (``spec=``) or its keyword shortcuts
@@ -266,6 +269,13 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
     grid_tolerance : float, optional
         Change of a limit (m/s) below which a refinement counts as converged; default
         ``max(tolerance, 5 % of the limit)``.
+    lyapunov : {"span", "span_rate"}
+        ``"span_rate"``: after the converged search with ``P(L)``, each limit is searched further up
+        with a Lyapunov function of span and rate, ``P(L, r)``, on the final grid
+        (:func:`aerostate.lmi.certify_rate_dependent`; the certificate at the limit is then a
+        :class:`~aerostate.lmi.RateCertificate`, and the statement says so). Needs an acceleration bound
+        (``acceleration > 0`` or ``ramp_time``); each P(L, r) certificate costs 20-120 s (docs/lpv.md
+        section 4).
 
     Examples
     --------
@@ -292,6 +302,12 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                          tolerance, search_limit, solver, early, search, simulate)
     settings["check_model"] = check_model
     settings.update(_grid_settings(grid_budget, grid_tolerance, settings["tolerance"]))
+    if choice(lyapunov, "lyapunov", ("span", "span_rate"), where) == "span_rate":
+        if settings["ramp_time"] is None and settings["acceleration"] == 0:
+            raise InvalidParameterError("lyapunov", lyapunov, "a rate-dependent P(L, r) needs an acceleration bound: "
+                                        "give acceleration > 0 or ramp_time (with acceleration 0 a rate may jump, "
+                                        "and V with it)", where)
+        settings["lyapunov"] = "span_rate"          # only when asked: the settings of P(L) searches are unchanged
     if (models is None) == (model_or_family is None):
         raise InvalidParameterError("models", models, "give either an LPV model / wing family or models= "
                                     "(a callable speed -> LPVModel)", where)

@@ -105,7 +105,7 @@ def _certify(model, sign: int, x: float, spec: Spec, grid, counter, failures: li
     box = (0.0, x) if sign > 0 else (-x, 0.0)
     c = certify(model, box, spec.spans, spec.decay, spec.gamma, spec.acceleration_at(x), grid=grid,
                 solver=options.get("solver", "structured"), early=options.get("early", True),
-                check_model=options.get("check_model", True))
+                check_model=options.get("check_model", True), lyapunov=options.get("certify_lyapunov", "span"))
     if c.status == "solver_failed":  # not certified; the search goes on below it (counted, reported)
         failures.append(f"{x:.3g} m/s: {c.message}")
     return c
@@ -213,4 +213,13 @@ def converged_limit(model, sign: int, spec: Spec, tolerance: float, search_limit
         g = new
         history.append((g.size, lim))
         converged = st == "certified_to_search_limit" or lim - prev < step
+    if options.get("lyapunov", "span") == "span_rate" and st != "certified_to_search_limit":
+        # P(L, r) on the final grid, searched upwards from the P(L) limit (a P(L) is a P(L, r) with
+        # P_lo = P_hi, so the limit can only rise; docs/lpv.md section 4)
+        lim2, st2, cert2, _ = bracket_limit(model, sign, spec, tolerance, search_limit, counter, frozen, failures,
+                                            {**options, "certify_lyapunov": "span_rate"}, grid=g, low=lim,
+                                            low_certificate=cert)
+        if lim2 > lim:
+            lim, st, cert = lim2, st2, cert2
+            history.append((g.size, lim))
     return DirectionLimit(float(lim), st, cert, g, bool(converged), tuple(history), counter[0], failures)

@@ -433,7 +433,7 @@ def curve_100() -> dict:
             c = aerostate.amplification_curve(m, list(rates), d, decay=2.0, check_model=False, switching=False)
             out[d] = {"certified": c.certified.tolist(), "simulated": c.simulated.tolist()}
         return out
-    return _cache("curve-100", {"rates": CURVE_RATES, "rev": 3}, compute)
+    return _cache("curve-100", {"rates": CURVE_RATES, "rev": 4}, compute)
 
 
 def _curve_text(d: str, i: int) -> str:
@@ -445,6 +445,57 @@ def _curve_text(d: str, i: int) -> str:
 for _d, _rates in CURVE_RATES.items():
     for _i, _r in enumerate(_rates):
         number(f"lpv.curve.100.{_d}.{_r:g}", fmt="{}", slow=True)(lambda d=_d, i=_i: _curve_text(d, i))
+
+
+# ---------------------------------------------------------------------------------------------
+# P(L, r) against P(L) (section 4): 100 m/s, decay 0.1, a 3-mode 1-lag model on 5 spans, P on 9 spans
+# ---------------------------------------------------------------------------------------------
+
+#: (ramp time s, box) of the comparison: the acceleration bound is (pi/2) r / ramp time.
+RATE_DEP_CASES = ((0.2, (0.0, 10.0)), (0.2, (-10.0, 0.0)), (0.02, (0.0, 10.0)), (0.02, (-10.0, 0.0)))
+RATE_DEP_PROVEN = (0.2, (0.0, 5.0))
+
+
+@lru_cache(maxsize=None)
+def rate_dependent() -> dict:
+    """The smallest amplification of each box on the sampled SDP (the same grid and span samples: P(L) by the
+    structured solver, P(L, r) by Clarabel with 3 rate samples), and one box proven by both."""
+    def compute():
+        from aerostate.envelope.curve import proven_amplification
+        from aerostate.lmi.certificate import solve_grid
+        from aerostate.lmi.rate_lyapunov import _solve
+        from aerostate.specification import ramp_acceleration
+
+        m = aerostate.lpv(FAM, 100.0, spans=SPANS, modes=3, lags=1, points=5)
+        g = np.linspace(*SPANS, 9)
+        out = {}
+        for ramp, box in RATE_DEP_CASES:
+            acc = ramp_acceleration(max(abs(x) for x in box), ramp)
+            span_only = solve_grid(m, box, g, 0.1, None, acc, 1e-6).solver["gamma_min"]
+            both = _solve(m, box, g, 0.1, None, acc, 3, 1e-6, 1.0)["value"]
+            out[f"{ramp:g}.{box[0]:g}.{box[1]:g}"] = [math.sqrt(span_only), math.sqrt(both)]
+        ramp, box = RATE_DEP_PROVEN
+        acc = ramp_acceleration(max(abs(x) for x in box), ramp)
+        c = aerostate.certify(m, rates=box, decay=0.1, gamma=None, acceleration=acc, grid=g, lyapunov="span_rate",
+                              check_model=False)
+        out["proven"] = [proven_amplification(m, box, SPANS, 0.1, acc, g)[0], c.amplification, int(c.grid.size),
+                         int(c.rate_samples)]
+        return out
+    return _cache("rate-dependent", {"cases": RATE_DEP_CASES, "proven": RATE_DEP_PROVEN, "rev": 1}, compute)
+
+
+def _rate_dep_text(key: str) -> str:
+    span_only, both = rate_dependent()[key]
+    return f"{span_only:.3f} / {both:.3f} ({100 * (1 - both / span_only):.1f} % less)"
+
+
+for _ramp, _box in RATE_DEP_CASES:
+    _k = f"{_ramp:g}.{_box[0]:g}.{_box[1]:g}"
+    number(f"lpv.ratedep.{_k}", fmt="{}", slow=True)(lambda k=_k: _rate_dep_text(k))
+number("lpv.ratedep.proven.span", fmt="{:.3f}", rel=0.01, slow=True)(lambda: rate_dependent()["proven"][0])
+number("lpv.ratedep.proven.rate", fmt="{:.3f}", rel=0.01, slow=True)(lambda: rate_dependent()["proven"][1])
+number("lpv.ratedep.proven.spans", fmt="{}", slow=True)(lambda: rate_dependent()["proven"][2])
+number("lpv.ratedep.proven.samples", fmt="{}", slow=True)(lambda: rate_dependent()["proven"][3])
 
 
 # ---------------------------------------------------------------------------------------------
