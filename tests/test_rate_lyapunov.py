@@ -27,8 +27,9 @@ from aerostate.lmi import (
     prove_rate_dependent,
 )
 from aerostate.lmi.certificate import solve_grid
-from aerostate.lmi.proof import _pieces, _polynomial
-from aerostate.lmi.rate_lyapunov import _bivariate, _solve
+from aerostate.lmi.proof import piece_polynomial, pieces
+from aerostate.lmi.rate_lyapunov import _solve
+from aerostate.lmi.rate_proof import bivariate
 
 FAM = partial(aerostate.asapp, outboard_ea=0.33, spring_gj=1.0)
 BOX, DECAY = (0.0, 2.0), 0.1
@@ -88,14 +89,14 @@ def test_matrix_polynomial_is_the_lmi_multiplied_out(model):
 
     P_lo, P_hi, rates, acc, decay = spd(), spd(), (-5.0, 3.0), 40.0, 0.7
     knots, degree = model.polynomial()
-    k, a, b = _pieces(g, np.asarray(knots))[0]
-    C, ok = _polynomial(model, f, a, b, degree)
+    k, a, b = pieces(g, np.asarray(knots))[0]
+    C, ok = piece_polynomial(model, f, a, b, degree)
     assert ok
     h = g[k + 1] - g[k]
     ta, tb = (a - g[k]) / h, (b - g[k]) / h
     Y = tuple((1 - t) * X[k] + t * X[k + 1] for X in (P_lo, P_hi) for t in (ta, tb))
     S = ((P_lo[k + 1] - P_lo[k]) / h, (P_hi[k + 1] - P_hi[k]) / h)
-    M = _bivariate(C, Y, S, rates, acc, decay)
+    M = bivariate(C, Y, S, rates, acc, decay)
     for _ in range(10):
         s, u = rng.random(2)
         v = int(rng.integers(2))

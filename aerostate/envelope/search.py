@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import choice
+from ..errors import InvalidParameterError
 from ..lmi.box import initial_grid
 from ..lmi.certificate import Certificate, certify
 from ..lmi.formulation import build_problem
@@ -37,7 +39,7 @@ from ..sdp import solve_structured
 from ..specification import Spec
 
 __all__ = ["DEFAULT_GRID_BUDGET", "DirectionLimit", "binding_intervals", "bracket_limit", "converged_limit",
-           "refine_grid"]
+           "lyapunov_setting", "refine_grid"]
 
 log = logging.getLogger(__name__)
 
@@ -88,6 +90,19 @@ class DirectionLimit:
     def words(self) -> str:
         """``"converged at N spans"`` or ``"not converged at N spans"`` (the grid of the last search)."""
         return f"{'converged' if self.converged else 'not converged'} at {self.grid.size} spans"
+
+
+def lyapunov_setting(lyapunov, settings: dict, where: str) -> dict:
+    """``{"lyapunov": "span_rate"}`` when a rate-dependent ``P(L, r)`` is asked (it needs an acceleration bound:
+    ``settings["acceleration"] > 0`` or ``settings["ramp_time"]``), ``{}`` for ``"span"`` (the settings of a P(L)
+    search stay as they were)."""
+    if choice(lyapunov, "lyapunov", ("span", "span_rate"), where) == "span":
+        return {}
+    if settings.get("ramp_time") is None and not settings.get("acceleration"):
+        raise InvalidParameterError("lyapunov", lyapunov, "a rate-dependent P(L, r) needs an acceleration bound: give "
+                                    "acceleration > 0 or ramp_time (with acceleration 0 a rate may jump, and V with it)",
+                                    where)
+    return {"lyapunov": "span_rate"}
 
 
 def score(c: Certificate) -> float:

@@ -26,7 +26,8 @@ from .formulation import build_problem, rate_vertices, sample_points
 from .full_order import FullOrderCheck, check_controller, default_check_model
 from .gain import GainCertificate, l2_gain
 from .proof import Proof, prove
-from .rate_lyapunov import RateCertificate, RateProof, certify_rate_dependent, prove_rate_dependent
+from .rate_lyapunov import RateCertificate, certify_rate_dependent
+from .rate_proof import RateProof, prove_rate_dependent
 from .solver import SDPSolution, solve_sdp
 from .speed import SpeedSynthesis, certify_vertices, frozen_speed_check, synthesize_speed
 from .synthesis import Synthesis, synthesize

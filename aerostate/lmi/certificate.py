@@ -261,16 +261,9 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     """
     rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,
                                                               acceleration)
-    choice(lyapunov, "lyapunov", ("span", "span_rate"), "certify")
-    if lyapunov == "span_rate":
-        if performance is not None:
-            raise InvalidParameterError("lyapunov", lyapunov, "an L2-gain bound uses P(L): leave lyapunov='span' "
-                                        "with performance=", "certify")
-        return certify_rate_dependent(model, rates, acceleration, decay, gamma, spans, grid,
-                                      refinements=max(int(refinements), 0), margin=margin, check_model=check_model)
-    if performance is not None:
-        return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
-                     check_model)
+    if choice(lyapunov, "lyapunov", ("span", "span_rate"), "certify") == "span_rate" or performance is not None:
+        return _other_form(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver,
+                           performance, check_model, lyapunov)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)
     refinements = integer(refinements, "refinements", "certify", low=0)
     margin = real(margin, "margin", "certify", low=0.0, low_open=True)
@@ -351,6 +344,20 @@ def spec_shortcuts(spec: Spec | None, where: str, rates, spans, decay, gamma, ac
     if spec is not None:
         kw["acceleration"] = spec.acceleration_at(max(abs(float(x)) for x in kw["rates"]))
     return kw["rates"], kw["spans"], kw["decay"], kw["gamma"], kw["acceleration"]
+
+
+def _other_form(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+                check_model, lyapunov):
+    """``certify`` with ``lyapunov="span_rate"`` (:func:`certify_rate_dependent`) or ``performance=`` (:func:`_gain`)."""
+    if lyapunov == "span_rate":
+        if performance is not None:
+            raise InvalidParameterError("lyapunov", lyapunov, "an L2-gain bound uses P(L): leave lyapunov='span' "
+                                        "with performance=", "certify")
+        return certify_rate_dependent(model, rates, acceleration, decay, gamma, spans, grid,
+                                      refinements=integer(refinements, "refinements", "certify", low=0),
+                                      margin=margin, check_model=check_model)
+    return _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,
+                 check_model)
 
 
 def _gain(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver, performance,

@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from .formulation import rate_vertices
 
-__all__ = ["Proof", "prove", "proven_decay"]
+__all__ = ["Proof", "piece_polynomial", "pieces", "prove", "proven_decay"]
 
 #: Largest number of span samples per polynomial piece.
 MAX_SAMPLES = 1024
@@ -98,7 +98,7 @@ class Proof:
         return self.proven
 
 
-def _pieces(grid: NDArray, knots: NDArray) -> list[tuple[int, float, float]]:
+def pieces(grid: NDArray, knots: NDArray) -> list[tuple[int, float, float]]:
     """``(certificate interval, L_a, L_b)`` pieces: every certificate interval split at the knots."""
     out = []
     for k in range(grid.size - 1):
@@ -109,7 +109,7 @@ def _pieces(grid: NDArray, knots: NDArray) -> list[tuple[int, float, float]]:
     return out
 
 
-def _polynomial(model, f: int, a: float, b: float, degree: int) -> tuple[NDArray, bool]:
+def piece_polynomial(model, f: int, a: float, b: float, degree: int) -> tuple[NDArray, bool]:
     """Coefficients ``C[i]`` (i = 0..degree) of ``rate_polynomial`` on ``[a, b]`` in ``s = (L - a) / (b - a)``,
     recovered from ``degree + 1`` Chebyshev samples, and whether one extra sample confirms them."""
     s = 0.5 - 0.5 * np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
@@ -211,8 +211,8 @@ def prove(model, grid: NDArray, P: NDArray, rates, acceleration: float, decay: f
     verts = _vertices(rates, acceleration)
     per_interval = np.full(g.size - 1, -np.inf)
     sampled, total = -np.inf, 0
-    for k, a, b in _pieces(g, np.asarray(knots, dtype=float)):
-        C, ok = _polynomial(model, f, a, b, int(degree))
+    for k, a, b in pieces(g, np.asarray(knots, dtype=float)):
+        C, ok = piece_polynomial(model, f, a, b, int(degree))
         if not ok:
             return Proof("unknown_form", np.nan, np.nan, np.nan)
         h = g[k + 1] - g[k]
