@@ -26,7 +26,7 @@ from ..lmi.quality import NOT_REPRESENTATIVE, representative
 from ..lmi.rate_lyapunov import RateCertificate
 from ..lmi.solver import SOLVERS
 from ..specification import DEFAULT_DECAY_FRACTION, DEFAULT_GAMMA_FACTOR, Spec, search_shortcuts
-from .search import DEFAULT_GRID_BUDGET, DirectionLimit, converged_limit
+from .search import DEFAULT_GRID_BUDGET, DirectionLimit, converged_limit, lyapunov_setting
 
 __all__ = ["DEFAULT_DECAY_FRACTION", "DEFAULT_GAMMA_FACTOR", "SEARCHES", "RateLimits", "rate_limits"]
 
@@ -270,12 +270,9 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
         Change of a limit (m/s) below which a refinement counts as converged; default
         ``max(tolerance, 5 % of the limit)``.
     lyapunov : {"span", "span_rate"}
-        ``"span_rate"``: after the converged search with ``P(L)``, each limit is searched further up
-        with a Lyapunov function of span and rate, ``P(L, r)``, on the final grid
-        (:func:`aerostate.lmi.certify_rate_dependent`; the certificate at the limit is then a
-        :class:`~aerostate.lmi.RateCertificate`, and the statement says so). Needs an acceleration bound
-        (``acceleration > 0`` or ``ramp_time``); each P(L, r) certificate costs 20-120 s (docs/lpv.md
-        section 4).
+        ``"span_rate"``: each limit is then searched further up with ``P(L, r)`` on the final grid
+        (:func:`aerostate.lmi.certify_rate_dependent`; a :class:`~aerostate.lmi.RateCertificate` at the limit,
+        said in the statement). Needs ``acceleration > 0`` or ``ramp_time``; 20-180 s per certificate.
 
     Examples
     --------
@@ -302,12 +299,7 @@ def rate_limits(model_or_family=None, speeds=None, spans: tuple[float, float] = 
                          tolerance, search_limit, solver, early, search, simulate)
     settings["check_model"] = check_model
     settings.update(_grid_settings(grid_budget, grid_tolerance, settings["tolerance"]))
-    if choice(lyapunov, "lyapunov", ("span", "span_rate"), where) == "span_rate":
-        if settings["ramp_time"] is None and settings["acceleration"] == 0:
-            raise InvalidParameterError("lyapunov", lyapunov, "a rate-dependent P(L, r) needs an acceleration bound: "
-                                        "give acceleration > 0 or ramp_time (with acceleration 0 a rate may jump, "
-                                        "and V with it)", where)
-        settings["lyapunov"] = "span_rate"          # only when asked: the settings of P(L) searches are unchanged
+    settings.update(lyapunov_setting(lyapunov, settings, where))
     if (models is None) == (model_or_family is None):
         raise InvalidParameterError("models", models, "give either an LPV model / wing family or models= "
                                     "(a callable speed -> LPVModel)", where)
