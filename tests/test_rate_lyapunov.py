@@ -119,6 +119,20 @@ def test_rate_dependent_bound_is_at_most_the_span_only_bound_on_the_same_grid(mo
     assert rate_dep["value"] <= span_only * (1 + 1e-5)
 
 
+def _dense_max(model, cert, spans: int, rates: int) -> float:
+    """Largest eigenvalue of A'P + PA + r dP/dL + a dP/dr + 2 alpha P (unscaled) on a grid of spans x rates
+    x the two acceleration bounds, from the model's public A(L, r, a) and the certificate's lyapunov()."""
+    f, worst = model.free_states, -np.inf
+    for L in np.linspace(cert.grid[0], cert.grid[-1], spans):
+        for r in np.linspace(*cert.rates, rates):
+            P, dL, dr = cert.lyapunov(L, r)
+            for a in (-cert.acceleration, cert.acceleration):
+                A = model.A(L, r, a)[:f, :f]
+                M = A.T @ P + P @ A + r * dL + a * dr + 2 * cert.decay * P
+                worst = max(worst, float(np.linalg.eigvalsh(M)[-1]))
+    return worst
+
+
 @pytest.fixture(scope="module")
 def cert(model):
     c = certify(model, rates=BOX, decay=DECAY, gamma=200.0, acceleration=ACC, lyapunov="span_rate",
@@ -130,14 +144,7 @@ def cert(model):
 def test_certificate_is_proven_and_a_dense_check_agrees(model, cert):
     assert cert.feasible and cert.proof == "proven" and cert.worst_margin < 0
     assert cert.solver["solver"] == "clarabel"
-    f, w, worst = model.free_states, model.omega_ref, -np.inf
-    for L in np.linspace(cert.grid[0], cert.grid[-1], 61):
-        for r in np.linspace(*BOX, 13):
-            P, dL, dr = cert.lyapunov(L, r)
-            for a in (-ACC, ACC):
-                A = model.A(L, r, a)[:f, :f]
-                M = A.T @ P + P @ A + r * dL + a * dr + 2 * DECAY * P
-                worst = max(worst, float(np.linalg.eigvalsh(M)[-1]) / w)
+    worst = _dense_max(model, cert, 61, 13) / model.omega_ref
     assert worst <= cert.worst_margin + 1e-12            # the proof bounds every sample from above
     lam = [np.linalg.eigvalsh(cert.lyapunov(L, r)[0])[[0, -1]] for L in cert.grid for r in BOX]
     assert max(x[1] for x in lam) / min(x[0] for x in lam) == pytest.approx(cert.gamma_proven, rel=1e-9)
@@ -212,11 +219,4 @@ def test_rate_limits_with_p_of_l_and_r_raise_the_p_of_l_limit():
     c = both.certificates["extension"]
     assert isinstance(c, RateCertificate) and c.feasible and c.proof == "proven"
     assert c.amplification <= 8.4 * (1 + 1e-9) and "P(L, r)" in both.statement("extension")
-    f, acc, worst = m.free_states, c.acceleration, -np.inf
-    for L in np.linspace(c.grid[0], c.grid[-1], 41):
-        for r in np.linspace(*c.rates, 9):
-            P, dL, dr = c.lyapunov(L, r)
-            for a in (-acc, acc):
-                A = m.A(L, r, a)[:f, :f]
-                worst = max(worst, float(np.linalg.eigvalsh(A.T @ P + P @ A + r * dL + a * dr + 2 * 0.1 * P)[-1]))
-    assert worst < 0
+    assert _dense_max(m, c, 41, 9) < 0

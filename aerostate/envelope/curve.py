@@ -28,14 +28,12 @@ from numpy.typing import NDArray
 from ..checks import choice, integer, real, reals
 from ..errors import InvalidParameterError
 from ..lmi.certificate import Certificate, certify, solve_grid
+from ..lmi.proof import RELAX_FACTORS
 from ..lmi.quality import representative
 
 __all__ = ["AmplificationCurve", "amplification_curve", "proven_amplification"]
 
 log = logging.getLogger(__name__)
-
-#: Bounds tried, relative to the minimised one, when its minimiser is not proven between samples.
-_RELAX = (1.02, 1.05, 1.15, 1.4, 2.0)
 
 
 @dataclass(frozen=True)
@@ -104,16 +102,17 @@ class AmplificationCurve:
 
 def proven_amplification(model, box, spans, decay: float, acceleration: float, grid) -> tuple[float, Certificate | None]:
     """The smallest proven amplification of one box: the bound minimised on the grid (gamma form, one
-    SDP), then proven by :func:`aerostate.certify` at that bound times ``_RELAX`` (the minimiser itself
+    SDP), then proven by :func:`aerostate.certify` at that bound times ``RELAX_FACTORS`` of
+    :mod:`aerostate.lmi.proof` (the minimiser itself
     sits on the edge of the conditions and is rarely proven between the samples)."""
     sol = solve_grid(model, box, np.asarray(grid, dtype=float), decay, None, acceleration, 1e-6)
     gmin = sol.solver.get("gamma_min")
     if sol.status != "feasible" or gmin is None or not np.isfinite(gmin):
         return np.nan, None
     c = None
-    for factor in _RELAX:
+    for factor in RELAX_FACTORS:
         c = certify(model, box, spans, decay, float(max(gmin, 1.0) * factor), acceleration, grid=grid,
-                    check_model=False, state_decay=factor == _RELAX[-1])   # the decay proven: only of the last
+                    check_model=False, state_decay=factor == RELAX_FACTORS[-1])   # the decay proven: only of the last
         if c.feasible:
             return float(np.sqrt(c.gamma_proven)), c
     return np.nan, c

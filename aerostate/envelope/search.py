@@ -34,6 +34,7 @@ from ..errors import InvalidParameterError
 from ..lmi.box import initial_grid
 from ..lmi.certificate import Certificate, certify
 from ..lmi.formulation import build_problem
+from ..lmi.rate_lyapunov import LYAPUNOV_FORMS
 from ..lmi.verify import DenseCheck
 from ..sdp import solve_structured
 from ..specification import Spec
@@ -96,7 +97,7 @@ def lyapunov_setting(lyapunov, settings: dict, where: str) -> dict:
     """``{"lyapunov": "span_rate"}`` when a rate-dependent ``P(L, r)`` is asked (it needs an acceleration bound:
     ``settings["acceleration"] > 0`` or ``settings["ramp_time"]``), ``{}`` for ``"span"`` (the settings of a P(L)
     search stay as they were)."""
-    if choice(lyapunov, "lyapunov", ("span", "span_rate"), where) == "span":
+    if choice(lyapunov, "lyapunov", LYAPUNOV_FORMS, where) == "span":
         return {}
     if settings.get("ramp_time") is None and not settings.get("acceleration"):
         raise InvalidParameterError("lyapunov", lyapunov, "a rate-dependent P(L, r) needs an acceleration bound: give "

@@ -50,7 +50,7 @@ from .formulation import rate_vertices
 from .gain import GainCertificate, l2_gain
 from .proof import proven_decay
 from .quality import NOT_REPRESENTATIVE, representative
-from .rate_lyapunov import RateCertificate, certify_rate_dependent
+from .rate_lyapunov import LYAPUNOV_FORMS, RateCertificate, certify_rate_dependent
 from .solver import SOLVERS, SDPSolution, solve_sdp
 from .verify import Verifier
 
@@ -261,7 +261,7 @@ def certify(model: LPVModel, rates: tuple[float, float] = (0.0, 0.0), spans: tup
     """
     rates, spans, decay, gamma, acceleration = spec_shortcuts(spec, "certify", rates, spans, decay, gamma,
                                                               acceleration)
-    if choice(lyapunov, "lyapunov", ("span", "span_rate"), "certify") == "span_rate" or performance is not None:
+    if choice(lyapunov, "lyapunov", LYAPUNOV_FORMS, "certify") == "span_rate" or performance is not None:
         return _other_form(model, rates, spans, decay, gamma, acceleration, grid, refinements, margin, solver,
                            performance, check_model, lyapunov)
     rates, spans = validate_box(model, rates, spans, decay, gamma, acceleration)

@@ -48,10 +48,14 @@ from numpy.typing import NDArray
 
 from .formulation import rate_vertices
 
-__all__ = ["Proof", "piece_polynomial", "pieces", "prove", "proven_decay"]
+__all__ = ["RELAX_FACTORS", "Proof", "piece_polynomial", "pieces", "prove", "proven_decay"]
 
 #: Largest number of span samples per polynomial piece.
 MAX_SAMPLES = 1024
+#: Bounds tried, relative to a minimised one, when its minimiser (on the edge of the sampled
+#: conditions) is not proven between the samples: by the amplification curve, the escape rate and
+#: the rate-dependent certificate's ``gamma=None``.
+RELAX_FACTORS = (1.02, 1.05, 1.15, 1.4, 2.0)
 #: Relative mismatch allowed at the extra point that checks a piece's recovered polynomial.
 FIT_TOLERANCE = 1e-8
 

@@ -60,12 +60,17 @@ from ..errors import InvalidParameterError
 from ..specification import describe_maneuvers
 from .box import initial_grid, validate_box
 from .formulation import sample_points
+from .proof import RELAX_FACTORS
 from .quality import representative
 from .rate_proof import RateProof, prove_rate_dependent
 
-__all__ = ["RateCertificate", "RateProof", "certify_rate_dependent", "prove_rate_dependent"]
+__all__ = ["LYAPUNOV_FORMS", "RateCertificate", "RateProof", "certify_rate_dependent", "prove_rate_dependent"]
 
 log = logging.getLogger(__name__)
+
+#: The Lyapunov functions a certificate can use: ``P(L)`` and ``P(L, r)``.
+LYAPUNOV_FORMS = ("span", "span_rate")
+
 
 @dataclass(frozen=True)
 class RateCertificate:
@@ -213,16 +218,14 @@ def _solve(model, rates, g: NDArray, decay: float, gamma: float | None, accel: f
     """
     import cvxpy as cp
 
-    from ..sdp.problem import smat, svec_index
+    from ..sdp.problem import smat, svec_index, svec_map
     from ..sdp.reference import clarabel_solve
 
     t0 = time.perf_counter()
     f, n = int(model.free_states), g.size
     iu, ju, scale = svec_index(f)
     ms = iu.size
-    Sv = np.zeros((f * f, ms))                       # row-major vec of the symmetric matrix of an svec
-    Sv[iu * f + ju, np.arange(ms)] = 1.0 / scale
-    Sv[ju * f + iu, np.arange(ms)] = 1.0 / scale
+    Sv = svec_map(f)                                 # row-major vec of the symmetric matrix of an svec
     I = np.eye(f)
     p = cp.Variable((2 * n, ms))
     pv = cp.reshape(p, (2 * n * ms,), order="C")
@@ -335,7 +338,7 @@ def certify_rate_dependent(model, rates: tuple[float, float], acceleration: floa
                                nan, {"solver": "clarabel", "time": sol["time"], "total_time": sol["time"]})
     gmin = max(float(sol["value"]), 1.0)
     total, cert = sol["time"], None
-    for factor in RELAX:
+    for factor in RELAX_FACTORS:
         cert = _refined(*args, g, gmin * factor)
         total += cert.solver.get("total_time", 0.0)
         cert.solver.update({"gamma_min": gmin, "factor": factor, "total_time": total})
@@ -344,9 +347,6 @@ def certify_rate_dependent(model, rates: tuple[float, float], acceleration: floa
     return cert
 
 
-#: Factors on the minimised bound at which ``gamma=None`` tries to prove a certificate (those of
-#: :func:`aerostate.amplification_curve` for P(L)).
-RELAX = (1.02, 1.05, 1.15, 1.4, 2.0)
 
 
 def _refined(model, rates, spans, acceleration: float, decay: float, rate_samples: int, refinements: int,

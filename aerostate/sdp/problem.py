@@ -27,7 +27,8 @@ from numpy.typing import NDArray
 from ..errors import InvalidParameterError
 
 __all__ = ["FORMS", "SHIFTS", "SQRT2", "STALL", "STATUSES", "TINY_STEP", "SDPProblem", "SDPResult", "adjoint_P",
-           "all_blocks", "blocks_at", "primal_residual", "rigorous_dual_bound", "smat", "svec_index", "verdict_of"]
+           "all_blocks", "blocks_at", "primal_residual", "rigorous_dual_bound", "smat", "svec_index", "svec_map",
+           "verdict_of"]
 
 log = logging.getLogger(__name__)
 
@@ -278,6 +279,15 @@ def svec_index(f: int) -> tuple[NDArray, NDArray, NDArray]:
     iu, ju = np.triu_indices(f)
     scale = np.where(iu == ju, 1.0, SQRT2)
     return iu, ju, scale
+
+
+def svec_map(f: int) -> NDArray:
+    """``S`` (f*f, f(f+1)/2): the row-major vec of the symmetric matrix whose svec is ``p`` is ``S p``."""
+    iu, ju, scale = svec_index(f)
+    S = np.zeros((f * f, iu.size))
+    S[iu * f + ju, np.arange(iu.size)] = 1.0 / scale
+    S[ju * f + iu, np.arange(iu.size)] = 1.0 / scale
+    return S
 
 
 def all_blocks(problem: SDPProblem) -> tuple[NDArray, NDArray, NDArray, NDArray, int]:

@@ -21,6 +21,7 @@ from .problem import (
     rigorous_dual_bound,
     smat,
     svec_index,
+    svec_map,
     verdict_of,
 )
 
@@ -75,10 +76,7 @@ def solve_clarabel(problem: SDPProblem, **settings) -> SDPResult:
     f, g = problem.f, problem.g
     iu, ju, scale = svec_index(f)
     m = iu.size
-    # vec (row-major) of the symmetric matrix with svec p: S p
-    S = np.zeros((f * f, m))
-    S[iu * f + ju, np.arange(m)] = 1.0 / scale
-    S[ju * f + iu, np.arange(m)] = 1.0 / scale
+    S = svec_map(f)             # vec (row-major) of the symmetric matrix with svec p: S p
     p = cp.Variable((g, m))
     s = cp.Variable()
     idx, B, C, E, n_cond = all_blocks(problem)
